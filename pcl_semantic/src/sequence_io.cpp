@@ -1,0 +1,125 @@
+#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/atomic_file.h>
+#include <pcl_semantic/errors.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <regex>
+
+namespace fs = std::filesystem;
+
+namespace pcl_semantic
+{
+namespace
+{
+std::string
+indexedName(const char* pattern, int index)
+{
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), pattern, index);
+  return buf;
+}
+
+std::vector<Eigen::Isometry3d>
+posesForScans(const std::string& path, const std::vector<int>& indices)
+{
+  std::map<int, Eigen::Isometry3d> by_index;
+  for (const auto& [index, pose] : readTumPoses(path))
+    by_index[index] = pose;
+  std::vector<Eigen::Isometry3d> poses;
+  for (int index : indices) {
+    const auto it = by_index.find(index);
+    if (it == by_index.end())
+      throw InputError(path + ": no pose for scan " + std::to_string(index));
+    poses.push_back(it->second);
+  }
+  return poses;
+}
+
+template <typename PointT>
+typename pcl::PointCloud<PointT>::Ptr
+loadPcd(const std::string& path)
+{
+  std::error_code ec;
+  if (!fs::exists(path, ec))
+    throw IoError(path + ": no such file");
+  if (!fs::is_regular_file(path, ec))
+    throw IoError(path + ": not a regular file");
+  typename pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
+  pcl::PCDReader reader;
+  if (reader.read(path, *cloud) < 0)
+    throw IoError(path + ": not a readable .pcd file (corrupt or truncated)");
+  if (cloud->empty())
+    throw InputError(path + ": holds no points");
+  return cloud;
+}
+
+template <typename PointT>
+void
+savePcd(const std::string& path, const pcl::PointCloud<PointT>& cloud)
+{
+  writeFileAtomically(path, [&](const std::string& tmp) {
+    return pcl::io::savePCDFileBinary(tmp, cloud) == 0;
+  });
+}
+} // namespace
+
+std::string
+scanFileName(int index) { return indexedName("scan%03d.pcd", index); }
+
+std::string
+labelFileName(int index) { return indexedName("scan%03d_labels.pcd", index); }
+
+ScanSequence
+readSequenceDirectory(const std::string& directory)
+{
+  std::error_code ec;
+  if (!fs::is_directory(directory, ec))
+    throw IoError(directory + ": not a directory");
+  ScanSequence seq;
+  seq.directory = directory;
+  const std::regex scan_name("scan([0-9]+)\\.pcd");
+  std::map<int, std::string> files;
+  for (const auto& entry : fs::directory_iterator(directory, ec)) {
+    std::smatch m;
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file() && std::regex_match(name, m, scan_name))
+      files[std::stoi(m[1])] = entry.path().string();
+  }
+  if (files.empty())
+    throw InputError(directory + ": no scanNNN.pcd files");
+  for (const auto& [index, file] : files) {
+    seq.indices.push_back(index);
+    seq.scan_files.push_back(file);
+  }
+  const std::string odometry = (fs::path(directory) / "odometry.txt").string();
+  if (!fs::exists(odometry, ec))
+    throw IoError(odometry + ": missing (a sequence needs initial pose guesses)");
+  seq.odometry = posesForScans(odometry, seq.indices);
+  const std::string groundtruth = (fs::path(directory) / "groundtruth.txt").string();
+  if (fs::exists(groundtruth, ec))
+    seq.groundtruth = posesForScans(groundtruth, seq.indices);
+  return seq;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+loadScan(const std::string& path) { return loadPcd<pcl::PointXYZ>(path); }
+
+pcl::PointCloud<PointXYZSemantic>::Ptr
+loadLabelledScan(const std::string& path) { return loadPcd<PointXYZSemantic>(path); }
+
+void
+saveScan(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud)
+{
+  savePcd(path, cloud);
+}
+
+void
+saveLabelledScan(const std::string& path, const pcl::PointCloud<PointXYZSemantic>& cloud)
+{
+  savePcd(path, cloud);
+}
+} // namespace pcl_semantic
