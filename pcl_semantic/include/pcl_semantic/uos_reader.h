@@ -1,0 +1,99 @@
+#pragma once
+/// \file uos_reader.h
+/// Reader for 3DTK "uos" scans (scanNNN.3d + scanNNN.pose), converted to the project frame.
+///
+/// 3DTK frame: centimetres, LEFT-handed, x right, y up, z forward.
+/// Project frame: metres, right-handed, z up. The conversion used everywhere here is
+///
+///     ours.x =  their.z / 100   (forward)
+///     ours.y = -their.x / 100   (left)
+///     ours.z =  their.y / 100   (up)
+///
+/// i.e. p_ours = s C p_their with s = 0.01 and C = [0 0 1; -1 0 0; 0 1 0] (det C = -1, which
+/// turns the left-handed frame into a right-handed one).
+///
+/// Poses: a .pose file holds "x y z" (cm) and "θx θy θz" (degrees). 3DTK (readPoseHelper in
+/// src/scanio/helper.cc) converts the angles to radians and builds the matrix with
+/// EulerToMatrix4 (include/slam6d/globals.icc): R = Rx(θx) Ry(θy) Rz(θz), and a point maps
+/// to the world as p_world = R p_local + t (transform3). In the project frame this becomes
+///
+///     R_ours = C R C^T,  t_ours = s C t
+///
+/// (C is improper, so each elementary rotation keeps its axis image but flips its angle:
+/// R_ours = Ry(θx) Rz(-θy) Rx(-θz) in project axes).
+///
+/// Organized layout produced by readUosScan(): the samples come from a pitching ("nodding")
+/// 2D scanner. Each raw 2D scan line is a horizontal 180° fan; raw line i becomes column i of
+/// the cloud, fan index j (0 = 3DTK +x = our -y, i.e. right; the middle = forward) becomes row
+/// j. So width = number of raw lines (226 for the 3DTK samples), height = points per line (360).
+///
+/// NOTE FOR THE CLASSIFIER: in this pitching scan a *vertical* profile does not run along a
+/// column but ACROSS the raw lines: along a row j with increasing column index i the pitch of
+/// the fan increases. Column 0 is the lowest pitch (-48.7° in the samples: it looks down at
+/// the floor about 0.4 m below the scanner), the last column the highest (+67.6°, up towards
+/// the ceiling). So "bottom-up along a row" matches the project's "row 0 = lowest beam" rule
+/// for profiles, with the axes swapped. Rows near j = 0 and j = height-1 lie on the pitch axis
+/// (left/right) and degenerate to almost a single point per row. Points on the robot itself
+/// (ranges of about 10 cm) are kept as points, not removed.
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace pcl_semantic
+{
+/// Parameters of readUosScan().
+struct UosReadOptions
+{
+  /// Points at or beyond this range (3DTK units, cm) are the scanner's "no return" value and
+  /// become NaN. The samples store no-returns at 3275.9-3276.7 cm (32767 mm, the largest
+  /// 16-bit range); the closest genuine returns are below 3240 cm.
+  double max_range_cm = 3275.0;
+  /// Points per raw line (rows of the result); 0 = from the data (largest fan index seen + 1).
+  int points_per_line = 0;
+  /// A change of the fan plane's pitch larger than this (degrees) between consecutive points
+  /// also starts a new raw line (catches a line that ends early followed by one that starts
+  /// late). Successive lines of the samples differ by about 0.52°, points of one line by <1e-3°.
+  double pitch_break_deg = 0.1;
+};
+
+/// One 3DTK scan read and organized.
+struct UosScan
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;  ///< organized, project frame, metres, NaN = no return
+  std::size_t raw_points = 0;                 ///< points in the .3d file
+  std::size_t max_range_points = 0;           ///< no-return points (now NaN in the cloud)
+  std::size_t unplaced_points = 0;            ///< points that fell on an occupied or out-of-range cell
+  std::vector<std::size_t> line_lengths;      ///< raw points of each detected raw line
+  double fan_step_deg = 0.0;                  ///< angular step between fan indices, from the data
+};
+
+/// Reads a 3DTK .3d file and recovers the organized layout from the point order: a raw line
+/// ends where the fan angle (angle from 3DTK's +x axis, 0..180°) falls back or the pitch of
+/// the fan plane jumps; each point goes to row round(fan angle / fan step); short lines are
+/// padded with NaN. Throws IoError (missing file, a directory, unreadable) or InputError
+/// (non-numeric or truncated line, naming file and line; empty file; no usable points).
+UosScan
+readUosScan(const std::string& path, const UosReadOptions& options = UosReadOptions());
+
+/// 3DTK's EulerToMatrix4: the pose in 3DTK's own frame and units (cm, radians).
+Eigen::Isometry3d
+uosEulerToMatrix(const Eigen::Vector3d& position_cm, const Eigen::Vector3d& angles_rad);
+
+/// A 3DTK point (cm, left-handed, y up) in the project frame (m, right-handed, z up).
+Eigen::Vector3d
+uosPointToProjectFrame(const Eigen::Vector3d& point_cm);
+
+/// A 3DTK pose (as from uosEulerToMatrix) in the project frame: C R C^T, s C t.
+Eigen::Isometry3d
+uosPoseToProjectFrame(const Eigen::Isometry3d& pose_uos);
+
+/// Reads a 3DTK .pose file and returns the pose of the scan in the project frame.
+/// Throws IoError (missing, a directory) or InputError (not six finite numbers).
+Eigen::Isometry3d
+readUosPose(const std::string& path);
+} // namespace pcl_semantic
