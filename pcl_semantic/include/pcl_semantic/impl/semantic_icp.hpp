@@ -1,0 +1,308 @@
+#pragma once
+
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/semantic_icp.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/registration/transformation_estimation_svd.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace pcl_semantic
+{
+namespace detail
+{
+inline double
+millisecondsSince(std::chrono::steady_clock::time_point start)
+{
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+} // namespace detail
+
+template <typename PointT, typename Scalar>
+SemanticIterativeClosestPoint<PointT, Scalar>::SemanticIterativeClosestPoint()
+{
+  reg_name_ = "SemanticIterativeClosestPoint";
+  max_iterations_ = 50;
+  transformation_estimation_.reset(
+      new pcl::registration::TransformationEstimationSVD<PointT, PointT, Scalar>());
+  all_points_tree_.reset(new Tree());
+  // Our trees replace pcl::Registration's FLANN tree: Registration::initCompute must not
+  // build one (that alone would cost more than our whole registration).
+  this->setSearchMethodTarget(all_points_tree_, true);
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setInputTarget(const PointCloudTargetConstPtr& cloud)
+{
+  Base::setInputTarget(cloud);
+  trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setSemantic(bool semantic)
+{
+  semantic_ = semantic;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setBucketSize(int bucket_size)
+{
+  if (bucket_size < 1)
+    throw InputError("SemanticIterativeClosestPoint: bucket size must be >= 1, got " +
+                     std::to_string(bucket_size));
+  bucket_size_ = bucket_size;
+  trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setMaxDistanceSchedule(
+    const std::vector<DistanceStep>& schedule)
+{
+  if (schedule.empty() || schedule.front().first_iteration != 0)
+    throw InputError("SemanticIterativeClosestPoint: the d_max schedule must start at iteration 0");
+  for (std::size_t i = 0; i < schedule.size(); ++i) {
+    if (!(schedule[i].max_distance > 0.0) || !std::isfinite(schedule[i].max_distance))
+      throw InputError("SemanticIterativeClosestPoint: d_max must be finite and > 0");
+    if (i > 0 && schedule[i].first_iteration <= schedule[i - 1].first_iteration)
+      throw InputError("SemanticIterativeClosestPoint: schedule steps must start at increasing iterations");
+  }
+  schedule_ = schedule;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setMissingLabelPolicy(MissingLabelPolicy policy)
+{
+  missing_label_policy_ = policy;
+  trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setMatchArtefacts(bool match)
+{
+  match_artefacts_ = match;
+  trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setConvergenceEpsilons(double translation,
+                                                                      double rotation,
+                                                                      double relative_mse)
+{
+  if (!(translation >= 0) || !(rotation >= 0) || !(relative_mse >= 0))
+    throw InputError("SemanticIterativeClosestPoint: convergence epsilons must be >= 0");
+  translation_epsilon_ = translation;
+  rotation_epsilon_ = rotation;
+  relative_mse_epsilon_ = relative_mse;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
+{
+  // Target points taking part: finite, and not on the robot unless asked for.
+  pcl::IndicesPtr usable(new pcl::Indices);
+  usable->reserve(target_->size());
+  for (std::size_t i = 0; i < target_->size(); ++i) {
+    const PointT& p = (*target_)[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      continue;
+    usable->push_back(static_cast<pcl::index_t>(i));
+  }
+  if (usable->empty())
+    throw InputError("SemanticIterativeClosestPoint: the target has no finite, matchable points");
+  all_points_tree_->setBucketSize(bucket_size_);
+  all_points_tree_->setInputCloud(target_, usable);
+  forest_.setBucketSize(bucket_size_);
+  forest_.setMissingLabelPolicy(missing_label_policy_);
+  std::vector<std::uint32_t> excluded;
+  if (!match_artefacts_)
+    excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
+  forest_.setExcludedLabels(excluded);
+  forest_.setInputCloud(target_);
+  result_.target_points = usable->size();
+  trees_outdated_ = false;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudSource& output,
+                                                                     const Matrix4& guess)
+{
+  const auto start = std::chrono::steady_clock::now();
+  result_ = RegistrationResult();
+  if (!input_ || input_->empty())
+    throw InputError("SemanticIterativeClosestPoint: the source cloud is empty");
+  if (!target_ || target_->empty())
+    throw InputError("SemanticIterativeClosestPoint: the target cloud is empty");
+
+  if (trees_outdated_) {
+    const auto build_start = std::chrono::steady_clock::now();
+    buildTrees();
+    result_.build_ms = detail::millisecondsSince(build_start);
+  }
+  else
+    result_.target_points = all_points_tree_->getIndices()->size();
+
+  // Source points taking part, and the tree each one searches (fixed for the whole run).
+  std::vector<int> source_index;
+  std::vector<const Tree*> source_tree;
+  source_index.reserve(indices_->size());
+  source_tree.reserve(indices_->size());
+  for (const auto idx : *indices_) {
+    const PointT& p = (*input_)[idx];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      continue;
+    const Tree* tree = semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+    if (!tree)
+      continue; // label absent from the target, policy Skip
+    source_index.push_back(static_cast<int>(idx));
+    source_tree.push_back(tree);
+  }
+  result_.source_points = source_index.size();
+  if (source_index.empty())
+    throw InputError("SemanticIterativeClosestPoint: no source point has a partner label in the "
+                     "target (or the source has no finite points)");
+
+  const std::size_t n = source_index.size();
+  std::vector<int> match(n, -1);
+  std::vector<float> match_sq_dist(n, 0.f);
+  std::vector<int> leaf_hint(n, -1);
+  std::size_t cache_hits = 0, cache_queries = 0;
+  pcl::Correspondences pairs;
+  pairs.reserve(n);
+
+  Matrix4 estimate = guess;
+  converged_ = false;
+  std::size_t step = 0;
+  double previous_mse = std::numeric_limits<double>::max();
+  result_.stop_reason = "iteration cap";
+  const KdSearchMode tree_mode =
+      search_mode_ == SearchMode::Exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
+
+  int iteration = 0;
+  for (; iteration < max_iterations_; ++iteration) {
+    while (step + 1 < schedule_.size() && iteration >= schedule_[step + 1].first_iteration) {
+      ++step;
+      previous_mse = std::numeric_limits<double>::max();
+    }
+    const double d_max = schedule_[step].max_distance;
+    const float d_max_sq = static_cast<float>(d_max * d_max);
+    const Eigen::Matrix3f rotation = estimate.template topLeftCorner<3, 3>().template cast<float>();
+    const Eigen::Vector3f translation = estimate.template topRightCorner<3, 1>().template cast<float>();
+
+    // The search itself is bounded by d_max: unbounded searches slow down on small overlap.
+    forest_.setMaxDistance(static_cast<float>(d_max));
+    forest_.setSearchMode(tree_mode);
+    all_points_tree_->setMaxDistance(static_cast<float>(d_max));
+    all_points_tree_->setSearchMode(tree_mode);
+    std::size_t hits = 0;
+    const int num = static_cast<int>(n);
+#pragma omp parallel for schedule(static) reduction(+ : hits) num_threads(threads_ > 0 ? threads_ : omp_get_max_threads())
+    for (int i = 0; i < num; ++i) {
+      PointT query = (*input_)[source_index[i]];
+      query.getVector3fMap() = rotation * query.getVector3fMap() + translation;
+      int found = -1;
+      float sq_dist = 0.f;
+      if (search_mode_ == SearchMode::Cached) {
+        bool hit = false;
+        found = source_tree[i]->nearestApproximateCached(query, leaf_hint[i], sq_dist, hit);
+        hits += hit ? 1 : 0;
+      }
+      else if (!source_tree[i]->nearest(query, found, sq_dist))
+        found = -1;
+      match[i] = found;
+      match_sq_dist[i] = sq_dist;
+    }
+    cache_hits += hits;
+    cache_queries += search_mode_ == SearchMode::Cached ? n : 0;
+
+    // Compact in source order: deterministic whatever the thread count.
+    pairs.clear();
+    RegistrationIteration stats;
+    stats.max_distance = d_max;
+    double sum_sq = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (match[i] < 0 || match_sq_dist[i] > d_max_sq)
+        continue;
+      pairs.emplace_back(source_index[i], match[i], match_sq_dist[i]);
+      sum_sq += match_sq_dist[i];
+      const std::uint32_t label = (*input_)[source_index[i]].label;
+      if (label < kNumLabels)
+        ++stats.pairs_per_label[label];
+    }
+    stats.pairs = pairs.size();
+    const double mse = pairs.empty() ? 0.0 : sum_sq / pairs.size(); // eq. (2) at pairing time
+    stats.rms = std::sqrt(mse);
+    result_.per_iteration.push_back(stats);
+    if (pairs.size() < std::max<std::size_t>(3, min_number_correspondences_)) {
+      result_.stop_reason = "too few pairs (" + std::to_string(pairs.size()) + ") within d_max " +
+                            std::to_string(d_max) + " m";
+      ++iteration;
+      break;
+    }
+
+    // Total transform from the ORIGINAL source points to their partners (eq. 2, Arun's SVD).
+    Matrix4 updated;
+    transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, updated);
+    const Matrix4 increment = updated * estimate.inverse();
+    estimate = updated;
+    const double moved = increment.template topRightCorner<3, 1>().norm();
+    const double cos_angle =
+        std::min(1.0, std::max(-1.0, 0.5 * (double(increment.template topLeftCorner<3, 3>().trace()) - 1.0)));
+    const double turned = std::acos(cos_angle);
+    const bool small_step = moved < translation_epsilon_ && turned < rotation_epsilon_;
+    const bool mse_settled = previous_mse != std::numeric_limits<double>::max() &&
+                             std::abs(previous_mse - mse) <= relative_mse_epsilon_ * previous_mse;
+    previous_mse = mse;
+    if (small_step || mse_settled) {
+      const bool last_step = step + 1 >= schedule_.size();
+      if (last_step) {
+        converged_ = true;
+        result_.stop_reason = "converged";
+        ++iteration;
+        break;
+      }
+      if (advance_on_convergence_) {
+        ++step; // the coarse d_max did its job: tighten now
+        previous_mse = std::numeric_limits<double>::max();
+      }
+    }
+  }
+
+  nr_iterations_ = iteration;
+  previous_transformation_ = transformation_;
+  transformation_ = estimate;
+  final_transformation_ = estimate;
+  pcl::transformPointCloud(output, output, final_transformation_); // align() copied the source in
+
+  result_.converged = converged_;
+  result_.iterations = iteration;
+  if (!result_.per_iteration.empty()) {
+    const auto& last = result_.per_iteration.back();
+    result_.pairs = last.pairs;
+    result_.pairs_per_label = last.pairs_per_label;
+    result_.rms = last.rms;
+  }
+  result_.cache_hit_rate = cache_queries ? double(cache_hits) / cache_queries : 0.0;
+  result_.time_ms = detail::millisecondsSince(start);
+}
+} // namespace pcl_semantic
