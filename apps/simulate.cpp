@@ -1,0 +1,174 @@
+// pcl_semantic_simulate: writes a simulated scan sequence with ground truth (scans, label
+// clouds, odometry and ground-truth poses) into a sequence directory (see sequence_io.h).
+
+#include <pcl_semantic/command_line.h>
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/scan_simulator.h>
+#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/tum_pose_file.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <regex>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace pcl_semantic;
+
+namespace
+{
+const char* const kName = "pcl_semantic_simulate";
+
+const char* const kUsage =
+    "usage: pcl_semantic_simulate OUTDIR [--scene NAME] [--scans N] [--seed S] [--sigma M]\n"
+    "                             [--profiles W] [--points H] [--multibeam]\n"
+    "\n"
+    "Simulates a robot driving through a scene and taking 360 deg scans; writes\n"
+    "OUTDIR/scanNNN.pcd (organized PointXYZ, sensor frame, NaN = no return, binary),\n"
+    "OUTDIR/scanNNN_labels.pcd (PointXYZSemantic ground-truth labels, same points),\n"
+    "OUTDIR/odometry.txt and OUTDIR/groundtruth.txt (TUM, index = scan number).\n"
+    "OUTDIR is created if missing.\n"
+    "\n"
+    "  --scene NAME    corridor (default) or arena\n"
+    "  --scans N       number of scans, >= 1 (default 32)\n"
+    "  --seed S        random seed, 0..4294967295 (default 1); same seed, same files\n"
+    "  --sigma M       range noise standard deviation in metres, >= 0 (default: scanner's)\n"
+    "  --profiles W    vertical profiles per 360 deg = cloud width (default 240)\n"
+    "  --points H      points per profile = cloud height (default 181)\n"
+    "  --multibeam     Velodyne HDL-64E-like scanner (2000 x 64, -24.8..+2 deg)\n"
+    "                  instead of the paper's yawing SICK scanner\n"
+    "  --help          this text\n";
+
+struct Options
+{
+  std::string out_dir;
+  std::string scene;
+  int scans = 32;
+  std::uint32_t seed = 1;
+  bool have_sigma = false;
+  double sigma = 0.0;
+  int profiles = -1;  ///< -1: the scanner model's default
+  int points = -1;
+  bool multibeam = false;
+};
+
+Options
+parseOptions(const CommandLine& cl)
+{
+  cl.requirePositional(1, 1);
+  Options o;
+  o.out_dir = cl.positional().front();
+  o.scene = cl.get("--scene", "corridor");
+  const std::vector<std::string> known = Scene::knownNames();
+  if (std::find(known.begin(), known.end(), o.scene) == known.end()) {
+    std::string names;
+    for (const std::string& n : known)
+      names += (names.empty() ? "" : ", ") + n;
+    throw UsageError("--scene: unknown scene '" + o.scene + "' (known scenes: " + names + ")");
+  }
+  o.scans = cl.getInteger("--scans", 32, 1, 100000);
+  const double seed = cl.getNumber("--seed", 1.0, 0.0, 4294967295.0);
+  if (seed != std::floor(seed))
+    throw UsageError("--seed expects a whole number, got '" + cl.get("--seed", "") + "'");
+  o.seed = static_cast<std::uint32_t>(seed);
+  o.have_sigma = cl.has("--sigma");
+  o.sigma = cl.getNumber("--sigma", 0.0, 0.0, 10.0);
+  o.profiles = cl.getInteger("--profiles", -1, 1, 100000);
+  o.points = cl.getInteger("--points", -1, 2, 100000);
+  o.multibeam = cl.has("--multibeam");
+  return o;
+}
+
+int
+run(const Options& o)
+{
+  ScannerModel scanner = o.multibeam ? ScannerModel::velodyneHdl64e() : ScannerModel::yawingSick();
+  if (o.profiles > 0)
+    scanner.setNumProfiles(o.profiles);
+  if (o.points > 0)
+    scanner.setPointsPerProfile(o.points);
+  if (o.have_sigma)
+    scanner.setRangeNoiseSigma(o.sigma);
+
+  ScanSimulator simulator(Scene::byName(o.scene), scanner);
+
+  std::error_code ec;
+  if (fs::exists(o.out_dir, ec) && !fs::is_directory(o.out_dir, ec))
+    throw IoError(o.out_dir + ": exists and is not a directory");
+  fs::create_directories(o.out_dir, ec);
+  if (ec)
+    throw IoError(o.out_dir + ": cannot create directory (" + ec.message() + ")");
+
+  // Scans from an earlier, longer run would be mixed into this sequence: say so.
+  const std::regex scan_name("scan([0-9]+)\\.pcd");
+  int stale = 0;
+  for (const auto& entry : fs::directory_iterator(o.out_dir, ec)) {
+    std::smatch m;
+    const std::string name = entry.path().filename().string();
+    if (std::regex_match(name, m, scan_name) && std::stoll(m[1]) >= o.scans)
+      ++stale;
+  }
+  if (stale > 0)
+    std::cerr << kName << ": warning: " << o.out_dir << " already holds " << stale
+              << " scanNNN.pcd file(s) with NNN >= " << o.scans
+              << " from an earlier run; remove them before reading the sequence\n";
+
+  const std::vector<Eigen::Isometry3d> groundtruth = simulator.groundTruthPath(o.scans, o.seed);
+  const std::vector<Eigen::Isometry3d> odometry = simulator.odometryFromPath(groundtruth, o.seed);
+
+  std::printf("scene %s, scanner %s (%d profiles x %d points, sigma %.4g m, max range %.4g m), "
+              "%d scans, seed %u\n",
+              o.scene.c_str(), scanner.getName().c_str(), scanner.getNumProfiles(),
+              scanner.getPointsPerProfile(), scanner.getRangeNoiseSigma(), scanner.getMaxRange(),
+              o.scans, o.seed);
+
+  double simulate_ms = 0.0;
+  std::size_t returns = 0;
+  PoseList odometry_poses, groundtruth_poses;
+  for (int k = 0; k < o.scans; ++k) {
+    const auto start = std::chrono::steady_clock::now();
+    const SimulatedScan scan = simulator.simulate(groundtruth[k], ScanSimulator::scanSeed(o.seed, k));
+    simulate_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    for (const auto& p : scan.cloud->points)
+      returns += std::isfinite(p.x) ? 1 : 0;
+    saveScan((fs::path(o.out_dir) / scanFileName(k)).string(), *scan.cloud);
+    saveLabelledScan((fs::path(o.out_dir) / labelFileName(k)).string(), *scan.labels);
+    odometry_poses.emplace_back(k, odometry[k]);
+    groundtruth_poses.emplace_back(k, groundtruth[k]);
+  }
+  const std::string odometry_file = (fs::path(o.out_dir) / "odometry.txt").string();
+  const std::string groundtruth_file = (fs::path(o.out_dir) / "groundtruth.txt").string();
+  writeTumPoses(odometry_file, odometry_poses);
+  writeTumPoses(groundtruth_file, groundtruth_poses);
+
+  double path_length = 0.0;
+  for (int k = 1; k < o.scans; ++k)
+    path_length += (groundtruth[k].translation() - groundtruth[k - 1].translation()).norm();
+  const std::size_t rays = static_cast<std::size_t>(scanner.numRays()) * o.scans;
+  std::printf("wrote %s/%s .. %s (organized PointXYZ, binary)\n", o.out_dir.c_str(),
+              scanFileName(0).c_str(), scanFileName(o.scans - 1).c_str());
+  std::printf("wrote %s/%s .. %s (PointXYZSemantic ground-truth labels)\n", o.out_dir.c_str(),
+              labelFileName(0).c_str(), labelFileName(o.scans - 1).c_str());
+  std::printf("wrote %s, %s (TUM, index = scan number)\n", odometry_file.c_str(),
+              groundtruth_file.c_str());
+  std::printf("returns %.1f %% of %zu rays, path %.2f m, simulation %.1f ms per scan\n",
+              100.0 * returns / rays, rays, path_length, simulate_ms / o.scans);
+  return 0;
+}
+
+int
+simulateTool(const CommandLine& cl) { return run(parseOptions(cl)); }
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  return runTool(kName, kUsage, simulateTool, argc, argv, {"--multibeam"},
+                 {"--scene", "--scans", "--seed", "--sigma", "--profiles", "--points"});
+}
