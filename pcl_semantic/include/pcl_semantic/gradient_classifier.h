@@ -33,9 +33,9 @@ namespace pcl_semantic
 ///  - Paper: the rule above exactly (backward difference over the first step beyond d_min).
 ///    The first points of a segment, which have no partner below them, use the first point
 ///    above beyond d_min instead (the same slope seen from the other end).
-///  - Central (default): the slope between the nearest points beyond d_min below AND above
-///    the point (one-sided at the ends of a segment). The baseline is at least 2·d_min, which
-///    halves the noise of α near the nadir, the zenith and at grazing angles (the paper's
+///  - Central (default): the slope between the nearest points beyond 2·d_min below AND
+///    above the point (one-sided at the ends of a segment). The baseline is at least 4·d_min,
+///    which cuts the noise of α near the nadir, the zenith and at grazing angles (the paper's
 ///    Fig. 2a problem); see README for the measured confusion matrices of both modes.
 /// Points of a segment in which no partner beyond d_min exists get label unknown.
 ///

@@ -160,9 +160,12 @@ GradientClassifier<PointIn, PointOut>::filter(PointCloudOut& output)
       for (int m = n - 2; m >= 0; --m)
         segment_end[m] = (segment_start[m + 1] == segment_start[m]) ? segment_end[m + 1] : m;
 
+      // Paper: partners beyond d_min. Central: beyond 2·d_min on each side, a baseline of at
+      // least 4·d_min, so noise moves α by a quarter of the paper's one-sided difference.
+      const double partner_sq = mode_ == Mode::Central ? 4.0 * d_min_sq : d_min_sq;
       auto far_enough = [&](int a, int b) {
         const double dr = r[a] - r[b], dz = z[a] - z[b];
-        return dr * dr + dz * dz > d_min_sq; // sqrt(Δr² + Δz²) > d_min
+        return dr * dr + dz * dz > partner_sq; // sqrt(Δr² + Δz²) > d_min
       };
       for (int m = 0; m < n; ++m) {
         int below = m - 1; // smallest k with the partner p_{j−k} beyond d_min
