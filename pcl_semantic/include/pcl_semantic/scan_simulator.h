@@ -15,6 +15,16 @@
 ///   NaN point. The label cloud has the same (noisy) coordinates and the same organized layout
 ///   as the scan.
 ///
+/// With the Kurt3D robot and the default yawing scanner, every beam steeper than about 40°
+/// below the horizon hits the robot or its scanner mount: ~12300 of the 43440 points of a scan
+/// are artefacts, always the same rays since the robot moves with the sensor.
+///
+/// Speed: per scan every primitive gets a bounding cone seen from the sensor and a lower bound
+/// of its distance; rays test only primitives whose cone they fall in, nearest first, and
+/// stop once the best hit is nearer than the next primitive. A 43440-ray scan of the built-in
+/// scenes takes about 8 ms on one core (rays are spread over OpenMP threads; results do not
+/// depend on the thread count).
+///
 /// Repeatability: everything random comes from std::mt19937 seeded from the user's seed
 /// (std::seed_seq of the seed and a per-purpose constant / scan index), so the same seed gives
 /// bit-identical output on one machine. One Gaussian range-noise draw is taken per ray, in
