@@ -134,21 +134,34 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
   for (std::size_t i = 0; i < n; ++i)
     phase[i] = turn_sign * azimuth[i];
 
-  // 3. Ring starts where the phase, measured from the ring's first point, wraps around. Until
-  //    the ring has turned half way, the phase is read in (-180, 180] so a point jittering just
-  //    behind the start does not look like a full turn.
+  // 3. Rings from the wrap-around: the phase is measured from a fixed cut, the phase of the
+  //    sweep's first point (where KITTI cuts its sweeps); a ring ends where that phase falls
+  //    back by more than the threshold. Until a ring has turned half way, a point up to 90°
+  //    behind the cut counts as slightly negative, so jitter around the cut is no full turn.
+  //    (A fixed cut, not each ring's own first point: per-ring references would drift.)
+  const double cut = phase[0];
+  auto phaseFromCut = [&](std::size_t i) { return wrap360(phase[i] - cut); };
   std::vector<std::size_t> ring_start{0};
-  double start_phase = phase[0];
   double progress = 0.0;  // largest phase reached in the current ring
   for (std::size_t i = 1; i < n; ++i) {
-    const double d = phase[i] - start_phase;
-    const double rel = progress < 180.0 ? wrap180(d) : wrap360(d);
+    double rel = phaseFromCut(i);
+    if (progress < 180.0 && rel > 270.0)
+      rel -= 360.0;
     if (rel < progress - options.wrap_threshold_deg) {
       ring_start.push_back(i);
-      start_phase = phase[i];
-      progress = 0.0;
+      progress = rel;
     } else {
       progress = std::max(progress, rel);
+    }
+  }
+  // The last ring running a little past the cut looks like one more ring: give it back.
+  if (ring_start.size() > 1) {
+    bool overrun = true;
+    for (std::size_t i = ring_start.back(); i < n && overrun; ++i)
+      overrun = phaseFromCut(i) <= options.boundary_search_deg;
+    if (overrun) {
+      result.boundary_corrections += n - ring_start.back();
+      ring_start.pop_back();
     }
   }
   const std::size_t rings = ring_start.size();
@@ -161,25 +174,30 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
     return median(std::vector<double>(elevation.begin() + ring_start[r], elevation.begin() + ring_start[r + 1]));
   };
 
-  // 4. Elevation check at each boundary: a laser whose revolution starts slightly before the
-  //    previous one's has its first points counted to the previous ring; move them over.
+  // 4. Elevation check at each boundary. Lasers do not start their revolution exactly at the
+  //    cut: one that starts a little before it has its first points counted to the previous
+  //    ring, and a ring that ends a little past it has its last points counted to the next.
+  //    Near the cut, points move to the neighbouring ring whose elevation they match better.
   if (rings > 1) {
     std::vector<double> ring_elevation(rings);
     for (std::size_t r = 0; r < rings; ++r)
       ring_elevation[r] = ringMedianElevation(r);
+    auto closerTo = [&](std::size_t i, std::size_t ring, std::size_t other) {
+      return std::abs(elevation[i] - ring_elevation[ring]) < std::abs(elevation[i] - ring_elevation[other]);
+    };
     for (std::size_t r = 0; r + 1 < rings; ++r) {
-      const double boundary_phase = phase[ring_start[r + 1]];
-      std::size_t s = ring_start[r + 1];
-      while (s - 1 > ring_start[r]) {
-        const std::size_t i = s - 1;
-        const bool just_before = wrap360(boundary_phase - phase[i]) <= options.boundary_search_deg;
-        const bool looks_next = std::abs(elevation[i] - ring_elevation[r + 1]) <
-                                std::abs(elevation[i] - ring_elevation[r]);
-        if (!just_before || !looks_next)
-          break;
-        --s;
+      const std::size_t detected = ring_start[r + 1];
+      std::size_t s = detected;
+      while (s - 1 > ring_start[r] && wrap360(cut - phase[s - 1]) <= options.boundary_search_deg &&
+             closerTo(s - 1, r + 1, r)) {
+        --s;  // the next ring's first points, fired just before the cut
         ++result.boundary_corrections;
       }
+      if (s == detected)
+        while (s + 1 < ring_start[r + 2] && phaseFromCut(s) <= options.boundary_search_deg && closerTo(s, r, r + 1)) {
+          ++s;  // this ring's last points, fired just past the cut
+          ++result.boundary_corrections;
+        }
       ring_start[r + 1] = s;
     }
   }

@@ -8,13 +8,14 @@
 /// ring one revolution, and no ring index stored.
 ///
 /// organizeVelodyne() recovers the rings from the point order: the rotation phase of each
-/// point is measured from the first point of its ring in the direction the head turns (found
-/// from the data); a new ring starts where that phase wraps around, i.e. falls back by more
-/// than `wrap_threshold_deg`. Ring starts that the phase alone puts a few points too late
-/// (a laser whose revolution begins slightly before the previous laser's) are moved back by
-/// the elevation check: trailing points whose elevation matches the next ring better move to
-/// it. Rings are then sorted by median elevation, so row 0 = lowest ring whatever the file
-/// order. Columns are azimuth bins:
+/// point is measured, in the direction the head turns (found from the data), from a fixed
+/// cut: the azimuth of the sweep's first point, where the sweep was cut. A new ring starts
+/// where that phase wraps around, i.e. falls back by more than `wrap_threshold_deg`. Lasers
+/// do not start exactly at the cut: the elevation check then moves the few points fired just
+/// before the cut (a ring starting early) or just past it (a ring ending late) to the
+/// neighbouring ring whose median elevation they match. Rings are then sorted by median
+/// elevation, so row 0 = lowest ring whatever the file order. Columns are azimuth bins
+/// (a point whose bin is taken goes to the neighbouring bin its azimuth is nearer, if free):
 ///
 ///     column = floor((atan2(y, x) + 180°) / 360° * azimuth_bins)
 ///
@@ -49,8 +50,8 @@ struct VelodyneOrganizerOptions
   /// A fall of the rotation phase by more than this (degrees) starts a new ring; rings may
   /// miss up to 360° minus this in returns at their end without merging with the next ring.
   double wrap_threshold_deg = 90.0;
-  /// How far (degrees of rotation) before a detected ring start the elevation check looks
-  /// for points that belong to the next ring.
+  /// How far (degrees of rotation) on either side of the cut the elevation check looks for
+  /// points that belong to the neighbouring ring.
   double boundary_search_deg = 5.0;
   /// Points closer than this to the vertical axis (metres) have no trustworthy azimuth.
   double min_horizontal_range = 0.05;
@@ -67,7 +68,7 @@ struct OrganizedVelodyne
   std::size_t unplaced_points = 0;    ///< bin and its nearer neighbour both taken
   std::size_t neighbour_bin_points = 0;  ///< placed one bin off because their own bin was taken
   std::size_t skipped_points = 0;     ///< non-finite or on the vertical axis
-  std::size_t boundary_corrections = 0;  ///< points moved to the next ring by the elevation check
+  std::size_t boundary_corrections = 0;  ///< points moved to a neighbouring ring by the elevation check
 };
 
 /// Organizes a sweep in firing order (see the file comment). Throws InputError (naming
