@@ -65,7 +65,9 @@ public:
 
   SemanticIterativeClosestPoint();
 
+  /// Throws InputError for a null or empty cloud (pcl::Registration would ignore it).
   void setInputTarget(const PointCloudTargetConstPtr& cloud) override;
+  void setInputSource(const typename Base::PointCloudSourceConstPtr& cloud) override;
 
   /// Pair only points of equal labels (default) or use one tree of all points (false: the
   /// paper's "kd-trees" rows).

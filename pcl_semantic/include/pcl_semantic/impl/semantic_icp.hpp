@@ -43,8 +43,20 @@ template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::setInputTarget(const PointCloudTargetConstPtr& cloud)
 {
+  // pcl::Registration only logs and ignores an empty cloud: that would silently keep the old one.
+  if (!cloud || cloud->empty())
+    throw InputError("SemanticIterativeClosestPoint: the target cloud is empty");
   Base::setInputTarget(cloud);
   trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setInputSource(const typename Base::PointCloudSourceConstPtr& cloud)
+{
+  if (!cloud || cloud->empty())
+    throw InputError("SemanticIterativeClosestPoint: the source cloud is empty");
+  Base::setInputSource(cloud);
 }
 
 template <typename PointT, typename Scalar>
