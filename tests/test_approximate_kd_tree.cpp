@@ -1,0 +1,688 @@
+#include <pcl_semantic/approximate_kd_tree.h>
+#include <pcl_semantic/errors.h>
+
+#include <gtest/gtest.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/registration/icp.h>
+
+#include <algorithm>
+#include <climits>
+#include <cstdio>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
+#include <utility>
+#include <vector>
+
+using pcl_semantic::ApproximateKdTree;
+using pcl_semantic::KdSearchMode;
+using pcl_semantic::KdSplitRule;
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Tree = ApproximateKdTree<pcl::PointXYZ>;
+
+namespace
+{
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+const float kInf = std::numeric_limits<float>::infinity();
+
+Cloud::Ptr
+randomCloud(std::size_t n, unsigned seed, float extent = 10.0f)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-extent, extent);
+  Cloud::Ptr cloud(new Cloud);
+  for (std::size_t i = 0; i < n; ++i)
+    cloud->push_back(pcl::PointXYZ(u(rng), u(rng), 0.3f * u(rng)));
+  return cloud;
+}
+
+std::vector<pcl::PointXYZ>
+randomQueries(std::size_t n, unsigned seed, float extent)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-extent, extent);
+  std::vector<pcl::PointXYZ> q;
+  for (std::size_t i = 0; i < n; ++i)
+    q.emplace_back(u(rng), u(rng), u(rng));
+  return q;
+}
+
+/// Same float expression as the tree, so distances compare exactly.
+float
+sqDist(const pcl::PointXYZ& c, const pcl::PointXYZ& q)
+{
+  const float dx = c.x - q.x, dy = c.y - q.y, dz = c.z - q.z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+bool
+finite(const pcl::PointXYZ& p)
+{
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+}
+
+/// All (sq distance, index) of the candidate indices within max_sq, sorted by the tree's tie
+/// rule (distance, then index).
+std::vector<std::pair<float, int>>
+bruteAll(const Cloud& cloud, const std::vector<int>& candidates, const pcl::PointXYZ& q,
+         float max_sq = kInf)
+{
+  std::vector<std::pair<float, int>> all;
+  for (const int i : candidates) {
+    if (!finite(cloud[i]))
+      continue;
+    const float d = sqDist(cloud[i], q);
+    if (d <= max_sq)
+      all.emplace_back(d, i);
+  }
+  std::sort(all.begin(), all.end());
+  return all;
+}
+
+std::vector<int>
+allIndices(const Cloud& cloud)
+{
+  std::vector<int> idx(cloud.size());
+  for (std::size_t i = 0; i < idx.size(); ++i)
+    idx[i] = static_cast<int>(i);
+  return idx;
+}
+
+/// Checks exact nearest / kNN of `tree` against brute force over `candidates`.
+void
+expectExactEqualsBruteForce(const Tree& tree, const Cloud& cloud,
+                            const std::vector<int>& candidates,
+                            const std::vector<pcl::PointXYZ>& queries, float max_sq = kInf)
+{
+  pcl::Indices k_idx;
+  std::vector<float> k_d;
+  for (const auto& q : queries) {
+    const auto truth = bruteAll(cloud, candidates, q, max_sq);
+    int index = -2;
+    float d = -1.0f;
+    const bool found = tree.nearestExact(q, index, d);
+    ASSERT_EQ(found, !truth.empty());
+    if (found) {
+      ASSERT_EQ(index, truth[0].second) << "query " << q;
+      ASSERT_EQ(d, truth[0].first) << "query " << q;
+    }
+    else
+      ASSERT_EQ(index, -1);
+    for (const int k : {1, 3, 17}) {
+      const int n = tree.nearestKSearch(q, k, k_idx, k_d);
+      const int expected = std::min<int>(k, static_cast<int>(truth.size()));
+      ASSERT_EQ(n, expected);
+      ASSERT_EQ(k_idx.size(), static_cast<std::size_t>(n));
+      ASSERT_EQ(k_d.size(), static_cast<std::size_t>(n));
+      for (int j = 0; j < n; ++j) {
+        ASSERT_EQ(k_idx[j], truth[j].second) << "k=" << k << " j=" << j;
+        ASSERT_EQ(k_d[j], truth[j].first);
+      }
+    }
+  }
+}
+} // namespace
+
+TEST(ApproximateKdTree, IsAPclSearchKdTree)
+{
+  Tree::Ptr tree(new Tree);
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr as_pcl = tree; // plugs into setSearchMethodTarget
+  Cloud::Ptr cloud = randomCloud(100, 1);
+  as_pcl->setInputCloud(cloud); // virtual: our build, not FLANN's
+  EXPECT_EQ(tree->size(), 100u);
+  EXPECT_EQ(as_pcl->getInputCloud(), cloud);
+  EXPECT_EQ(as_pcl->getIndices(), nullptr);
+  EXPECT_EQ(as_pcl->getName(), "ApproximateKdTree");
+  pcl::Indices idx;
+  std::vector<float> d;
+  tree->setSearchMode(KdSearchMode::Exact);
+  EXPECT_EQ(as_pcl->nearestKSearch(pcl::PointXYZ(0, 0, 0), 1, idx, d), 1);
+  const auto truth = bruteAll(*cloud, allIndices(*cloud), pcl::PointXYZ(0, 0, 0));
+  EXPECT_EQ(idx[0], truth[0].second);
+  // The base class's (cloud, index) overload goes through our virtual search.
+  EXPECT_EQ(as_pcl->nearestKSearch(*cloud, 5, 1, idx, d), 1);
+  EXPECT_EQ(idx[0], 5);
+  EXPECT_EQ(d[0], 0.0f);
+}
+
+TEST(ApproximateKdTree, ExactEqualsBruteForceOnRandomClouds)
+{
+  const Cloud::Ptr cloud = randomCloud(3000, 7);
+  const auto queries = randomQueries(300, 8, 12.0f); // inside and outside the cloud's box
+  for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
+    for (const int bucket : {1, 4, 10, 33}) {
+      Tree tree(KdSearchMode::Exact);
+      tree.setSplitRule(rule);
+      tree.setBucketSize(bucket);
+      tree.setInputCloud(cloud);
+      EXPECT_EQ(tree.size(), cloud->size());
+      SCOPED_TRACE("bucket " + std::to_string(bucket));
+      expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), queries);
+    }
+}
+
+TEST(ApproximateKdTree, ExactHandlesDuplicatesAndTies)
+{
+  Cloud::Ptr cloud(new Cloud);
+  const Cloud::Ptr base = randomCloud(300, 11, 2.0f);
+  for (int copy = 0; copy < 3; ++copy)
+    for (const auto& p : *base)
+      cloud->push_back(p);
+  for (int i = 0; i < 60; ++i) // one point 60 times: a bucket that cannot be split
+    cloud->push_back(pcl::PointXYZ(0.5f, 0.5f, 0.5f));
+  std::vector<pcl::PointXYZ> queries = randomQueries(200, 12, 2.5f);
+  for (std::size_t i = 0; i < base->size(); i += 10)
+    queries.push_back((*base)[i]); // exact hits: three tied points at distance 0
+  queries.emplace_back(0.5f, 0.5f, 0.5f);
+  for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
+  for (const int bucket : {1, 8}) {
+    Tree tree(KdSearchMode::Exact);
+    tree.setSplitRule(rule);
+    tree.setBucketSize(bucket);
+    tree.setInputCloud(cloud);
+    expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), queries);
+  }
+}
+
+TEST(ApproximateKdTree, ExactOnCollinearAndPlanarSets)
+{
+  // Integer grid on the plane z = 0: queries at cell centres have 4 neighbours at equal
+  // distance, on grid points 1 (then 4 more).
+  Cloud::Ptr plane(new Cloud);
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j)
+      plane->push_back(pcl::PointXYZ(static_cast<float>(i), static_cast<float>(j), 0.0f));
+  std::vector<pcl::PointXYZ> queries;
+  for (int i = 0; i < 39; i += 3)
+    for (int j = 0; j < 39; j += 4) {
+      queries.emplace_back(i + 0.5f, j + 0.5f, 0.0f);
+      queries.emplace_back(static_cast<float>(i), static_cast<float>(j), 1.0f);
+    }
+  Cloud::Ptr line(new Cloud);
+  for (int i = 0; i < 500; ++i)
+    line->push_back(pcl::PointXYZ(0.25f * i, 0.5f * i, -0.1f * i));
+  std::vector<pcl::PointXYZ> line_queries = randomQueries(200, 3, 60.0f);
+  for (int i = 0; i < 499; i += 7) // midpoints: two tied neighbours
+    line_queries.emplace_back(0.25f * (i + 0.5f), 0.5f * (i + 0.5f), -0.1f * (i + 0.5f));
+  for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre}) {
+    Tree tree(KdSearchMode::Exact);
+    tree.setSplitRule(rule);
+    tree.setInputCloud(plane);
+    expectExactEqualsBruteForce(tree, *plane, allIndices(*plane), queries);
+    tree.setInputCloud(line);
+    expectExactEqualsBruteForce(tree, *line, allIndices(*line), line_queries);
+  }
+}
+
+TEST(ApproximateKdTree, OnePoint)
+{
+  Cloud::Ptr cloud(new Cloud);
+  cloud->push_back(pcl::PointXYZ(1, 2, 3));
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    Tree tree(mode);
+    tree.setInputCloud(cloud);
+    EXPECT_EQ(tree.getNumLeaves(), 1);
+    EXPECT_EQ(tree.getDepth(), 1);
+    int index;
+    float d;
+    ASSERT_TRUE(tree.nearest(pcl::PointXYZ(-5, 0, 0), index, d));
+    EXPECT_EQ(index, 0);
+    EXPECT_FLOAT_EQ(d, 36.0f + 4.0f + 9.0f);
+    pcl::Indices idx;
+    std::vector<float> dists;
+    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 5, idx, dists), 1);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.5, idx, dists), 1);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.49, idx, dists), 0);
+  }
+}
+
+TEST(ApproximateKdTree, EmptyAndAllNanCloudsFindNothing)
+{
+  Cloud::Ptr empty(new Cloud);
+  Cloud::Ptr all_nan(new Cloud);
+  for (int i = 0; i < 10; ++i)
+    all_nan->push_back(pcl::PointXYZ(kNaN, kNaN, kNaN));
+  for (const Cloud::Ptr& cloud : {empty, all_nan})
+    for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+      Tree tree(mode);
+      tree.setInputCloud(cloud);
+      EXPECT_TRUE(tree.empty());
+      EXPECT_EQ(tree.getNumLeaves(), 0);
+      int index = 5, hint = -1;
+      float d;
+      EXPECT_FALSE(tree.nearest(pcl::PointXYZ(0, 0, 0), index, d));
+      EXPECT_EQ(index, -1);
+      EXPECT_EQ(tree.nearestApproximateCached(pcl::PointXYZ(0, 0, 0), hint, d), -1);
+      EXPECT_EQ(tree.getLeafOf(pcl::PointXYZ(0, 0, 0)), -1);
+      pcl::Indices idx{1, 2};
+      std::vector<float> dists{1.f, 2.f};
+      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 1, idx, dists), 0);
+      EXPECT_TRUE(idx.empty());
+      EXPECT_TRUE(dists.empty());
+      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 4, idx, dists), 0);
+      EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, 0), 100.0, idx, dists), 0);
+      EXPECT_THROW(tree.getLeafIndices(0), pcl_semantic::InputError);
+    }
+}
+
+TEST(ApproximateKdTree, BadInputThrows)
+{
+  Tree tree;
+  EXPECT_THROW(tree.setInputCloud(Cloud::ConstPtr()), pcl_semantic::InputError);
+  Cloud::Ptr cloud = randomCloud(10, 1);
+  pcl::IndicesPtr bad(new pcl::Indices{0, 3, 10});
+  EXPECT_THROW(tree.setInputCloud(cloud, bad), pcl_semantic::InputError);
+  bad->back() = -1;
+  EXPECT_THROW(tree.setInputCloud(cloud, bad), pcl_semantic::InputError);
+  EXPECT_THROW(tree.setBucketSize(0), pcl_semantic::InputError);
+  EXPECT_THROW(tree.setMaxDistance(0.0f), pcl_semantic::InputError);
+  EXPECT_THROW(tree.setMaxDistance(-1.0f), pcl_semantic::InputError);
+  EXPECT_THROW(tree.setMaxDistance(kNaN), pcl_semantic::InputError);
+  EXPECT_NO_THROW(tree.setMaxDistance(kInf));
+}
+
+TEST(ApproximateKdTree, NanPointsAreSkippedAndNanQueriesFindNothing)
+{
+  Cloud::Ptr cloud = randomCloud(1000, 21);
+  for (std::size_t i = 0; i < cloud->size(); i += 3)
+    (*cloud)[i].x = kNaN;
+  (*cloud)[1].z = kInf;
+  std::size_t finite_count = 0;
+  for (const auto& p : *cloud)
+    finite_count += finite(p) ? 1 : 0;
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    Tree tree(mode);
+    tree.setInputCloud(cloud);
+    EXPECT_EQ(tree.size(), finite_count);
+    for (int leaf = 0; leaf < tree.getNumLeaves(); ++leaf)
+      for (const int i : tree.getLeafIndices(leaf))
+        ASSERT_TRUE(finite((*cloud)[i]));
+    for (const auto& q : randomQueries(200, 22, 10.0f)) {
+      int index;
+      float d;
+      ASSERT_TRUE(tree.nearest(q, index, d));
+      ASSERT_TRUE(finite((*cloud)[index]));
+    }
+    int index;
+    float d;
+    EXPECT_FALSE(tree.nearest(pcl::PointXYZ(kNaN, 0, 0), index, d));
+    pcl::Indices idx;
+    std::vector<float> dists;
+    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, kInf, 0), 3, idx, dists), 0);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, kNaN), 3.0, idx, dists), 0);
+  }
+  Tree exact(KdSearchMode::Exact);
+  exact.setInputCloud(cloud);
+  expectExactEqualsBruteForce(exact, *cloud, allIndices(*cloud), randomQueries(200, 23, 11.0f));
+}
+
+TEST(ApproximateKdTree, IndicesAreHonouredAndResultsIndexTheCloud)
+{
+  const Cloud::Ptr cloud = randomCloud(2000, 31);
+  pcl::IndicesPtr subset(new pcl::Indices);
+  std::vector<int> candidates;
+  for (int i = 0; i < 2000; i += 3) {
+    subset->push_back(i);
+    candidates.push_back(i);
+  }
+  Tree tree(KdSearchMode::Exact);
+  tree.setInputCloud(cloud, subset);
+  EXPECT_EQ(tree.getIndices(), subset);
+  EXPECT_EQ(tree.size(), subset->size());
+  expectExactEqualsBruteForce(tree, *cloud, candidates, randomQueries(200, 32, 10.0f));
+  // Approximate answers are members of the subset too.
+  tree.setSearchMode(KdSearchMode::Approximate);
+  for (const auto& q : randomQueries(200, 33, 10.0f)) {
+    int index;
+    float d;
+    ASSERT_TRUE(tree.nearest(q, index, d));
+    ASSERT_EQ(index % 3, 0);
+  }
+}
+
+TEST(ApproximateKdTree, MaxDistance)
+{
+  const Cloud::Ptr cloud = randomCloud(2000, 41);
+  const auto queries = randomQueries(300, 42, 14.0f);
+  Tree tree(KdSearchMode::Exact);
+  tree.setInputCloud(cloud);
+  tree.setMaxDistance(0.8f);
+  EXPECT_FLOAT_EQ(tree.getMaxDistance(), 0.8f);
+  const float max_sq = 0.8f * 0.8f;
+  expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), queries, max_sq);
+  int found = 0, not_found = 0;
+  Tree approx(KdSearchMode::Approximate);
+  approx.setInputCloud(cloud);
+  approx.setMaxDistance(0.8f);
+  for (const auto& q : queries) {
+    int index;
+    float d;
+    const bool ok = approx.nearest(q, index, d);
+    // Without the limit: the bucket's closest point; with it: that point if near enough.
+    const auto bucket = approx.getLeafIndices(approx.getLeafOf(q));
+    std::vector<std::pair<float, int>> in_bucket;
+    for (const int i : bucket)
+      in_bucket.emplace_back(sqDist((*cloud)[i], q), i);
+    const auto closest = *std::min_element(in_bucket.begin(), in_bucket.end());
+    ASSERT_EQ(ok, closest.first <= max_sq);
+    if (ok) {
+      ASSERT_EQ(index, closest.second);
+      ++found;
+    }
+    else
+      ++not_found;
+  }
+  EXPECT_GT(found, 10);
+  EXPECT_GT(not_found, 10);
+  // radiusSearch's radius bounds too, whichever is smaller.
+  tree.setMaxDistance(kInf);
+  pcl::Indices idx;
+  std::vector<float> dists;
+  for (const auto& q : queries) {
+    const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 1.5f * 1.5f);
+    ASSERT_EQ(tree.radiusSearch(q, 1.5, idx, dists), static_cast<int>(truth.size()));
+    for (std::size_t j = 0; j < truth.size(); ++j) {
+      ASSERT_EQ(idx[j], truth[j].second);
+      ASSERT_EQ(dists[j], truth[j].first);
+    }
+  }
+  tree.setMaxDistance(1.0f);
+  for (const auto& q : queries) {
+    const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 1.0f);
+    ASSERT_EQ(tree.radiusSearch(q, 1.5, idx, dists), static_cast<int>(truth.size()));
+  }
+}
+
+TEST(ApproximateKdTree, ApproximateReturnsClosestPointOfTheQueryBucket)
+{
+  const Cloud::Ptr cloud = randomCloud(5000, 51);
+  // Half the queries near cloud points (as in ICP), half anywhere, also outside the cloud.
+  std::vector<pcl::PointXYZ> queries = randomQueries(1000, 52, 11.0f);
+  std::mt19937 rng(53);
+  std::normal_distribution<float> noise(0.0f, 0.1f);
+  for (std::size_t i = 0; i < 1000; ++i) {
+    const auto& p = (*cloud)[i];
+    queries.emplace_back(p.x + noise(rng), p.y + noise(rng), p.z + noise(rng));
+  }
+  for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
+    for (const int bucket : {1, 3, 10, 32}) {
+      Tree tree(KdSearchMode::Approximate);
+      tree.setSplitRule(rule);
+      tree.setBucketSize(bucket);
+      tree.setInputCloud(cloud);
+      std::size_t leaf_points = 0;
+      for (int leaf = 0; leaf < tree.getNumLeaves(); ++leaf) {
+        const auto members = tree.getLeafIndices(leaf);
+        ASSERT_GE(members.size(), 1u);
+        ASSERT_LE(members.size(), static_cast<std::size_t>(bucket));
+        leaf_points += members.size();
+      }
+      ASSERT_EQ(leaf_points, cloud->size());
+      int exact_equal = 0, exact_equal_near = 0;
+      for (std::size_t qi = 0; qi < queries.size(); ++qi) {
+        const auto& q = queries[qi];
+        const int leaf = tree.getLeafOf(q);
+        ASSERT_GE(leaf, 0);
+        const auto cell = tree.getLeafCell(leaf);
+        const float qv[3] = {q.x, q.y, q.z};
+        for (int a = 0; a < 3; ++a) {
+          ASSERT_GE(qv[a], cell.min[a]);
+          ASSERT_LT(qv[a], cell.max[a]);
+        }
+        std::vector<int> members;
+        for (const int i : tree.getLeafIndices(leaf))
+          members.push_back(i);
+        const auto bucket_truth = bruteAll(*cloud, members, q);
+        int index;
+        float d;
+        ASSERT_TRUE(tree.nearest(q, index, d));
+        ASSERT_EQ(index, bucket_truth[0].second);
+        ASSERT_EQ(d, bucket_truth[0].first);
+        int exact_index;
+        float exact_d;
+        ASSERT_TRUE(tree.nearestExact(q, exact_index, exact_d));
+        ASSERT_GE(d, exact_d); // never closer than the true nearest neighbour
+        exact_equal += index == exact_index ? 1 : 0;
+        exact_equal_near += index == exact_index && qi >= 1000 ? 1 : 0;
+        // k > 1: the k closest of the bucket.
+        pcl::Indices idx;
+        std::vector<float> dists;
+        const int n = tree.nearestKSearch(q, 3, idx, dists);
+        ASSERT_EQ(n, std::min<int>(3, static_cast<int>(members.size())));
+        for (int j = 0; j < n; ++j)
+          ASSERT_EQ(idx[j], bucket_truth[j].second);
+      }
+      // The approximation is a good one near the cloud (most answers exact), but it is not the
+      // exact search.
+      std::printf("bucket %d rule %d: exact answers %d / 1000 near, %d / 2000 all\n", bucket,
+                  static_cast<int>(rule), exact_equal_near, exact_equal);
+      EXPECT_GT(exact_equal_near, 500);
+      EXPECT_LT(exact_equal, static_cast<int>(queries.size()));
+    }
+}
+
+TEST(ApproximateKdTree, ApproximateFindsACloudPointItself)
+{
+  // Every point lies in its own leaf's cell, so querying a target point returns it (ICP at the
+  // solution pairs points with themselves).
+  const Cloud::Ptr cloud = randomCloud(3000, 61);
+  for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre}) {
+    Tree tree;
+    tree.setSplitRule(rule);
+    tree.setInputCloud(cloud);
+    for (std::size_t i = 0; i < cloud->size(); ++i) {
+      int index;
+      float d;
+      ASSERT_TRUE(tree.nearest((*cloud)[i], index, d));
+      ASSERT_EQ(index, static_cast<int>(i));
+      ASSERT_EQ(d, 0.0f);
+    }
+  }
+}
+
+TEST(ApproximateKdTree, CachedEqualsApproximate)
+{
+  const Cloud::Ptr cloud = randomCloud(5000, 71);
+  Tree tree;
+  tree.setMaxDistance(2.0f);
+  tree.setInputCloud(cloud);
+  std::vector<pcl::PointXYZ> queries = randomQueries(3000, 72, 10.0f);
+  std::vector<int> hints(queries.size(), -1);
+  hints[0] = 1 << 30; // out of range: just a miss
+  hints[1] = -7;
+  std::mt19937 rng(73);
+  std::normal_distribution<float> step(0.0f, 0.02f);
+  std::size_t hits = 0, misses = 0;
+  for (int round = 0; round < 4; ++round) {
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      int index;
+      float d = -1.0f, cached_d = -1.0f;
+      const bool ok = tree.nearestApproximate(queries[i], index, d);
+      bool hit;
+      const int cached = tree.nearestApproximateCached(queries[i], hints[i], cached_d, hit);
+      ASSERT_EQ(cached, ok ? index : -1);
+      if (ok)
+        ASSERT_EQ(cached_d, d);
+      ASSERT_EQ(hints[i], tree.getLeafOf(queries[i]));
+      if (round == 0)
+        ASSERT_FALSE(hit);
+      else
+        (hit ? hits : misses) += 1;
+      queries[i].x += step(rng); // ICP moves the source a little each iteration
+      queries[i].y += step(rng);
+      queries[i].z += step(rng);
+    }
+  }
+  EXPECT_GT(hits, misses); // small moves mostly stay in the leaf
+  EXPECT_GT(misses, 0u);
+}
+
+TEST(ApproximateKdTree, KSearchAndRadiusSearchContract)
+{
+  const Cloud::Ptr cloud = randomCloud(1500, 81);
+  const auto queries = randomQueries(100, 82, 10.0f);
+  Tree tree(KdSearchMode::Exact);
+  tree.setInputCloud(cloud);
+  pcl::Indices idx;
+  std::vector<float> d;
+  EXPECT_EQ(tree.nearestKSearch(queries[0], 0, idx, d), 0);
+  EXPECT_EQ(tree.nearestKSearch(queries[0], -3, idx, d), 0);
+  EXPECT_EQ(tree.nearestKSearch(queries[0], 5000, idx, d), 1500); // k > size: all, sorted
+  EXPECT_TRUE(std::is_sorted(d.begin(), d.end()));
+  for (const auto& q : queries) {
+    const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 2.0f * 2.0f);
+    // Unlimited: all within the radius, sorted.
+    ASSERT_EQ(tree.radiusSearch(q, 2.0, idx, d), static_cast<int>(truth.size()));
+    ASSERT_EQ(idx.size(), truth.size());
+    ASSERT_EQ(d.size(), truth.size());
+    for (std::size_t j = 0; j < truth.size(); ++j) {
+      ASSERT_EQ(idx[j], truth[j].second);
+      ASSERT_EQ(d[j], truth[j].first);
+    }
+    // max_nn: the max_nn closest of them.
+    const int n = tree.radiusSearch(q, 2.0, idx, d, 4);
+    ASSERT_EQ(n, std::min<int>(4, static_cast<int>(truth.size())));
+    for (int j = 0; j < n; ++j)
+      ASSERT_EQ(idx[j], truth[j].second);
+    // Unsorted: the same set.
+    tree.setSortedResults(false);
+    ASSERT_EQ(tree.radiusSearch(q, 2.0, idx, d), static_cast<int>(truth.size()));
+    std::vector<std::pair<float, int>> got;
+    for (std::size_t j = 0; j < idx.size(); ++j)
+      got.emplace_back(d[j], idx[j]);
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, truth);
+    tree.setSortedResults(true);
+    ASSERT_EQ(tree.radiusSearch(q, -1.0, idx, d), 0);
+  }
+  // Approximate radius search: the bucket's points within the radius, sorted.
+  tree.setSearchMode(KdSearchMode::Approximate);
+  for (const auto& q : queries) {
+    std::vector<int> members;
+    for (const int i : tree.getLeafIndices(tree.getLeafOf(q)))
+      members.push_back(i);
+    const auto truth = bruteAll(*cloud, members, q, 1.0f);
+    ASSERT_EQ(tree.radiusSearch(q, 1.0, idx, d), static_cast<int>(truth.size()));
+    for (std::size_t j = 0; j < truth.size(); ++j)
+      ASSERT_EQ(idx[j], truth[j].second);
+    ASSERT_EQ(tree.nearestKSearch(q, 100, idx, d), static_cast<int>(members.size()));
+    ASSERT_TRUE(std::is_sorted(d.begin(), d.end()));
+  }
+}
+
+TEST(ApproximateKdTree, RebuildsWhenBucketSizeChanges)
+{
+  const Cloud::Ptr cloud = randomCloud(4000, 91);
+  Tree tree;
+  tree.setSplitRule(KdSplitRule::Median);
+  tree.setBucketSize(4);
+  tree.setInputCloud(cloud);
+  const int leaves_small = tree.getNumLeaves();
+  tree.setBucketSize(32);
+  EXPECT_LT(tree.getNumLeaves(), leaves_small / 4);
+  EXPECT_EQ(tree.size(), cloud->size());
+  // A balanced (median) tree of 4000 points in buckets of <= 32: depth log2(4000/32) + 1.
+  EXPECT_LE(tree.getDepth(), 9);
+}
+
+TEST(ApproximateKdTree, ConcurrentQueriesEqualSequential)
+{
+  const Cloud::Ptr cloud = randomCloud(20000, 101);
+  const auto queries = randomQueries(20000, 102, 11.0f);
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    Tree tree(mode);
+    tree.setInputCloud(cloud);
+    const std::size_t n = queries.size();
+    std::vector<int> seq_index(n), seq_knn(n), par_index(n, -9), par_knn(n, -9);
+    std::vector<float> seq_d(n), par_d(n);
+    pcl::Indices idx;
+    std::vector<float> d;
+    for (std::size_t i = 0; i < n; ++i) {
+      tree.nearest(queries[i], seq_index[i], seq_d[i]);
+      tree.nearestKSearch(queries[i], 4, idx, d);
+      seq_knn[i] = idx.back();
+    }
+    // The test binary is not built with OpenMP: plain threads make the same concurrent calls.
+    const unsigned num_threads = 4;
+    std::vector<std::thread> threads;
+    for (unsigned t = 0; t < num_threads; ++t)
+      threads.emplace_back([&, t] {
+        pcl::Indices local_idx;
+        std::vector<float> local_d;
+        for (std::size_t i = t; i < n; i += num_threads) {
+          tree.nearest(queries[i], par_index[i], par_d[i]);
+          tree.nearestKSearch(queries[i], 4, local_idx, local_d);
+          par_knn[i] = local_idx.back();
+        }
+      });
+    for (auto& th : threads)
+      th.join();
+    EXPECT_EQ(seq_index, par_index);
+    EXPECT_EQ(seq_d, par_d);
+    EXPECT_EQ(seq_knn, par_knn);
+  }
+}
+
+namespace
+{
+/// Points on the walls, floor and furniture of a small room: no symmetry, so ICP has one answer.
+Cloud::Ptr
+syntheticRoom(unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  Cloud::Ptr cloud(new Cloud);
+  for (int i = 0; i < 1500; ++i) {
+    const float a = u(rng), b = u(rng);
+    cloud->push_back(pcl::PointXYZ(4.0f * a, 3.0f * b, 0.0f));  // floor 4 x 3
+    cloud->push_back(pcl::PointXYZ(0.0f, 3.0f * a, 2.5f * b));  // wall x = 0
+    cloud->push_back(pcl::PointXYZ(4.0f * a, 3.0f, 2.5f * b));  // wall y = 3
+    cloud->push_back(pcl::PointXYZ(1.0f + 0.6f * a, 0.5f + 0.4f * b, 0.8f)); // table top
+    cloud->push_back(pcl::PointXYZ(2.5f + 0.3f * a, 0.2f, 1.6f * b));       // cabinet side
+  }
+  return cloud;
+}
+} // namespace
+
+TEST(ApproximateKdTree, DropInForPclIterativeClosestPoint)
+{
+  const Cloud::Ptr target = syntheticRoom(111);
+  Eigen::Affine3f truth = Eigen::Affine3f::Identity();
+  truth.translate(Eigen::Vector3f(0.08f, -0.05f, 0.03f));
+  truth.rotate(Eigen::AngleAxisf(0.06f, Eigen::Vector3f::UnitZ()));
+  // source = truth^-1 * (another sampling of the same room), so aligning source onto target
+  // must recover `truth` up to the sampling noise.
+  Cloud::Ptr source(new Cloud);
+  pcl::transformPointCloud(*syntheticRoom(112), *source, Eigen::Affine3f(truth.inverse()));
+
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    Tree::Ptr tree(new Tree(mode));
+    icp.setSearchMethodTarget(tree); // the one line that swaps FLANN for this tree
+    icp.setInputSource(source);
+    icp.setInputTarget(target);
+    icp.setMaxCorrespondenceDistance(0.5);
+    icp.setMaximumIterations(200);
+    icp.setTransformationEpsilon(1e-12);
+    icp.setEuclideanFitnessEpsilon(1e-12);
+    Cloud aligned;
+    icp.align(aligned);
+    EXPECT_EQ(tree->getInputCloud(), target) << "ICP built our tree on its target";
+    EXPECT_EQ(tree->size(), target->size());
+    ASSERT_TRUE(icp.hasConverged());
+    const Eigen::Matrix4f error = icp.getFinalTransformation() * truth.inverse().matrix();
+    const float translation_error = error.topRightCorner<3, 1>().norm();
+    const float rotation_error = (error.topLeftCorner<3, 3>() - Eigen::Matrix3f::Identity()).norm();
+    std::printf("%s search: ICP ends %.2f mm, %.4f (rotation matrix norm) from the truth\n",
+                mode == KdSearchMode::Exact ? "exact" : "approximate", 1e3 * translation_error,
+                rotation_error);
+    // Start 10 cm / 3.4 degrees off; the two samplings are 6 cm apart.  Exact search ends
+    // within the sampling noise (2.4 mm measured); approximate pairs cost some accuracy (about
+    // 1 cm measured with point-to-point ICP, which has no d_max schedule).
+    const float tolerance = mode == KdSearchMode::Exact ? 4e-3f : 2e-2f;
+    EXPECT_LT(translation_error, tolerance) << icp.getFinalTransformation();
+    EXPECT_LT(rotation_error, tolerance);
+  }
+}
