@@ -1,0 +1,152 @@
+// pcl_semantic_register: semantic ICP of two scans; prints the transform and the statistics.
+#include <pcl_semantic/command_line.h>
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/gradient_classifier.h>
+#include <pcl_semantic/semantic_icp.h>
+#include <pcl_semantic/sequence_io.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <vector>
+
+using namespace pcl_semantic;
+using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
+using Cloud = pcl::PointCloud<PointXYZSemantic>;
+
+namespace
+{
+const char* kUsage =
+    "usage: pcl_semantic_register SOURCE.pcd TARGET.pcd [options]\n"
+    "  Scans with a 'label' field are used as they are; others must be organized and are classified.\n"
+    "  --guess FILE           initial transform: 16 numbers (4x4, row-major) or one TUM line\n"
+    "  --out FILE             aligned source (default aligned.pcd)\n"
+    "  --no-semantic          one kd-tree of all points instead of the forest\n"
+    "  --exact | --cached     exact nearest neighbours / approximate with leaf cache\n"
+    "  --max-iterations N     iteration cap (default 50)\n"
+    "  --profile-axis columns|rows   layout for classifying unlabelled scans\n";
+
+Cloud::Ptr
+loadLabelledOrClassify(const std::string& path, bool rows)
+{
+  pcl::PCLPointCloud2 header;
+  pcl::PCDReader reader;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version, type;
+  unsigned int offset;
+  if (reader.readHeader(path, header, origin, orientation, version, type, offset) < 0)
+    throw IoError(path + ": not a readable .pcd file");
+  bool has_label = false;
+  for (const auto& f : header.fields)
+    has_label |= f.name == "label";
+  if (has_label)
+    return loadLabelledScan(path);
+  const auto scan = loadScan(path);
+  if (!scan->isOrganized())
+    throw InputError(path + ": has no labels and is unorganized, so it cannot be classified "
+                            "(convert it with pcl_semantic_convert first)");
+  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
+  if (rows)
+    c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
+  c.setInputCloud(scan);
+  Cloud::Ptr out(new Cloud);
+  c.filter(*out);
+  return out;
+}
+
+Eigen::Matrix4f
+readGuess(const std::string& path)
+{
+  std::ifstream in(path);
+  if (!in)
+    throw IoError(path + ": cannot open the guess file");
+  std::vector<double> v;
+  std::string token;
+  while (in >> token) {
+    if (token[0] == '#') {
+      std::getline(in, token);
+      continue;
+    }
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(token, &used));
+      if (used != token.size())
+        throw std::invalid_argument(token);
+    }
+    catch (const std::exception&) {
+      throw InputError(path + ": '" + token + "' is not a number");
+    }
+  }
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  if (v.size() == 16) {
+    for (int i = 0; i < 16; ++i)
+      m(i / 4, i % 4) = static_cast<float>(v[i]);
+  }
+  else if (v.size() == 8) { // index tx ty tz qx qy qz qw
+    Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    if (q.norm() < 1e-6)
+      throw InputError(path + ": zero quaternion");
+    m.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix().cast<float>();
+    m.topRightCorner<3, 1>() = Eigen::Vector3f(v[1], v[2], v[3]);
+  }
+  else
+    throw InputError(path + ": expected 16 numbers (4x4 matrix) or one TUM line (8 numbers), got " +
+                     std::to_string(v.size()));
+  if (!m.allFinite())
+    throw InputError(path + ": non-finite value");
+  return m;
+}
+
+int
+run(const CommandLine& cl)
+{
+  cl.requirePositional(2, 2);
+  if (cl.has("--exact") && cl.has("--cached"))
+    throw UsageError("--exact and --cached exclude each other");
+  const std::string axis = cl.get("--profile-axis", "columns");
+  if (axis != "columns" && axis != "rows")
+    throw UsageError("--profile-axis must be columns or rows, got '" + axis + "'");
+  Icp icp;
+  icp.setSemantic(!cl.has("--no-semantic"));
+  if (cl.has("--exact"))
+    icp.setSearchMode(Icp::SearchMode::Exact);
+  if (cl.has("--cached"))
+    icp.setSearchMode(Icp::SearchMode::Cached);
+  icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
+  const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
+  const std::string out = cl.get("--out", "aligned.pcd");
+
+  const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows");
+  const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows");
+  icp.setInputSource(source);
+  icp.setInputTarget(target);
+  Cloud aligned;
+  icp.align(aligned, guess);
+  const auto& r = icp.getResult();
+  const Eigen::Matrix4f t = icp.getFinalTransformation();
+  std::printf("transform (source -> target):\n");
+  for (int i = 0; i < 4; ++i)
+    std::printf("  %12.6f %12.6f %12.6f %12.6f\n", t(i, 0), t(i, 1), t(i, 2), t(i, 3));
+  std::printf("converged: %s (%s), iterations %d, pairs %zu of %zu source points, RMS %.4f m, %.1f ms "
+              "(tree build %.1f ms)\n",
+              r.converged ? "yes" : "no", r.stop_reason.c_str(), r.iterations, r.pairs, r.source_points, r.rms,
+              r.time_ms, r.build_ms);
+  std::printf("pairs per label:");
+  for (std::uint32_t l = 0; l < kNumLabels; ++l)
+    std::printf(" %s %zu", labelName(l), r.pairs_per_label[l]);
+  std::printf("\n");
+  saveLabelledScan(out, aligned);
+  std::printf("wrote %s\n", out.c_str());
+  return r.converged ? 0 : 3;
+}
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached"},
+                 {"--guess", "--out", "--max-iterations", "--profile-axis"});
+}
