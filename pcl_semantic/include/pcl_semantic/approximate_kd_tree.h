@@ -84,8 +84,11 @@ public:
   /// Points per leaf bucket and split rule, chosen with bench_kdtree's sweep on two simulated
   /// 43440-point corridor scans: box-centre splits build about 3x faster than median splits,
   /// answer exact queries faster and approximate ones better (more answers exact, smaller
-  /// extra distance; PCL's ICP with approximate search ends nearer the truth).
-  static constexpr int kDefaultBucketSize = 8;
+  /// extra distance; PCL's ICP with approximate search ends nearer the truth).  Bucket 10 (the
+  /// paper's authors' value too): as fast approximate queries as 8, faster exact ones, 74 % of
+  /// the approximate answers within 0.15 m exact (8: 72 %, 4: 64 %); 16 and 32 are more exact
+  /// but slower.
+  static constexpr int kDefaultBucketSize = 10;
   static constexpr KdSplitRule kDefaultSplitRule = KdSplitRule::BoxCentre;
 
   /// Axis-aligned box; for a leaf cell the outer sides may be +-infinity.
