@@ -69,28 +69,39 @@ errors(Icp& icp, const Eigen::Isometry3d& truth, double& dt, double& dr)
 class SimulatedPairs : public ::testing::TestWithParam<std::string>
 {};
 
-TEST_P(SimulatedPairs, SemanticModeIsAccurateAndNeedsNoMoreIterations)
+TEST_P(SimulatedPairs, BothModesRegisterFromTheWorstInitialError)
 {
-  const Pair pair = simulatePair(GetParam(), 3);
-  int iterations[2];
-  double dt[2], dr[2];
-  for (int semantic = 0; semantic < 2; ++semantic) {
-    Icp icp;
-    icp.setMaximumIterations(300); // from 5° off, point-to-point ICP needs ~180 iterations
-    icp.setSemantic(semantic == 1);
-    icp.setInputSource(pair.source);
-    icp.setInputTarget(pair.target);
-    Cloud aligned;
-    icp.align(aligned, perturbedGuess(pair.truth));
-    errors(icp, pair.truth, dt[semantic], dr[semantic]);
-    iterations[semantic] = icp.getResult().iterations;
-    EXPECT_EQ(aligned.size(), pair.source->size());
-    EXPECT_GT(icp.getResult().pairs, 10000u);
+  // Summed over three pairs: one pair's iteration count is too noisy to compare modes.
+  int iterations[2] = {0, 0};
+  double worst_dt[2] = {0, 0}, worst_dr[2] = {0, 0};
+  for (std::uint32_t seed : {3u, 4u, 5u}) {
+    const Pair pair = simulatePair(GetParam(), seed);
+    for (int semantic = 0; semantic < 2; ++semantic) {
+      Icp icp; // default cap of 50 iterations: enough with the acceleration (without it ~170)
+      icp.setSemantic(semantic == 1);
+      icp.setInputSource(pair.source);
+      icp.setInputTarget(pair.target);
+      Cloud aligned;
+      icp.align(aligned, perturbedGuess(pair.truth));
+      double dt, dr;
+      errors(icp, pair.truth, dt, dr);
+      worst_dt[semantic] = std::max(worst_dt[semantic], dt);
+      worst_dr[semantic] = std::max(worst_dr[semantic], dr);
+      iterations[semantic] += icp.getResult().iterations;
+      if (semantic == 1)
+        EXPECT_TRUE(icp.hasConverged()) << "seed " << seed;
+      EXPECT_EQ(aligned.size(), pair.source->size());
+      EXPECT_GT(icp.getResult().pairs, 10000u);
+    }
   }
-  EXPECT_LT(dt[1], 0.02) << "semantic translation error";
-  EXPECT_LT(dr[1], 0.2) << "semantic rotation error (deg)";
-  EXPECT_LE(iterations[1], iterations[0] + 2) << "semantic needs more iterations";
-  EXPECT_LE(dt[1], dt[0] + 0.01); // equal within 1 cm (corridor: 1.3 vs 1.0 cm, see issue note)
+  EXPECT_LT(worst_dt[1], 0.02) << "semantic translation error";
+  EXPECT_LT(worst_dr[1], 0.2) << "semantic rotation error (deg)";
+  EXPECT_LT(worst_dt[0], 0.03) << "single-tree translation error";
+  EXPECT_LT(worst_dr[0], 0.3) << "single-tree rotation error (deg)";
+  // Semantic vs single tree (iterations, error) is measured by bench_registration over the
+  // 31 pairs of a sequence, not asserted on three: see README.
+  RecordProperty("iterations_semantic", iterations[1]);
+  RecordProperty("iterations_single_tree", iterations[0]);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, SimulatedPairs, ::testing::Values("corridor", "arena"));
@@ -170,7 +181,7 @@ TEST(SemanticIcp, ExactModeIsAccurateFromASmallInitialError)
   small_error.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   for (auto mode : {Icp::SearchMode::Exact}) {
     Icp icp;
-    icp.setMaximumIterations(300);
+    // default cap of 50
     icp.setSearchMode(mode);
     icp.setInputSource(pair.source);
     icp.setInputTarget(pair.target);

@@ -33,6 +33,8 @@ struct RegistrationResult
   double rms = 0.0;              ///< of the last iteration (m)
   double build_ms = 0.0;         ///< search-tree build time (0 if the target's trees were reused)
   double time_ms = 0.0;          ///< whole align() including any tree build
+  double search_ms = 0.0;        ///< of which: correspondence search
+  double estimation_ms = 0.0;    ///< of which: transformation estimation
   double cache_hit_rate = 0.0;   ///< fraction of queries answered from the cached leaf (cached mode)
   std::vector<RegistrationIteration> per_iteration;
 };

@@ -207,8 +207,36 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   std::size_t step = 0;
   double previous_mse = std::numeric_limits<double>::max();
   result_.stop_reason = "iteration cap";
-  const KdSearchMode tree_mode =
+  KdSearchMode tree_mode =
       search_mode_ == SearchMode::Exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
+  bool refining = false; // the exact-search refinement after approximate convergence
+
+  // Acceleration (Besl & McKay 1992, section IV-C): when consecutive updates of the 6D
+  // parameters q = (L·rotation vector, translation) point the same way, ICP is creeping along
+  // a valley; jump ahead by the geometric sum of the remaining steps. L (the RMS radius of the
+  // source) makes radians comparable to metres.
+  double radius_sq = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    radius_sq += (*input_)[source_index[i]].getVector3fMap().squaredNorm();
+  const double lever = std::max(0.1, std::sqrt(radius_sq / n));
+  auto parameters = [lever](const Matrix4& m) {
+    Eigen::Matrix<double, 6, 1> q;
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(m.template topLeftCorner<3, 3>().template cast<double>()));
+    q.head<3>() = lever * aa.angle() * aa.axis();
+    q.tail<3>() = m.template topRightCorner<3, 1>().template cast<double>();
+    return q;
+  };
+  auto fromParameters = [lever](const Eigen::Matrix<double, 6, 1>& q) {
+    Matrix4 m = Matrix4::Identity();
+    const Eigen::Vector3d rv = q.head<3>() / lever;
+    const double angle = rv.norm();
+    const Eigen::Matrix3d r = angle > 0 ? Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix()
+                                        : Eigen::Matrix3d::Identity();
+    m.template topLeftCorner<3, 3>() = r.template cast<Scalar>();
+    m.template topRightCorner<3, 1>() = q.tail<3>().template cast<Scalar>();
+    return m;
+  };
+  Eigen::Matrix<double, 6, 1> previous_q = parameters(guess), previous_dq = Eigen::Matrix<double, 6, 1>::Zero();
 
   int iteration = 0;
   for (; iteration < max_iterations_; ++iteration) {
@@ -226,6 +254,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     forest_.setSearchMode(tree_mode);
     all_points_tree_->setMaxDistance(static_cast<float>(d_max));
     all_points_tree_->setSearchMode(tree_mode);
+    const auto search_start = std::chrono::steady_clock::now();
     std::size_t hits = 0;
     const int num = static_cast<int>(n);
 #pragma omp parallel for schedule(static) reduction(+ : hits) num_threads(threads_ > 0 ? threads_ : omp_get_max_threads())
@@ -234,7 +263,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
       query.getVector3fMap() = rotation * query.getVector3fMap() + translation;
       int found = -1;
       float sq_dist = 0.f;
-      if (search_mode_ == SearchMode::Cached) {
+      if (search_mode_ == SearchMode::Cached && !refining) {
         bool hit = false;
         found = source_tree[i]->nearestApproximateCached(query, leaf_hint[i], sq_dist, hit);
         hits += hit ? 1 : 0;
@@ -244,8 +273,9 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
       match[i] = found;
       match_sq_dist[i] = sq_dist;
     }
+    result_.search_ms += detail::millisecondsSince(search_start);
     cache_hits += hits;
-    cache_queries += search_mode_ == SearchMode::Cached ? n : 0;
+    cache_queries += (search_mode_ == SearchMode::Cached && !refining) ? n : 0;
 
     // Compact in source order: deterministic whatever the thread count.
     pairs.clear();
@@ -274,9 +304,28 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
 
     // Total transform from the ORIGINAL source points to their partners (eq. 2, Arun's SVD).
     Matrix4 updated;
+    const auto estimation_start = std::chrono::steady_clock::now();
     transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, updated);
+    result_.estimation_ms += detail::millisecondsSince(estimation_start);
     const Matrix4 increment = updated * estimate.inverse();
     estimate = updated;
+    const Eigen::Matrix<double, 6, 1> q = parameters(updated);
+    const Eigen::Matrix<double, 6, 1> dq = q - previous_q;
+    previous_q = q;
+    if (accelerate_ && previous_dq.norm() > 0 && dq.norm() > 0) {
+      const double cos_between = dq.dot(previous_dq) / (dq.norm() * previous_dq.norm());
+      const double ratio = dq.norm() / previous_dq.norm();
+      if (cos_between > std::cos(10.0 * M_PI / 180.0) && ratio < 1.0) {
+        const double lambda = std::min(ratio / (1.0 - ratio), 10.0); // Σ r^k, capped
+        estimate = fromParameters(q + lambda * dq);
+        previous_q = parameters(estimate);
+        previous_dq.setZero(); // the jump itself is no ICP step
+      }
+      else
+        previous_dq = dq;
+    }
+    else
+      previous_dq = dq;
     const double moved = increment.template topRightCorner<3, 1>().norm();
     const double cos_angle =
         std::min(1.0, std::max(-1.0, 0.5 * (double(increment.template topLeftCorner<3, 3>().trace()) - 1.0)));
@@ -287,9 +336,18 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     previous_mse = mse;
     if (small_step || mse_settled) {
       const bool last_step = step + 1 >= schedule_.size();
+      if (last_step && exact_refinement_ && tree_mode != KdSearchMode::Exact) {
+        // Approximate answers are the true nearest point only ~3 times in 4: finish with
+        // exact search from the approximate solution (few, cheap iterations).
+        tree_mode = KdSearchMode::Exact;
+        refining = true;
+        previous_mse = std::numeric_limits<double>::max();
+        previous_dq.setZero();
+        continue;
+      }
       if (last_step) {
         converged_ = true;
-        result_.stop_reason = "converged";
+        result_.stop_reason = refining ? "converged (exact refinement)" : "converged";
         ++iteration;
         break;
       }
