@@ -8,7 +8,7 @@ source "$ROOT/scripts/setup.sh"
 OUT="${OUT:-$ROOT/out/demo}"
 rm -rf "$OUT/sequence"
 "$BUILD_DIR/bin/pcl_semantic_simulate" "$OUT/sequence" --scene corridor --scans 9 --seed 1
-"$BUILD_DIR/bin/pcl_semantic_map" "$OUT/sequence" --out "$OUT/map"
+"$BUILD_DIR/bin/pcl_semantic_map" "$OUT/sequence" --out "$OUT/map" --metascan
 echo
 echo "Map: pcl_viewer $OUT/map/map.pcd   pictures: $OUT/map/map_top.png $OUT/map/floorplan.png"
 echo "Poses: $OUT/map/poses.txt   report: $OUT/map/report.json"

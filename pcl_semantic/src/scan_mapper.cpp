@@ -2,6 +2,7 @@
 #include <pcl_semantic/scan_mapper.h>
 
 #include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
 #include <pcl/registration/lum.h>
 
 #include <chrono>
@@ -144,16 +145,22 @@ ScanMapper::finish()
   if (!options_.global_relaxation || records_.size() < 3)
     return 0.0;
   using Lum = pcl::registration::LUM<pcl::PointXYZ>;
+  // LUM warns that vertex 0's pose is taken as the reference: we rely on exactly that.
+  const auto verbosity = pcl::console::getVerbosityLevel();
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
   Lum lum;
   lum.setMaxIterations(options_.relaxation_iterations);
   lum.setConvergenceThreshold(1e-6f);
   std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> clouds;
   std::vector<ApproximateKdTree<PointXYZSemantic>> trees(records_.size());
   std::vector<LabelledCloud::Ptr> in_map(records_.size());
+  const Eigen::Isometry3d anchor = records_.front().pose;
+  const Eigen::Isometry3d anchor_inverse = anchor.inverse();
   for (std::size_t i = 0; i < records_.size(); ++i) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
     pcl::copyPointCloud(*reduced_[i], *xyz);
-    const Eigen::Affine3f pose(records_[i].pose.matrix().cast<float>());
+    // LUM fixes vertex 0 at the origin: work relative to scan 0, map back afterwards.
+    const Eigen::Affine3f pose((anchor_inverse * records_[i].pose).matrix().cast<float>());
     float x, y, z, roll, pitch, yaw;
     pcl::getTranslationAndEulerAngles(pose, x, y, z, roll, pitch, yaw);
     Eigen::Vector6f vertex_pose;
@@ -180,9 +187,11 @@ ScanMapper::finish()
         lum.setCorrespondences(static_cast<Lum::Vertex>(i), static_cast<Lum::Vertex>(j), pairs);
     }
   lum.compute();
+  pcl::console::setVerbosityLevel(verbosity);
   double moved = 0.0;
   for (std::size_t i = 1; i < records_.size(); ++i) {
     Eigen::Isometry3d pose(lum.getTransformation(static_cast<Lum::Vertex>(i)).matrix().cast<double>());
+    pose = anchor * pose;
     pose.linear() = Eigen::Quaterniond(pose.rotation()).normalized().toRotationMatrix();
     moved += (pose.translation() - records_[i].pose.translation()).norm();
     records_[i].pose = pose;

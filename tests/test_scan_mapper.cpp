@@ -1,0 +1,137 @@
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/scan_mapper.h>
+#include <pcl_semantic/scan_simulator.h>
+#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/trajectory_error.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace pcl_semantic;
+namespace fs = std::filesystem;
+
+namespace
+{
+struct Mapped
+{
+  TrajectoryError registered, odometry;
+  std::size_t warnings = 0;
+};
+
+Mapped
+mapSequence(const std::string& scene, bool metascan, double voxel = 0.0)
+{
+  ScanSimulator sim(Scene::byName(scene), ScannerModel());
+  const auto scans = sim.simulateSequence(9, 1);
+  ScanMapper mapper;
+  ScanMapper::Options options;
+  options.metascan = metascan;
+  options.voxel_size = voxel;
+  mapper.setOptions(options);
+  std::vector<Eigen::Isometry3d> truth, odometry;
+  for (const auto& s : scans) {
+    mapper.addScan(s.cloud, s.odometry_pose);
+    truth.push_back(s.groundtruth_pose);
+    odometry.push_back(s.odometry_pose);
+  }
+  Mapped m;
+  m.registered = compareTrajectories(mapper.getPoses(), truth);
+  m.odometry = compareTrajectories(odometry, truth);
+  for (const auto& r : mapper.getRecords())
+    m.warnings += r.warnings.size();
+  return m;
+}
+
+int
+runCommand(const std::string& cmd)
+{
+  const int status = std::system((cmd + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+} // namespace
+
+class MappedScenes : public ::testing::TestWithParam<std::string>
+{};
+
+TEST_P(MappedScenes, MetascanMapBeatsOdometryWithinTheBounds)
+{
+  const Mapped m = mapSequence(GetParam(), true);
+  EXPECT_LT(m.registered.translation_rmse, 0.03);
+  EXPECT_LT(m.registered.rotation_rmse_deg, 0.5);
+  // Registration did the work: odometry alone is several times worse.
+  EXPECT_GT(m.odometry.translation_rmse, 4 * m.registered.translation_rmse);
+  EXPECT_GT(m.odometry.rotation_rmse_deg, 4 * m.registered.rotation_rmse_deg);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, MappedScenes, ::testing::Values("corridor", "arena"));
+
+TEST(ScanMapper, ReducedPointsStillMapWell)
+{
+  const Mapped m = mapSequence("arena", false, 0.1);
+  EXPECT_LT(m.registered.translation_rmse, 0.10);
+  EXPECT_LT(m.registered.rotation_rmse_deg, 1.0);
+  EXPECT_GT(m.odometry.translation_rmse, 2 * m.registered.translation_rmse);
+}
+
+TEST(ScanMapper, FlagsADoubtfulMatchNamingTheScan)
+{
+  ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
+  const auto path = sim.groundTruthPath(2, 1);
+  ScanMapper mapper;
+  mapper.addScan(sim.simulate(path[0], 1).cloud, path[0], "first.pcd");
+  // The second scan's guess is 3 m off: little overlap within d_max.
+  Eigen::Isometry3d wrong = path[1];
+  wrong.translation() += Eigen::Vector3d(3.0, 1.0, 0.0);
+  const auto& record = mapper.addScan(sim.simulate(path[1], 2).cloud, wrong, "second.pcd");
+  ASSERT_FALSE(record.warnings.empty());
+  EXPECT_NE(record.warnings.front().find("second.pcd"), std::string::npos);
+}
+
+TEST(ScanMapper, RejectsBadScans)
+{
+  ScanMapper mapper;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr empty(new pcl::PointCloud<pcl::PointXYZ>);
+  EXPECT_THROW(mapper.addScan(empty, Eigen::Isometry3d::Identity()), InputError);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr nan(new pcl::PointCloud<pcl::PointXYZ>(4, 4));
+  for (auto& p : *nan)
+    p.x = p.y = p.z = NAN;
+  EXPECT_THROW(mapper.addScan(nan, Eigen::Isometry3d::Identity()), InputError);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr flat(new pcl::PointCloud<pcl::PointXYZ>);
+  flat->push_back(pcl::PointXYZ(1, 2, 3));
+  flat->push_back(pcl::PointXYZ(1, 2, 4));
+  EXPECT_THROW(mapper.addScan(flat, Eigen::Isometry3d::Identity()), InputError);
+  ScanMapper::Options bad;
+  bad.voxel_size = -1;
+  EXPECT_THROW(mapper.setOptions(bad), InputError);
+}
+
+TEST(MapApp, MapsASimulatedSequenceEndToEnd)
+{
+  const fs::path dir = fs::temp_directory_path() / ("pcl_semantic_map_app_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string bin = PCL_SEMANTIC_BIN_DIR;
+  ASSERT_EQ(runCommand(bin + "/pcl_semantic_simulate " + (dir / "seq").string() + " --scans 4 --seed 2"), 0);
+  ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "map").string() +
+                       " --metascan --quiet"),
+            0);
+  for (const char* f : {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "report.json"})
+    EXPECT_TRUE(fs::exists(dir / "map" / f)) << f;
+  EXPECT_EQ(readTumPoses((dir / "map" / "poses.txt").string()).size(), 4u);
+  const auto map = loadLabelledScan((dir / "map" / "map.pcd").string());
+  EXPECT_GT(map->size(), 4u * 20000u);
+  std::ifstream report((dir / "map" / "report.json").string());
+  std::stringstream text;
+  text << report.rdbuf();
+  EXPECT_NE(text.str().find("\"ate_m\""), std::string::npos);
+
+  // Bad input: no partial outputs.
+  EXPECT_NE(runCommand(bin + "/pcl_semantic_map " + (dir / "missing").string() + " --out " + (dir / "out2").string()), 0);
+  EXPECT_FALSE(fs::exists(dir / "out2" / "poses.txt"));
+  EXPECT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string()), 2); // --out missing
+  EXPECT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out x --bogus"), 2);
+  fs::remove_all(dir);
+}
