@@ -65,7 +65,9 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
           << ", \"iterations\": " << r.registration.iterations
           << ", \"converged\": " << (i == 0 || r.registration.converged ? "true" : "false")
           << ", \"pairs\": " << r.registration.pairs << ", \"rms_m\": " << r.registration.rms
-          << ", \"registration_ms\": " << r.registration.time_ms << ", \"classify_ms\": " << r.classify_ms
+          << ", \"registration_ms\": " << r.registration.time_ms << ", \"search_ms\": " << r.registration.search_ms
+          << ", \"estimation_ms\": " << r.registration.estimation_ms << ", \"tree_build_ms\": " << r.registration.build_ms
+          << ", \"classify_ms\": " << r.classify_ms << ", \"reduce_ms\": " << r.reduce_ms
           << ", \"warnings\": [";
       for (std::size_t w = 0; w < r.warnings.size(); ++w)
         out << (w ? ", " : "") << jsonString(r.warnings[w]);
