@@ -1,0 +1,413 @@
+// bench_scaling: registration time and peak memory against the number of points per scan.
+//
+// The paper's yawing scanner at four resolutions (120 x 91, 240 x 181, 480 x 362, 960 x 724
+// points: about 11k, 43k, 174k and 700k points per scan) scans the first stops of a simulated
+// sequence; consecutive pairs are registered from their odometry guess by our semantic ICP
+// (forest and single tree, all points and reduced points) and by pcl::IterativeClosestPoint
+// with the same d_max schedule.  Each resolution runs in a child process of its own (this
+// program re-executed), so its peak memory is its own; inside the child the kernel's peak-RSS
+// mark is reset before each method (/proc/self/clear_refs), so "peak during registration" is
+// that method's working memory on top of the scans already in memory.
+#include <pcl_semantic/approximate_kd_tree.h>
+#include <pcl_semantic/atomic_file.h>
+#include <pcl_semantic/command_line.h>
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/gradient_classifier.h>
+#include <pcl_semantic/label_preserving_reduction.h>
+#include <pcl_semantic/scan_simulator.h>
+#include <pcl_semantic/semantic_icp.h>
+
+#include <pcl/console/print.h>
+#include <pcl/registration/icp.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace pcl_semantic;
+using Labelled = pcl::PointCloud<PointXYZSemantic>;
+using Xyz = pcl::PointCloud<pcl::PointXYZ>;
+using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
+using Clock = std::chrono::steady_clock;
+
+namespace
+{
+const char* kUsage =
+    "usage: bench_scaling [--scene corridor|arena] [--pairs N] [--seed S] [--repeat R]\n"
+    "                     [--sizes WxH,WxH,...] [--no-pcl-above N] [--md FILE]\n"
+    "  Time per registered pair and peak memory against points per scan.\n"
+    "  --sizes         scanner resolutions, profiles x points per profile\n"
+    "                  (default 120x91,240x181,480x362,960x724)\n"
+    "  --pairs N       consecutive pairs per resolution, time is the mean per pair (default 3)\n"
+    "  --repeat R      runs per method, the median is reported (default 3)\n"
+    "  --no-pcl-above N  skip pcl::IterativeClosestPoint above N points per scan (default: never)\n"
+    "  --md FILE       write the table\n";
+
+double
+msSince(Clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+double
+median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string
+fmt(double v, int digits)
+{
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+/// A "VmXXX:   1234 kB" value of /proc/self/status, in kB (-1 if absent).
+long
+procStatusKb(const std::string& key)
+{
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind(key + ":", 0) == 0)
+      return std::stol(line.substr(key.size() + 1));
+  return -1;
+}
+
+/// Resets the kernel's peak-RSS mark (VmHWM) to the current RSS; false if not allowed.
+bool
+resetPeakRss()
+{
+  std::ofstream f("/proc/self/clear_refs");
+  f << "5";
+  f.flush();
+  return static_cast<bool>(f);
+}
+
+std::string
+cpuModel()
+{
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      return colon == std::string::npos ? line : line.substr(colon + 2);
+    }
+  return "unknown";
+}
+
+Labelled::Ptr
+withoutArtefacts(const Labelled& in)
+{
+  Labelled::Ptr out(new Labelled);
+  out->reserve(in.size());
+  for (const auto& p : in)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+        p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      out->push_back(p);
+  out->width = static_cast<std::uint32_t>(out->size());
+  out->height = 1;
+  return out;
+}
+
+class CountingIcp : public pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>
+{
+public:
+  int iterations() const { return nr_iterations_; }
+};
+
+struct MethodSpec
+{
+  const char* id;
+  const char* name;
+};
+const std::vector<MethodSpec> kMethods = {
+    {"forest_all", "ours: forest of approximate kd-trees, all points"},
+    {"tree_all", "ours: single approximate kd-tree, all points"},
+    {"forest_reduced", "ours: forest of approximate kd-trees, reduced points (voxel 0.1 m)"},
+    {"pcl_all", "pcl::IterativeClosestPoint, FLANN, d_max 0.15 -> 0.05 m, all points"}};
+
+/// Child: one resolution; prints "RESULT key=value ..." lines.
+int
+runChild(const CommandLine& cl)
+{
+  const int width = cl.getInteger("--child-width", 240, 1, 100000);
+  const int height = cl.getInteger("--child-height", 181, 2, 100000);
+  const int num_pairs = cl.getInteger("--pairs", 3, 1, 1000);
+  const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
+  const int repeat = cl.getInteger("--repeat", 3, 1, 1000);
+  const bool run_pcl = cl.has("--child-pcl");
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+
+  ScannerModel scanner;
+  scanner.setNumProfiles(width);
+  scanner.setPointsPerProfile(height);
+  ScanSimulator simulator(Scene::byName(cl.get("--scene", "corridor")), scanner);
+  const std::vector<SimulatedScan> scans = simulator.simulateSequence(num_pairs + 1, seed);
+
+  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier;
+  LabelPreservingReduction reduction;
+  reduction.setVoxelSize(0.1);
+  std::vector<Labelled::Ptr> all(scans.size()), reduced(scans.size());
+  std::vector<Xyz::Ptr> xyz(scans.size());
+  double classify_ms = 0.0;
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    Labelled labelled, small;
+    const auto t0 = Clock::now();
+    classifier.setInputCloud(scans[k].cloud);
+    classifier.filter(labelled);
+    classify_ms += msSince(t0);
+    reduction.reduce(labelled, small);
+    all[k] = withoutArtefacts(labelled);
+    reduced[k] = withoutArtefacts(small);
+    xyz[k].reset(new Xyz);
+    for (const auto& p : *all[k])
+      xyz[k]->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+  }
+  // Only the clouds the registrations read stay alive.
+  const long setup_peak_kb = procStatusKb("VmHWM");
+
+  std::size_t all_points = 0, reduced_points = 0;
+  for (int k = 1; k <= num_pairs; ++k) {
+    all_points += all[k]->size();
+    reduced_points += reduced[k]->size();
+  }
+
+  std::cout << "SCAN width=" << width << " height=" << height << " raw=" << scans[0].cloud->size()
+            << " all=" << all_points / num_pairs << " reduced=" << reduced_points / num_pairs
+            << " classify_ms=" << fmt(classify_ms / scans.size(), 2) << " setup_peak_kb=" << setup_peak_kb
+            << "\n";
+
+  for (const auto& spec : kMethods) {
+    const std::string id = spec.id;
+    if (id == "pcl_all" && !run_pcl)
+      continue;
+    std::function<int(int)> run; // registers pair (k source, k-1 target); returns iterations
+    Icp icp;
+    CountingIcp pcl_icp;
+    if (id == "pcl_all") {
+      pcl_icp.setTransformationEpsilon(1e-8);
+      pcl_icp.setTransformationRotationEpsilon(std::cos(1e-3));
+      pcl_icp.setEuclideanFitnessEpsilon(1e-6);
+      run = [&](int k) {
+        const Eigen::Matrix4f guess =
+            (scans[k - 1].odometry_pose.inverse() * scans[k].odometry_pose).matrix().cast<float>();
+        Xyz aligned;
+        pcl_icp.setInputSource(xyz[k]);
+        pcl_icp.setInputTarget(xyz[k - 1]);
+        pcl_icp.setMaxCorrespondenceDistance(0.15);
+        pcl_icp.setMaximumIterations(15);
+        pcl_icp.align(aligned, guess);
+        const int first = pcl_icp.iterations();
+        pcl_icp.setMaxCorrespondenceDistance(0.05);
+        pcl_icp.setMaximumIterations(50 - first);
+        pcl_icp.align(aligned, pcl_icp.getFinalTransformation());
+        return first + pcl_icp.iterations();
+      };
+    }
+    else {
+      icp.setSemantic(id != "tree_all");
+      const bool use_all = id != "forest_reduced";
+      run = [&, use_all](int k) {
+        const Eigen::Matrix4f guess =
+            (scans[k - 1].odometry_pose.inverse() * scans[k].odometry_pose).matrix().cast<float>();
+        icp.setInputTarget(use_all ? all[k - 1] : reduced[k - 1]);
+        icp.setInputSource(use_all ? all[k] : reduced[k]);
+        Labelled aligned;
+        icp.align(aligned, guess);
+        return icp.getResult().iterations;
+      };
+    }
+    const long rss_before_kb = procStatusKb("VmRSS");
+    const bool reset = resetPeakRss();
+    std::vector<double> per_pair_ms; // median over runs of the mean per pair
+    int iterations = 0;
+    for (int r = 0; r < repeat; ++r) {
+      const auto t0 = Clock::now();
+      int its = 0;
+      for (int k = 1; k <= num_pairs; ++k)
+        its += run(k);
+      per_pair_ms.push_back(msSince(t0) / num_pairs);
+      iterations = its;
+    }
+    const long peak_kb = procStatusKb("VmHWM");
+    std::cout << "RESULT id=" << id << " ms=" << fmt(median(per_pair_ms), 3)
+              << " iterations=" << fmt(double(iterations) / num_pairs, 1) << " rss_before_kb=" << rss_before_kb
+              << " peak_kb=" << peak_kb << " peak_reset=" << (reset ? 1 : 0) << "\n";
+    std::cout.flush();
+  }
+  return 0;
+}
+
+std::map<std::string, std::string>
+parseFields(const std::string& line)
+{
+  std::map<std::string, std::string> f;
+  std::istringstream in(line);
+  std::string token;
+  in >> token; // tag
+  while (in >> token) {
+    const auto eq = token.find('=');
+    if (eq != std::string::npos)
+      f[token.substr(0, eq)] = token.substr(eq + 1);
+  }
+  return f;
+}
+
+std::string
+selfPath()
+{
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0)
+    throw IoError("cannot find this program's path (/proc/self/exe)");
+  buf[n] = '\0';
+  return buf;
+}
+
+int
+body(const CommandLine& cl)
+{
+  cl.requirePositional(0, 0);
+  if (cl.has("--child-width"))
+    return runChild(cl);
+
+  const std::string scene = cl.get("--scene", "corridor");
+  const int num_pairs = cl.getInteger("--pairs", 3, 1, 1000);
+  const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
+  const int repeat = cl.getInteger("--repeat", 3, 1, 1000);
+  const double no_pcl_above = cl.getNumber("--no-pcl-above", 1e18, 0, 1e18);
+  std::vector<std::pair<int, int>> sizes;
+  {
+    std::istringstream in(cl.get("--sizes", "120x91,240x181,480x362,960x724"));
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      int w = 0, h = 0;
+      char x = 0;
+      std::istringstream s(item);
+      if (!(s >> w >> x >> h) || x != 'x' || w < 1 || h < 2)
+        throw UsageError("--sizes: expected WxH,WxH,... , got '" + item + "'");
+      sizes.emplace_back(w, h);
+    }
+  }
+  if (scene.find_first_of(" '\"\\$`;&|") != std::string::npos)
+    throw UsageError("--scene: not a scene name: '" + scene + "'");
+
+  const std::string self = selfPath();
+  struct Row { std::map<std::string, std::string> scan; std::map<std::string, std::map<std::string, std::string>> results; };
+  std::vector<Row> rows;
+  for (const auto& [w, h] : sizes) {
+    const bool pcl = double(w) * h <= no_pcl_above;
+    const std::string cmd = "'" + self + "' --child-width " + std::to_string(w) + " --child-height " +
+                            std::to_string(h) + " --pairs " + std::to_string(num_pairs) + " --seed " +
+                            std::to_string(seed) + " --repeat " + std::to_string(repeat) + " --scene " + scene +
+                            (pcl ? " --child-pcl" : "");
+    std::cerr << "bench_scaling: " << w << " x " << h << " ...\n";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe)
+      throw IoError("cannot run '" + cmd + "'");
+    Row row;
+    char buf[4096];
+    while (std::fgets(buf, sizeof buf, pipe)) {
+      const std::string line(buf);
+      std::cerr << "  " << line;
+      if (line.rfind("SCAN ", 0) == 0)
+        row.scan = parseFields(line);
+      else if (line.rfind("RESULT ", 0) == 0) {
+        auto f = parseFields(line);
+        row.results[f["id"]] = f;
+      }
+    }
+    const int status = pclose(pipe);
+    if (status != 0 || row.scan.empty())
+      throw IoError("the measurement at " + std::to_string(w) + " x " + std::to_string(h) + " failed");
+    rows.push_back(row);
+  }
+
+  std::ostringstream md;
+  md << "# bench_scaling\n\n";
+  md << "Machine: " << std::thread::hardware_concurrency() << " cores (nproc), " << cpuModel() << ".\n\n";
+  md << "Scene `" << scene << "`, seed " << seed << ", the paper's yawing scanner at each resolution; " << num_pairs
+     << " consecutive pairs (scan k source, scan k-1 target, odometry guess) per resolution. Time = median over "
+     << repeat << " runs of the mean time per pair, including the search-tree builds; iterations = mean per pair. "
+        "Artefact and non-finite points removed. Memory: the input = the labelled clouds the registrations read ("
+     << sizeof(PointXYZSemantic) << " bytes per point: all points of " << num_pairs + 1
+     << " scans, plus their reduced and XYZ copies); \"peak extra\" = peak RSS during the method's runs (kernel "
+        "peak-RSS mark reset just before) minus the RSS before them, i.e. the registration's own working memory; "
+        "\"process peak\" = VmHWM of the child process after setting up the scans.\n\n";
+  md << "| scan (profiles x points) | points per scan | used points per source scan | method | ms per pair | "
+        "µs per point | iterations per pair | µs per point and iteration | peak extra (MB) | peak extra / one "
+        "source+target pair's input |\n";
+  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& row : rows) {
+    const auto& s = row.scan;
+    const double all_pts = std::stod(s.at("all")), reduced_pts = std::stod(s.at("reduced"));
+    for (const auto& spec : kMethods) {
+      const auto it = row.results.find(spec.id);
+      if (it == row.results.end())
+        continue;
+      const auto& f = it->second;
+      const double used = std::string(spec.id) == "forest_reduced" ? reduced_pts : all_pts;
+      const double ms = std::stod(f.at("ms"));
+      const double its = std::stod(f.at("iterations"));
+      const double extra_mb = (std::stod(f.at("peak_kb")) - std::stod(f.at("rss_before_kb"))) / 1024.0;
+      // One pair's input to this method: source + target points.
+      const double bytes_per_point =
+          std::string(spec.id) == "pcl_all" ? double(sizeof(pcl::PointXYZ)) : double(sizeof(PointXYZSemantic));
+      const double pair_input_mb = 2.0 * used * bytes_per_point / (1024.0 * 1024.0);
+      md << "| " << s.at("width") << " x " << s.at("height") << " | " << s.at("raw") << " | " << s.at("all")
+         << (std::string(spec.id) == "forest_reduced" ? " (reduced " + s.at("reduced") + ")" : std::string())
+         << " | " << spec.name << " | " << fmt(ms, 1) << " | " << fmt(1000.0 * ms / used, 3) << " | " << fmt(its, 1)
+         << " | " << fmt(1000.0 * ms / used / std::max(1.0, its), 4) << " | "
+         << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb), 1) : std::string("n/a")) << " | "
+         << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb) / pair_input_mb, 2) + "×" : std::string("n/a"))
+         << " |\n";
+    }
+  }
+  md << "\nProcess peak (VmHWM) after simulating, classifying and preparing the scans: ";
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    md << (i ? "; " : "") << rows[i].scan.at("width") << " x " << rows[i].scan.at("height") << ": "
+       << fmt(std::stod(rows[i].scan.at("setup_peak_kb")) / 1024.0, 0) << " MB";
+  md << ". Classification per scan: ";
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    md << (i ? "; " : "") << rows[i].scan.at("raw") << " points: " << rows[i].scan.at("classify_ms") << " ms";
+  md << ".\n";
+  const std::string table = md.str();
+  std::cout << table;
+  if (cl.has("--md"))
+    writeFileAtomically(cl.get("--md", ""), [&](const std::string& tmp) {
+      std::ofstream f(tmp);
+      f << table;
+      return static_cast<bool>(f);
+    });
+  return 0;
+}
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  return runTool("bench_scaling", kUsage, body, argc, argv, {"--child-pcl"},
+                 {"--scene", "--pairs", "--seed", "--repeat", "--sizes", "--no-pcl-above", "--md",
+                  "--child-width", "--child-height"});
+}
