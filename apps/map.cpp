@@ -4,7 +4,7 @@
 #include <pcl_semantic/atomic_file.h>
 #include <pcl_semantic/scan_mapper.h>
 #include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/top_view_image.h>
+#include <pcl_semantic/projection_image.h>
 #include <pcl_semantic/trajectory_error.h>
 
 #include <atomic>
@@ -165,10 +165,10 @@ run(const CommandLine& cl)
   for (std::size_t i = 0; i < n; ++i)
     poses.emplace_back(seq.indices[i], estimated[i]);
   const auto map = mapper.buildMap();
-  TopViewImage top(*map);
+  ProjectionImage top(*map);
   top.drawLabelled(*map);
-  TopViewImage plan(*map);
-  plan.drawFloorPlan(*map, TopViewImage::floorHeight(*map), floor_height, band);
+  ProjectionImage plan(*map);
+  plan.drawFloorPlan(*map, ProjectionImage::floorHeight(*map), floor_height, band);
   std::vector<std::pair<double, double>> stops;
   for (const auto& p : estimated)
     stops.emplace_back(p.translation().x(), p.translation().y());

@@ -1,14 +1,13 @@
 #include <pcl_semantic/atomic_file.h>
 #include <pcl_semantic/errors.h>
-#include <pcl_semantic/top_view_image.h>
+#include <pcl_semantic/projection_image.h>
 
 #include <pcl/io/png_io.h>
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <filesystem>
-#include <numeric>
+#include <limits>
 
 namespace pcl_semantic
 {
@@ -23,81 +22,108 @@ finite(const PointXYZSemantic& p)
 }
 } // namespace
 
-TopViewImage::TopViewImage(const pcl::PointCloud<PointXYZSemantic>& cloud, double metres_per_pixel,
-                           int max_pixels)
+ProjectionImage::ProjectionImage(const pcl::PointCloud<PointXYZSemantic>& cloud, View view,
+                                 double metres_per_pixel, int max_pixels)
+  : view_(view)
 {
   if (!(metres_per_pixel > 0) || max_pixels < 16)
-    throw InputError("TopViewImage: metres per pixel must be > 0 and max pixels >= 16");
-  double min_x = std::numeric_limits<double>::max(), min_y = min_x;
-  double max_x = -min_x, max_y = -min_x;
+    throw InputError("ProjectionImage: metres per pixel must be > 0 and max pixels >= 16");
+  double min_u = std::numeric_limits<double>::max(), min_v = min_u;
+  double max_u = -min_u, max_v = -min_u;
   for (const auto& p : cloud) {
     if (!finite(p))
       continue;
-    min_x = std::min<double>(min_x, p.x); max_x = std::max<double>(max_x, p.x);
-    min_y = std::min<double>(min_y, p.y); max_y = std::max<double>(max_y, p.y);
+    double u, v, depth;
+    project(p, u, v, depth);
+    min_u = std::min(min_u, u); max_u = std::max(max_u, u);
+    min_v = std::min(min_v, v); max_v = std::max(max_v, v);
   }
-  if (min_x > max_x)
-    throw InputError("TopViewImage: the cloud has no finite points to draw");
+  if (min_u > max_u)
+    throw InputError("ProjectionImage: the cloud has no finite points to draw");
   const double margin = 0.5;
-  min_x -= margin; min_y -= margin; max_x += margin; max_y += margin;
-  const double longer = std::max(max_x - min_x, max_y - min_y);
+  min_u -= margin; min_v -= margin; max_u += margin; max_v += margin;
+  const double longer = std::max(max_u - min_u, max_v - min_v);
   metres_per_pixel_ = std::max(metres_per_pixel, longer / max_pixels);
-  min_x_ = min_x;
-  max_y_ = max_y;
-  width_ = std::max(1, static_cast<int>(std::ceil((max_x - min_x) / metres_per_pixel_)));
-  height_ = std::max(1, static_cast<int>(std::ceil((max_y - min_y) / metres_per_pixel_)));
+  min_u_ = min_u;
+  max_v_ = max_v;
+  width_ = std::max(1, static_cast<int>(std::ceil((max_u - min_u) / metres_per_pixel_)));
+  height_ = std::max(1, static_cast<int>(std::ceil((max_v - min_v) / metres_per_pixel_)));
   rgb_.assign(static_cast<std::size_t>(width_) * height_ * 3, kBackground);
 }
 
-bool
-TopViewImage::toPixel(float x, float y, int& col, int& row) const
+void
+ProjectionImage::project(const PointXYZSemantic& p, double& u, double& v, double& depth) const
 {
-  col = static_cast<int>((x - min_x_) / metres_per_pixel_);
-  row = static_cast<int>((max_y_ - y) / metres_per_pixel_); // image rows grow downwards
+  switch (view_) {
+  case View::Top: u = p.x; v = p.y; depth = p.z; break;
+  case View::Side: u = p.x; v = p.z; depth = -p.y; break;
+  case View::Front: u = -p.y; v = p.z; depth = p.x; break;
+  }
+}
+
+bool
+ProjectionImage::toPixel(double u, double v, int& col, int& row) const
+{
+  col = static_cast<int>((u - min_u_) / metres_per_pixel_);
+  row = static_cast<int>((max_v_ - v) / metres_per_pixel_); // image rows grow downwards
   return col >= 0 && col < width_ && row >= 0 && row < height_;
 }
 
 void
-TopViewImage::setPixel(int col, int row, LabelColor c)
+ProjectionImage::setPixel(int col, int row, LabelColor c)
 {
   std::uint8_t* px = &rgb_[(static_cast<std::size_t>(row) * width_ + col) * 3];
   px[0] = c.r; px[1] = c.g; px[2] = c.b;
 }
 
 void
-TopViewImage::drawLabelled(const pcl::PointCloud<PointXYZSemantic>& cloud)
+ProjectionImage::drawLabelled(const pcl::PointCloud<PointXYZSemantic>& cloud, bool keep_ceiling)
 {
-  std::vector<std::size_t> order;
+  std::vector<std::pair<double, std::size_t>> order;
   order.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (finite(cloud[i]) && cloud[i].label != static_cast<std::uint32_t>(SemanticLabel::Ceiling))
-      order.push_back(i);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cloud[a].z < cloud[b].z; });
-  for (std::size_t i : order) {
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!finite(cloud[i]))
+      continue;
+    if (view_ == View::Top && !keep_ceiling && cloud[i].label == static_cast<std::uint32_t>(SemanticLabel::Ceiling))
+      continue;
+    double u, v, depth;
+    project(cloud[i], u, v, depth);
+    order.emplace_back(depth, i);
+  }
+  std::sort(order.begin(), order.end()); // farthest first: the nearest surface is painted last
+  for (const auto& entry : order) {
+    double u, v, depth;
+    project(cloud[entry.second], u, v, depth);
     int col, row;
-    if (toPixel(cloud[i].x, cloud[i].y, col, row))
-      setPixel(col, row, labelColor(cloud[i].label));
+    if (toPixel(u, v, col, row))
+      setPixel(col, row, labelColor(cloud[entry.second].label));
   }
 }
 
 void
-TopViewImage::drawFloorPlan(const pcl::PointCloud<PointXYZSemantic>& cloud, double floor_z,
-                            double height, double band)
+ProjectionImage::drawFloorPlan(const pcl::PointCloud<PointXYZSemantic>& cloud, double floor_z,
+                               double height, double band)
 {
   const double low = floor_z + height - band, high = floor_z + height + band;
   for (const auto& p : cloud) {
+    if (!finite(p) || p.z < low || p.z > high)
+      continue;
+    double u, v, depth;
+    project(p, u, v, depth);
     int col, row;
-    if (finite(p) && p.z >= low && p.z <= high && toPixel(p.x, p.y, col, row))
+    if (toPixel(u, v, col, row))
       setPixel(col, row, {0, 0, 0});
   }
 }
 
 void
-TopViewImage::drawMarkers(const std::vector<std::pair<double, double>>& xy, LabelColor colour)
+ProjectionImage::drawMarkers(const std::vector<std::pair<double, double>>& xy, LabelColor colour)
 {
+  if (view_ != View::Top)
+    return;
   for (const auto& [x, y] : xy) {
     int col, row;
-    if (!toPixel(static_cast<float>(x), static_cast<float>(y), col, row))
+    if (!toPixel(x, y, col, row))
       continue;
     for (int d = -6; d <= 6; ++d) {
       if (col + d >= 0 && col + d < width_)
@@ -109,7 +135,7 @@ TopViewImage::drawMarkers(const std::vector<std::pair<double, double>>& xy, Labe
 }
 
 std::size_t
-TopViewImage::countDrawn() const
+ProjectionImage::countDrawn() const
 {
   std::size_t n = 0;
   for (std::size_t i = 0; i < rgb_.size(); i += 3)
@@ -118,10 +144,9 @@ TopViewImage::countDrawn() const
 }
 
 void
-TopViewImage::save(const std::string& path) const
+ProjectionImage::save(const std::string& path) const
 {
   writeFileAtomically(path, [&](const std::string& tmp) {
-    // saveRgbPNGFile picks the format from the extension: keep ".png" at the end.
     const std::string png_tmp = tmp + ".png";
     pcl::io::saveRgbPNGFile(png_tmp, rgb_.data(), width_, height_);
     std::error_code ec;
@@ -131,14 +156,14 @@ TopViewImage::save(const std::string& path) const
 }
 
 double
-TopViewImage::floorHeight(const pcl::PointCloud<PointXYZSemantic>& cloud)
+ProjectionImage::floorHeight(const pcl::PointCloud<PointXYZSemantic>& cloud)
 {
   std::vector<float> z;
   for (const auto& p : cloud)
     if (finite(p) && p.label == static_cast<std::uint32_t>(SemanticLabel::Floor))
       z.push_back(p.z);
   if (z.empty())
-    throw InputError("TopViewImage: the map has no floor points to find the floor height");
+    throw InputError("ProjectionImage: the map has no floor points to find the floor height");
   std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
   return z[z.size() / 2];
 }
