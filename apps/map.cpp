@@ -29,6 +29,7 @@ const char* kUsage =
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
     "  --exact | --cached    exact nearest neighbours / approximate with leaf cache\n"
     "  --global              global relaxation with pcl::registration::LUM afterwards\n"
+    "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N    ICP iteration cap (default 50)\n"
     "  --floor-height M      floor plan height above the floor (default 1.25)\n"
     "  --band M              floor plan half band (default 0.15)\n"
@@ -99,6 +100,11 @@ run(const CommandLine& cl)
   options.voxel_size = cl.getNumber("--reduce", 0.0, 0.0, 10.0);
   options.global_relaxation = cl.has("--global");
   options.max_iterations = cl.getInteger("--max-iterations", 50, 1, 100000);
+  if (cl.has("--schedule")) {
+    options.schedule.clear();
+    for (const auto& [iteration, metres] : parseDistanceSchedule("--schedule", cl.get("--schedule", "")))
+      options.schedule.push_back({iteration, metres});
+  }
   if (cl.has("--exact"))
     options.search_mode = ScanMapper::Icp::SearchMode::Exact;
   if (cl.has("--cached"))
@@ -129,7 +135,12 @@ run(const CommandLine& cl)
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   ScanMapper mapper;
-  mapper.setOptions(options);
+  try {
+    mapper.setOptions(options);
+  }
+  catch (const InputError& e) {
+    throw UsageError(e.what());
+  }
   if (axis == "rows")
     mapper.classifier().setProfileAxis(GradientClassifier<pcl::PointXYZ>::ProfileAxis::Rows);
   const auto start = std::chrono::steady_clock::now();
@@ -210,5 +221,5 @@ main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
                  {"--metascan", "--no-semantic", "--exact", "--cached", "--global", "--quiet"},
-                 {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis"});
+                 {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule"});
 }

@@ -5,6 +5,7 @@
 #include <pcl_semantic/semantic_icp.h>
 #include <pcl_semantic/sequence_io.h>
 
+#include <pcl/common/transforms.h>
 #include <pcl/io/pcd_io.h>
 
 #include <cstdio>
@@ -23,8 +24,10 @@ const char* kUsage =
     "  Scans with a 'label' field are used as they are; others must be organized and are classified.\n"
     "  --guess FILE           initial transform: 16 numbers (4x4, row-major) or one TUM line\n"
     "  --out FILE             aligned source (default aligned.pcd)\n"
+    "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
     "  --exact | --cached     exact nearest neighbours / approximate with leaf cache\n"
+    "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N     iteration cap (default 50)\n"
     "  --profile-axis columns|rows   layout for classifying unlabelled scans\n";
 
@@ -116,6 +119,17 @@ run(const CommandLine& cl)
   if (cl.has("--cached"))
     icp.setSearchMode(Icp::SearchMode::Cached);
   icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
+  if (cl.has("--schedule")) {
+    std::vector<Icp::DistanceStep> schedule;
+    for (const auto& [iteration, metres] : parseDistanceSchedule("--schedule", cl.get("--schedule", "")))
+      schedule.push_back({iteration, metres});
+    try {
+      icp.setMaxDistanceSchedule(schedule);
+    }
+    catch (const InputError& e) {
+      throw UsageError(std::string("--schedule: ") + e.what());
+    }
+  }
   const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
   const std::string out = cl.get("--out", "aligned.pcd");
 
@@ -139,6 +153,11 @@ run(const CommandLine& cl)
     std::printf(" %s %zu", labelName(l), r.pairs_per_label[l]);
   std::printf("\n");
   saveLabelledScan(out, aligned);
+  if (cl.has("--out-initial")) {
+    Cloud initial;
+    pcl::transformPointCloud(*source, initial, guess);
+    saveLabelledScan(cl.get("--out-initial", ""), initial);
+  }
   std::printf("wrote %s\n", out.c_str());
   return r.converged ? 0 : 3;
 }
@@ -148,5 +167,5 @@ int
 main(int argc, char** argv)
 {
   return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached"},
-                 {"--guess", "--out", "--max-iterations", "--profile-axis"});
+                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial"});
 }

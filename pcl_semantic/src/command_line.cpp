@@ -74,6 +74,31 @@ CommandLine::requirePositional(std::size_t min, std::size_t max) const
     throw UsageError("unexpected argument '" + positional_[max] + "'");
 }
 
+std::vector<std::pair<int, double>>
+parseDistanceSchedule(const std::string& flag, const std::string& text)
+{
+  std::vector<std::pair<int, double>> steps;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, end - start);
+    const std::size_t colon = item.find(':');
+    char* stop_i = nullptr;
+    char* stop_d = nullptr;
+    if (colon == std::string::npos)
+      throw UsageError(flag + ": expected ITER:METRES, got '" + item + "'");
+    const std::string first = item.substr(0, colon), second = item.substr(colon + 1);
+    const long iteration = std::strtol(first.c_str(), &stop_i, 10);
+    const double metres = std::strtod(second.c_str(), &stop_d);
+    if (first.empty() || second.empty() || *stop_i != '\0' || *stop_d != '\0' || iteration < 0 ||
+        !(metres > 0) || !std::isfinite(metres))
+      throw UsageError(flag + ": expected ITER:METRES with ITER >= 0 and METRES > 0, got '" + item + "'");
+    steps.emplace_back(static_cast<int>(iteration), metres);
+    start = end + 1;
+  }
+  return steps;
+}
+
 int
 runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), int argc,
         const char* const* argv, const std::set<std::string>& switches,

@@ -43,6 +43,10 @@ private:
   std::vector<std::string> positional_;
 };
 
+/// Parses a d_max schedule "ITER:METRES,ITER:METRES,..." (e.g. "0:0.15,15:0.05"); UsageError
+/// names the flag on a malformed entry. Ordering and ranges are checked by the ICP itself.
+std::vector<std::pair<int, double>> parseDistanceSchedule(const std::string& flag, const std::string& text);
+
 /// Runs a tool's body: prints "<tool>: error: <message>" for exceptions, and the usage for
 /// UsageError; returns the exit code (0 ok, 1 error, 2 usage).
 int runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), int argc,
