@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# Install layout (lib/, include/, bin/ under the prefix); installed tools find the installed
+# library relative to themselves, so the prefix can be moved.
+include(GNUInstallDirs)
+if(NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
+
 option(PCL_SEMANTIC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_SEMANTIC_BUILD_APPS "Build the pcl_semantic_* command-line tools" ON)
 option(PCL_SEMANTIC_BUILD_EXAMPLES "Build the example programs" ON)
@@ -34,6 +41,11 @@ set(PCL_SEMANTIC_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PAT
 add_subdirectory(pcl_semantic)
 if(PCL_SEMANTIC_BUILD_APPS)
   add_subdirectory(apps)
+  # The pcl_semantic_* tools are installed and exported with the library
+  # (pcl_semantic::pcl_semantic_map, ...), so a user's CMake can run them too.
+  get_property(PCL_SEMANTIC_APP_TARGETS DIRECTORY apps PROPERTY BUILDSYSTEM_TARGETS)
+  install(TARGETS ${PCL_SEMANTIC_APP_TARGETS} EXPORT pcl_semanticTargets
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 if(PCL_SEMANTIC_BUILD_EXAMPLES)
   add_subdirectory(examples)
@@ -45,3 +57,23 @@ if(PCL_SEMANTIC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Package for find_package(pcl_semantic): targets, config (finds PCL and OpenMP for the user)
+# and a version file: before 1.0 only the same major.minor is compatible, from 1.0 on the
+# same major.
+include(CMakePackageConfigHelpers)
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(PCL_SEMANTIC_COMPATIBILITY SameMinorVersion)
+else()
+  set(PCL_SEMANTIC_COMPATIBILITY SameMajorVersion)
+endif()
+set(PCL_SEMANTIC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_semantic)
+install(EXPORT pcl_semanticTargets NAMESPACE pcl_semantic:: DESTINATION ${PCL_SEMANTIC_CMAKE_DIR})
+configure_package_config_file(cmake/pcl_semanticConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/pcl_semanticConfig.cmake
+  INSTALL_DESTINATION ${PCL_SEMANTIC_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY ${PCL_SEMANTIC_COMPATIBILITY})
+install(FILES ${PROJECT_BINARY_DIR}/pcl_semanticConfig.cmake ${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion.cmake
+  DESTINATION ${PCL_SEMANTIC_CMAKE_DIR})
+install(FILES LICENSE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

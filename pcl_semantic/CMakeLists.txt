@@ -3,11 +3,35 @@
 file(GLOB PCL_SEMANTIC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(pcl_semantic SHARED ${PCL_SEMANTIC_SOURCES})
 add_library(pcl_semantic::pcl_semantic ALIAS pcl_semantic)
+
+# pcl_semantic/version.h (PCL_SEMANTIC_VERSION_*), generated from project(... VERSION).
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in
+  ${PROJECT_BINARY_DIR}/include/pcl_semantic/version.h @ONLY)
+
 target_include_directories(pcl_semantic PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
-target_include_directories(pcl_semantic SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-target_compile_definitions(pcl_semantic PUBLIC ${PCL_DEFINITIONS})
-target_link_libraries(pcl_semantic PUBLIC ${PCL_LIBRARIES} PRIVATE OpenMP::OpenMP_CXX)
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# PCL_LIBRARIES holds PCL's imported targets (pcl_common, ..., FLANN::FLANN, Boost::*) plus a
+# few absolute library paths: all exportable as they are, because the installed config runs
+# find_dependency(PCL) with the same components, which re-creates those targets for the user.
+# The targets carry PCL's include directories (as system includes) and definitions, so no
+# ${PCL_INCLUDE_DIRS} here: that would bake this machine's paths into the installed package.
+# OpenMP is public: impl/semantic_icp.hpp (compiled by users with their own point types)
+# includes <omp.h> and calls omp_get_max_threads().
+target_link_libraries(pcl_semantic PUBLIC ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+target_compile_features(pcl_semantic PUBLIC cxx_std_17)
 target_compile_options(pcl_semantic PRIVATE -Wall -Wextra)
-set_target_properties(pcl_semantic PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# Before 1.0 a minor release may break the ABI (semantic versioning), so the soname carries
+# major.minor; the package version file uses the same rule (see the top-level CMakeLists).
+set_target_properties(pcl_semantic PROPERTIES VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+
+install(TARGETS pcl_semantic EXPORT pcl_semanticTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/pcl_semantic DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  FILES_MATCHING PATTERN "*.h" PATTERN "*.hpp")
+install(FILES ${PROJECT_BINARY_DIR}/include/pcl_semantic/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pcl_semantic)

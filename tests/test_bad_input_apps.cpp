@@ -1,0 +1,484 @@
+// End-to-end tests of every pcl_semantic_* tool given what a new user gets wrong: a missing
+// file, a directory instead of a file, a corrupt or truncated .pcd, an empty cloud, an all-NaN
+// cloud, an unorganized cloud where an organized one is needed, wrong or missing flags, and an
+// output path that cannot be written (under a regular file). Each must exit non-zero (1 = error,
+// 2 = bad usage), say so in one line that names the input (or the flag), and leave no output.
+#include <pcl_semantic/sequence_io.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace
+{
+const std::string kBinDir = PCL_SEMANTIC_BIN_DIR;
+/// A tool that hangs on bad input is as wrong as one that crashes; no case needs this long.
+const int kTimeoutSeconds = 30;
+
+struct TempDir
+{
+  fs::path path;
+  TempDir()
+  {
+    std::string pattern = (fs::temp_directory_path() / "bad_input_apps_XXXXXX").string();
+    path = mkdtemp(pattern.data());
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string
+  operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+struct RunResult
+{
+  int exit_code = -1;
+  std::string command, err;
+};
+
+std::string
+slurp(const std::string& path)
+{
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string
+quote(const std::string& arg)
+{
+  std::string q = "'";
+  for (char c : arg)
+    q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// Runs bin/pcl_semantic_<tool> with args (from `cwd`, so a default output lands there).
+RunResult
+runTool(const std::string& tool, const std::vector<std::string>& args, const std::string& cwd)
+{
+  TempDir logs;
+  std::string command = "timeout " + std::to_string(kTimeoutSeconds) + " " + quote(kBinDir + "/pcl_semantic_" + tool);
+  for (const auto& a : args)
+    command += " " + quote(a);
+  RunResult result;
+  result.command = command;
+  const std::string shell = "cd " + quote(cwd) + " && " + command + " >" + (logs / "out") + " 2>" + (logs / "err");
+  const int status = std::system(shell.c_str());
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.err = slurp(logs / "err");
+  return result;
+}
+
+std::vector<std::string>
+nonEmptyLines(const std::string& text)
+{
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (line.find_first_not_of(" \t\r") != std::string::npos)
+      lines.push_back(line);
+  return lines;
+}
+
+std::string
+describe(const RunResult& r)
+{
+  std::string what = "command: " + r.command + "\nexit code " + std::to_string(r.exit_code);
+  if (r.exit_code == 124)
+    what += " (hung: killed after " + std::to_string(kTimeoutSeconds) + " s)";
+  else if (r.exit_code > 128)
+    what += " (crashed: signal " + std::to_string(r.exit_code - 128) + ")";
+  return what + "\nstderr:\n" + r.err;
+}
+
+/// Exit 1 and exactly one stderr line "pcl_semantic_<tool>: error: ..." containing `names`.
+void
+expectError(const std::string& tool, const RunResult& r, const std::string& names)
+{
+  EXPECT_EQ(r.exit_code, 1) << describe(r);
+  const auto lines = nonEmptyLines(r.err);
+  ASSERT_EQ(lines.size(), 1u) << "expected a one-line message\n" << describe(r);
+  EXPECT_EQ(lines[0].rfind("pcl_semantic_" + tool + ": error: ", 0), 0u) << describe(r);
+  EXPECT_NE(lines[0].find(names), std::string::npos) << "the message should name '" << names << "'\n"
+                                                     << describe(r);
+}
+
+/// Exit 2; the first stderr line comes from the tool and names the flag; the usage follows.
+void
+expectUsageError(const std::string& tool, const RunResult& r, const std::string& names)
+{
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  const auto lines = nonEmptyLines(r.err);
+  ASSERT_FALSE(lines.empty()) << describe(r);
+  EXPECT_EQ(lines[0].rfind("pcl_semantic_" + tool + ":", 0), 0u) << describe(r);
+  EXPECT_NE(lines[0].find(names), std::string::npos) << "the message should name '" << names << "'\n"
+                                                     << describe(r);
+  EXPECT_NE(r.err.find("usage: pcl_semantic_" + tool), std::string::npos) << describe(r);
+}
+
+/// Nothing at `path`, and (if given) nothing at all in the directory meant for outputs.
+void
+expectNoOutput(const std::string& path, const std::string& output_dir = "")
+{
+  std::error_code ec;
+  EXPECT_FALSE(fs::exists(path, ec)) << path << " was left behind";
+  if (!output_dir.empty() && fs::is_directory(output_dir, ec))
+    for (const auto& entry : fs::directory_iterator(output_dir))
+      ADD_FAILURE() << "left behind in " << output_dir << ": " << entry.path().filename();
+}
+
+// ---- input files ---------------------------------------------------------------------------
+
+/// An organized W x H scan of a sphere (radius 3 m, elevations -40..+40 deg), profile layout.
+pcl::PointCloud<pcl::PointXYZ>
+sphereScan()
+{
+  const int width = 40, height = 20;
+  pcl::PointCloud<pcl::PointXYZ> cloud(width, height);
+  for (int j = 0; j < height; ++j)
+    for (int i = 0; i < width; ++i) {
+      const double azimuth = 2 * M_PI * i / width, elevation = (-40.0 + 80.0 * j / (height - 1)) * M_PI / 180.0;
+      auto& p = cloud.at(i, j);
+      p.x = static_cast<float>(3.0 * std::cos(elevation) * std::cos(azimuth));
+      p.y = static_cast<float>(3.0 * std::cos(elevation) * std::sin(azimuth));
+      p.z = static_cast<float>(3.0 * std::sin(elevation));
+    }
+  return cloud;
+}
+
+enum class BadInput
+{
+  Missing,
+  Directory,
+  Corrupt,
+  Truncated,
+  Empty,
+  AllNan,
+  Unorganized
+};
+
+const char*
+name(BadInput kind)
+{
+  switch (kind) {
+  case BadInput::Missing: return "missing";
+  case BadInput::Directory: return "directory";
+  case BadInput::Corrupt: return "corrupt";
+  case BadInput::Truncated: return "truncated";
+  case BadInput::Empty: return "empty";
+  case BadInput::AllNan: return "all_nan";
+  case BadInput::Unorganized: return "unorganized";
+  }
+  return "?";
+}
+
+void
+writeText(const std::string& path, const std::string& text)
+{
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+/// Creates the bad input `kind` at `path` (a .pcd path).
+void
+makeBadPcd(BadInput kind, const std::string& path)
+{
+  switch (kind) {
+  case BadInput::Missing:
+    break;
+  case BadInput::Directory:
+    fs::create_directories(path);
+    break;
+  case BadInput::Corrupt:  // no PCD header at all, as when a user passes some other file
+    writeText(path, "this is not a point cloud\n1 2 3\n");
+    break;
+  case BadInput::Truncated: {  // a copy interrupted half way
+    ASSERT_EQ(pcl::io::savePCDFileBinary(path, sphereScan()), 0);
+    fs::resize_file(path, fs::file_size(path) / 2);
+    break;
+  }
+  case BadInput::Empty:  // PCL refuses to write an empty cloud, other writers do not
+    writeText(path, "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
+                    "TYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 0\nDATA ascii\n");
+    break;
+  case BadInput::AllNan: {  // organized, every beam without a return
+    auto cloud = sphereScan();
+    for (auto& p : cloud.points)
+      p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+    cloud.is_dense = false;
+    ASSERT_EQ(pcl::io::savePCDFileBinary(path, cloud), 0);
+    break;
+  }
+  case BadInput::Unorganized: {  // the right points, but height 1
+    auto cloud = sphereScan();
+    cloud.width = static_cast<std::uint32_t>(cloud.size());
+    cloud.height = 1;
+    ASSERT_EQ(pcl::io::savePCDFileBinary(path, cloud), 0);
+    break;
+  }
+  }
+}
+
+const std::vector<BadInput> kAllBadInputs = {BadInput::Missing,   BadInput::Directory, BadInput::Corrupt,
+                                             BadInput::Truncated, BadInput::Empty,     BadInput::AllNan,
+                                             BadInput::Unorganized};
+
+/// A two-scan sequence directory of sphere scans with identity odometry.
+void
+makeSequence(const std::string& dir)
+{
+  fs::create_directories(dir);
+  pcl_semantic::saveScan((fs::path(dir) / "scan000.pcd").string(), sphereScan());
+  pcl_semantic::saveScan((fs::path(dir) / "scan001.pcd").string(), sphereScan());
+  writeText((fs::path(dir) / "odometry.txt").string(), "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n");
+}
+
+// ---- the tools ---------------------------------------------------------------------------
+
+class BadInputApps : public ::testing::Test
+{
+protected:
+  void
+  SetUp() override
+  {
+    for (const char* tool : {"simulate", "convert", "classify", "register", "map"})
+      if (!fs::exists(kBinDir + "/pcl_semantic_" + tool))
+        GTEST_SKIP() << kBinDir << "/pcl_semantic_" << tool << " not built";
+    good_ = dir_ / "good.pcd";
+    ASSERT_EQ(pcl::io::savePCDFileBinary(good_, sphereScan()), 0);
+    regular_file_ = dir_ / "regular_file";
+    writeText(regular_file_, "a plain file, not a directory\n");
+  }
+
+  TempDir dir_;
+  std::string good_, regular_file_;
+};
+
+TEST_F(BadInputApps, ClassifyRejectsEveryBadInputScan)
+{
+  for (BadInput kind : kAllBadInputs) {
+    SCOPED_TRACE(name(kind));
+    const std::string in = dir_ / (std::string(name(kind)) + ".pcd"), out = dir_ / "labelled.pcd";
+    makeBadPcd(kind, in);
+    expectError("classify", runTool("classify", {in, out}, dir_.path.string()), in);
+    expectNoOutput(out);
+  }
+}
+
+TEST_F(BadInputApps, ClassifyRejectsUnwritableOutputAndBadFlags)
+{
+  const std::string out = regular_file_ + "/labelled.pcd";
+  expectError("classify", runTool("classify", {good_, out}, dir_.path.string()), out);
+  expectNoOutput(out);
+
+  const std::string ok_out = dir_ / "labelled.pcd";
+  const std::string cwd = dir_.path.string();
+  expectUsageError("classify", runTool("classify", {good_}, cwd), "missing argument");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--bogus"}, cwd), "--bogus");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--tau"}, cwd), "--tau");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--tau", "twenty"}, cwd), "--tau");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--tau", "95"}, cwd), "--tau");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--mode", "fast"}, cwd), "--mode");
+  expectUsageError("classify", runTool("classify", {good_, ok_out, "--profile-axis", "x"}, cwd), "--profile-axis");
+  expectNoOutput(ok_out);
+}
+
+TEST_F(BadInputApps, RegisterRejectsEveryBadInputScanAsSourceOrTarget)
+{
+  for (BadInput kind : kAllBadInputs)
+    for (bool as_source : {true, false}) {
+      SCOPED_TRACE(std::string(name(kind)) + (as_source ? " source" : " target"));
+      const std::string bad = dir_ / (std::string(name(kind)) + ".pcd"), out_dir = dir_ / "out";
+      fs::remove_all(bad);
+      fs::create_directories(out_dir);
+      makeBadPcd(kind, bad);
+      const std::string out = out_dir + "/aligned.pcd";
+      const auto r = runTool("register", {as_source ? bad : good_, as_source ? good_ : bad, "--out", out},
+                             dir_.path.string());
+      expectError("register", r, bad);
+      expectNoOutput(out, out_dir);
+      fs::remove_all(out_dir);
+    }
+}
+
+TEST_F(BadInputApps, RegisterRejectsBadGuessUnwritableOutputAndBadFlags)
+{
+  const std::string cwd = dir_.path.string(), out_dir = dir_ / "out", out = out_dir + "/aligned.pcd";
+  fs::create_directories(out_dir);
+  const std::string missing_guess = dir_ / "missing_guess.txt";
+  expectError("register", runTool("register", {good_, good_, "--guess", missing_guess, "--out", out}, cwd),
+              missing_guess);
+  const std::string corrupt_guess = dir_ / "corrupt_guess.txt";
+  writeText(corrupt_guess, "1 0 0 0\n0 1 0 zero\n");
+  expectError("register", runTool("register", {good_, good_, "--guess", corrupt_guess, "--out", out}, cwd),
+              corrupt_guess);
+  const std::string short_guess = dir_ / "short_guess.txt";
+  writeText(short_guess, "1 0 0\n");
+  expectError("register", runTool("register", {good_, good_, "--guess", short_guess, "--out", out}, cwd),
+              short_guess);
+  expectNoOutput(out, out_dir);
+
+  const std::string unwritable = regular_file_ + "/aligned.pcd";
+  expectError("register", runTool("register", {good_, good_, "--out", unwritable}, cwd), unwritable);
+  expectNoOutput(unwritable);
+
+  expectUsageError("register", runTool("register", {good_, "--out", out}, cwd), "missing argument");
+  expectUsageError("register", runTool("register", {good_, good_, "--out"}, cwd), "--out");
+  expectUsageError("register", runTool("register", {good_, good_, "--bogus", "--out", out}, cwd), "--bogus");
+  expectUsageError("register", runTool("register", {good_, good_, "--exact", "--cached", "--out", out}, cwd),
+                   "--exact");
+  expectUsageError("register", runTool("register", {good_, good_, "--max-iterations", "0", "--out", out}, cwd),
+                   "--max-iterations");
+  expectNoOutput(out, out_dir);
+  // No output named: the default aligned.pcd must not appear in the working directory either.
+  expectNoOutput(dir_ / "aligned.pcd");
+}
+
+TEST_F(BadInputApps, MapRejectsEveryBadInputScanInTheSequence)
+{
+  // (A missing scan000.pcd, or a directory of that name, just makes a shorter sequence.)
+  for (BadInput kind : {BadInput::Corrupt, BadInput::Truncated, BadInput::Empty, BadInput::AllNan,
+                        BadInput::Unorganized}) {
+    SCOPED_TRACE(name(kind));
+    const std::string seq = dir_ / (std::string("seq_") + name(kind)), out = dir_ / "map_out";
+    makeSequence(seq);
+    const std::string scan = seq + "/scan000.pcd";
+    fs::remove(scan);
+    makeBadPcd(kind, scan);
+    expectError("map", runTool("map", {seq, "--out", out}, dir_.path.string()), "scan000.pcd");
+    expectNoOutput(out + "/map.pcd", out);
+    fs::remove_all(out);
+  }
+}
+
+TEST_F(BadInputApps, MapRejectsBadSequenceDirectoriesAndPoseFiles)
+{
+  const std::string cwd = dir_.path.string(), out = dir_ / "map_out";
+  const std::string missing = dir_ / "no_such_sequence";
+  expectError("map", runTool("map", {missing, "--out", out}, cwd), missing);
+  expectError("map", runTool("map", {regular_file_, "--out", out}, cwd), regular_file_);
+  const std::string empty = dir_ / "empty_sequence";
+  fs::create_directories(empty);
+  expectError("map", runTool("map", {empty, "--out", out}, cwd), empty);
+
+  const std::string seq = dir_ / "seq";
+  makeSequence(seq);
+  const std::string odometry = seq + "/odometry.txt";
+  fs::remove(odometry);
+  expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
+  writeText(odometry, "0 0 0 0 0 0 0 1\n1 0 0 zero 0 0 0 1\n");
+  expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
+  writeText(odometry, "0 0 0 0 0 0 0 1\n");  // no pose for scan001
+  expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
+  fs::remove(odometry);
+  fs::create_directories(odometry);
+  expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
+  expectNoOutput(out + "/map.pcd", out);
+}
+
+TEST_F(BadInputApps, MapRejectsUnwritableOutputAndBadFlags)
+{
+  const std::string cwd = dir_.path.string(), seq = dir_ / "seq";
+  makeSequence(seq);
+  const std::string under_file = regular_file_ + "/map_out";
+  expectError("map", runTool("map", {seq, "--out", under_file}, cwd), under_file);
+  expectNoOutput(under_file);
+  expectError("map", runTool("map", {seq, "--out", regular_file_}, cwd), regular_file_);
+
+  const std::string out = dir_ / "map_out";
+  expectUsageError("map", runTool("map", {seq}, cwd), "--out");
+  expectUsageError("map", runTool("map", {seq, "--out"}, cwd), "--out");
+  expectUsageError("map", runTool("map", {"--out", out}, cwd), "missing argument");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--bogus"}, cwd), "--bogus");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--reduce", "-1"}, cwd), "--reduce");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--exact", "--cached"}, cwd), "--exact");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--profile-axis", "diagonal"}, cwd), "--profile-axis");
+  expectNoOutput(out);
+}
+
+TEST_F(BadInputApps, SimulateRejectsUnwritableOutputAndBadFlags)
+{
+  const std::string cwd = dir_.path.string();
+  const std::string under_file = regular_file_ + "/sequence";
+  expectError("simulate", runTool("simulate", {under_file, "--scans", "1", "--profiles", "20", "--points", "10"}, cwd),
+              under_file);
+  expectNoOutput(under_file);
+  expectError("simulate", runTool("simulate", {regular_file_, "--scans", "1", "--profiles", "20", "--points", "10"}, cwd),
+              regular_file_);
+
+  const std::string out = dir_ / "sequence";
+  expectUsageError("simulate", runTool("simulate", {}, cwd), "missing argument");
+  expectUsageError("simulate", runTool("simulate", {out, "--scans"}, cwd), "--scans");
+  expectUsageError("simulate", runTool("simulate", {out, "--scans", "0"}, cwd), "--scans");
+  expectUsageError("simulate", runTool("simulate", {out, "--scans", "many"}, cwd), "--scans");
+  expectUsageError("simulate", runTool("simulate", {out, "--scene", "moon"}, cwd), "--scene");
+  expectUsageError("simulate", runTool("simulate", {out, "--seed", "1.5"}, cwd), "--seed");
+  expectUsageError("simulate", runTool("simulate", {out, "--sigma", "-0.1"}, cwd), "--sigma");
+  expectUsageError("simulate", runTool("simulate", {out, "--bogus"}, cwd), "--bogus");
+  expectUsageError("simulate", runTool("simulate", {out, "extra_argument"}, cwd), "extra_argument");
+  expectNoOutput(out);
+}
+
+TEST_F(BadInputApps, ConvertRejectsEveryBadProfileScan)
+{
+  // Unorganized is the expected input of --format profiles, so it is not a bad input here.
+  for (BadInput kind : {BadInput::Missing, BadInput::Directory, BadInput::Corrupt, BadInput::Truncated,
+                        BadInput::Empty, BadInput::AllNan}) {
+    SCOPED_TRACE(name(kind));
+    const std::string in = dir_ / (std::string(name(kind)) + ".pcd"), out = dir_ / "sequence";
+    makeBadPcd(kind, in);
+    expectError("convert", runTool("convert", {"--format", "profiles", in, out}, dir_.path.string()), in);
+    expectNoOutput(out);
+  }
+}
+
+TEST_F(BadInputApps, ConvertRejectsProfileScansThatAreNotInProfileOrder)
+{
+  // A user's ordinary cloud (here: points stored row by row, the organized layout written as
+  // height 1) is not in raw profile order; convert must say so, not run out of memory.
+  const std::string in = dir_ / "row_order.pcd", out = dir_ / "sequence";
+  makeBadPcd(BadInput::Unorganized, in);
+  expectError("convert", runTool("convert", {"--format", "profiles", in, out}, dir_.path.string()), in);
+  expectNoOutput(out);
+  expectError("convert", runTool("convert", {"--format", "profiles", good_, out}, dir_.path.string()), good_);
+  expectNoOutput(out);
+}
+
+TEST_F(BadInputApps, ConvertRejectsBad3dtkScansUnwritableOutputAndBadFlags)
+{
+  const std::string cwd = dir_.path.string(), out = dir_ / "sequence";
+  const std::string scans = dir_ / "uos";
+  fs::create_directories(scans);
+  writeText(scans + "/scan000.3d", "100 0 250\n100 x 250\n");
+  writeText(scans + "/scan000.pose", "0 0 0\n0 0 0\n");
+  expectError("convert", runTool("convert", {"--format", "3dtk", scans, out}, cwd), scans + "/scan000.3d");
+  expectNoOutput(out);
+  writeText(scans + "/scan000.3d", "");
+  expectError("convert", runTool("convert", {"--format", "3dtk", scans, out}, cwd), scans + "/scan000.3d");
+  expectNoOutput(out);
+  writeText(scans + "/scan000.3d", "100 0 250\n110 0 250\n");
+  writeText(scans + "/scan000.pose", "0 0 0\n");
+  expectError("convert", runTool("convert", {"--format", "3dtk", scans, out}, cwd), scans + "/scan000.pose");
+  expectNoOutput(out);
+
+  const std::string under_file = regular_file_ + "/sequence";
+  expectError("convert", runTool("convert", {"--format", "profiles", good_, under_file}, cwd), under_file);
+  expectNoOutput(under_file);
+
+  expectUsageError("convert", runTool("convert", {good_, out}, cwd), "--format");
+  expectUsageError("convert", runTool("convert", {"--format"}, cwd), "--format");
+  expectUsageError("convert", runTool("convert", {"--format", "las", good_, out}, cwd), "las");
+  expectUsageError("convert", runTool("convert", {"--format", "profiles", good_}, cwd), "IN and OUT");
+  expectUsageError("convert", runTool("convert", {"--format", "profiles", good_, out, "--bogus"}, cwd), "--bogus");
+  expectNoOutput(out);
+}
+} // namespace

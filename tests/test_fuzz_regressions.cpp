@@ -1,0 +1,110 @@
+// Inputs found by the fuzz targets in fuzz/ (and by the bad-input app tests) that once crashed
+// a reader, kept as regression tests. Each reader must answer bad input with InputError or
+// IoError; each case runs in a child process (a death test), so a crash fails only its own test.
+// The same files are in fuzz/corpus/, so the fuzzers re-check them first on every run.
+#include <pcl_semantic/errors.h>
+#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/tum_pose_file.h>
+#include <pcl_semantic/uos_reader.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+
+namespace fs = std::filesystem;
+using namespace pcl_semantic;
+
+namespace
+{
+struct TempDir
+{
+  fs::path path;
+  TempDir()
+  {
+    std::string pattern = (fs::temp_directory_path() / "fuzz_regressions_XXXXXX").string();
+    path = mkdtemp(pattern.data());
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string
+  write(const std::string& name, const std::string& text) const
+  {
+    const std::string file = (path / name).string();
+    std::ofstream(file, std::ios::binary) << text;
+    return file;
+  }
+};
+
+/// Exit codes of the child: 0 = the documented error, 1 = no error at all, 2 = another exception.
+[[noreturn]] void
+exitWithOutcome(const std::function<void()>& read)
+{
+  try {
+    read();
+  }
+  catch (const InputError& e) {
+    std::exit(0);
+  }
+  catch (const IoError& e) {
+    std::exit(0);
+  }
+  catch (const std::exception& e) {
+    std::fprintf(stderr, "undocumented exception: %s\n", e.what());
+    std::exit(2);
+  }
+  std::fprintf(stderr, "no error for a bad input\n");
+  std::exit(1);
+}
+
+#define EXPECT_DOCUMENTED_ERROR(read) \
+  EXPECT_EXIT(exitWithOutcome([&] { read; }), ::testing::ExitedWithCode(0), "")
+
+/// 7 points whose fan angles differ by ~4e-8 deg, one at 90 deg, then a second line: the
+/// reader took the step from the data and asked for a 2 x 2147434496 grid (68 GB) for them.
+const char* const kHugeGrid3d =
+    "3000 0 2.195449e-06\n3000 0 4.390898e-06\n3000 0 6.586347e-06\n3000 0 8.781796e-06\n"
+    "3000 0 1.097725e-05\n0 0 3000\n3000 0 2.195449e-06\n";
+/// The same with a grid of 2 x 2152483648 cells: width * height wraps around in
+/// pcl::PointCloud(uint32 width, uint32 height), so the cloud got 10 million points and the
+/// reader wrote far beyond them (heap buffer overflow, SEGV).
+const char* const kWrappedGrid3d =
+    "3000 0 2.189280e-06\n3000 0 4.378560e-06\n3000 0 6.567839e-06\n3000 0 8.757119e-06\n"
+    "3000 0 1.094640e-05\n0 0 3000\n3000 0 2.189280e-06\n";
+} // namespace
+
+TEST(FuzzRegressions, UosScanWithTinyFanStepIsRejectedNotAllocated)
+{
+  TempDir dir;
+  const std::string path = dir.write("huge_grid.3d", kHugeGrid3d);
+  EXPECT_DOCUMENTED_ERROR(readUosScan(path));
+}
+
+TEST(FuzzRegressions, UosScanWhoseGridOverflows32BitsIsRejected)
+{
+  TempDir dir;
+  const std::string path = dir.write("wrapped_grid.3d", kWrappedGrid3d);
+  EXPECT_DOCUMENTED_ERROR(readUosScan(path));
+}
+
+TEST(FuzzRegressions, PcdWithoutHeaderIsAnIoError)
+{
+  // pcl::PCDReader::read dereferences past its buffer for a file without a PCD header (SEGV in
+  // libpcl_io 1.13); loadScan must not hand such a file to it.
+  TempDir dir;
+  const std::string path = dir.write("no_header.pcd", "this is not a point cloud\n1 2 3\n");
+  EXPECT_DOCUMENTED_ERROR(loadScan(path));
+  EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
+}
+
+TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)
+{
+  TempDir dir;
+  const std::string path = (dir.path / "poses.txt").string();
+  fs::create_directories(path);
+  EXPECT_DOCUMENTED_ERROR(readTumPoses(path));
+  EXPECT_DOCUMENTED_ERROR(readUosPose(path));
+}
