@@ -39,6 +39,10 @@ run(const CommandLine& cl)
           c.setMode(mode);
           c.setSigma(0.03); // the classifier keeps the nominal sensor sigma whatever the noise
           c.setInputCloud(s.cloud);
+          if (cl.has("--smoothing"))
+            c.setRangeSmoothing(cl.getInteger("--smoothing", 2, 0, 20));
+          if (cl.has("--central-dmin") && mode == Classifier::Mode::Central)
+            c.setMinDistance(cl.getNumber("--central-dmin", 0.06, 0.001, 1.0));
           pcl::PointCloud<PointXYZSemantic> out;
           const auto t0 = std::chrono::steady_clock::now();
           c.filter(out);
@@ -79,5 +83,5 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("bench_classifier", kUsage, run, argc, argv, {}, {"--scans"});
+  return runTool("bench_classifier", kUsage, run, argc, argv, {}, {"--scans", "--smoothing", "--central-dmin"});
 }

@@ -240,3 +240,44 @@ TEST(GradientClassifier, BadInputGetsClearErrors)
   EXPECT_THROW(c.setArtefactRegion(0.3, 1.0, -1.0), InputError);
   EXPECT_THROW(c.setJumpEdgeThreshold(-1.0, 0.1), InputError);
 }
+
+#include <pcl_semantic/scan_simulator.h>
+
+namespace
+{
+// Agreement with the simulator's ground truth on valid, non-artefact points.
+double
+simulatedAgreement(const std::string& scene, double sigma, Classifier::Mode mode)
+{
+  ScannerModel scanner;
+  scanner.setRangeNoiseSigma(sigma);
+  ScanSimulator sim(Scene::byName(scene), scanner);
+  std::size_t good = 0, total = 0;
+  for (const auto& s : sim.simulateSequence(3, 7)) {
+    Classifier c;
+    c.setMode(mode);
+    c.setInputCloud(s.cloud);
+    pcl::PointCloud<PointXYZSemantic> out;
+    c.filter(out);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const std::uint32_t truth = (*s.labels)[i].label;
+      if (truth == 0 || truth == 4 || !std::isfinite(out[i].x))
+        continue;
+      ++total;
+      good += out[i].label == truth;
+    }
+  }
+  return double(good) / total;
+}
+} // namespace
+
+TEST(GradientClassifier, DefaultModeAgreesWithGroundTruthOn97PercentAtSigma30mm)
+{
+  for (const std::string scene : {"corridor", "arena"}) {
+    const double central = simulatedAgreement(scene, 0.03, Classifier::Mode::Central);
+    const double paper = simulatedAgreement(scene, 0.03, Classifier::Mode::Paper);
+    EXPECT_GE(central, 0.97) << scene;
+    EXPECT_GT(central, paper + 0.05) << scene; // the paper's Fig. 2a noise problem, fixed
+    EXPECT_GE(simulatedAgreement(scene, 0.0, Classifier::Mode::Paper), 0.97) << scene;
+  }
+}

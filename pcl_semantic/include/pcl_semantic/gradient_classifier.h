@@ -8,6 +8,7 @@
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -74,6 +75,10 @@ public:
   void setMinDistance(double d_min);
   double getMinDistance() const { return min_distance_; }
   void setMode(Mode mode) { mode_ = mode; }
+  /// Central mode: average the range over ±half_window profile neighbours (same segment)
+  /// before the gradient (default 1, measured with bench_classifier; 0 = off).
+  void setRangeSmoothing(int half_window) { smoothing_ = std::max(0, half_window); }
+  int getRangeSmoothing() const { return smoothing_; }
   Mode getMode() const { return mode_; }
   /// Jump-edge criterion parameters (see class comment): jump_abs ≥ 0 metres, jump_rel ≥ 0.
   void setJumpEdgeThreshold(double jump_abs, double jump_rel);
@@ -112,6 +117,7 @@ private:
   double tau_ = 20.0 * M_PI / 180.0;
   double min_distance_ = 0.06;
   Mode mode_ = Mode::Central;
+  int smoothing_ = 1;
   double jump_abs_ = 0.10;
   double jump_rel_ = 0.15;
   ProfileAxis profile_axis_ = ProfileAxis::Columns;

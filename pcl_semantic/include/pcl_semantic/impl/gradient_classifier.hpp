@@ -121,7 +121,7 @@ GradientClassifier<PointIn, PointOut>::filter(PointCloudOut& output)
   {
     // The valid, non-artefact points of one profile, bottom-up.
     std::vector<int> cloud_index, position, segment_start, segment_end;
-    std::vector<double> r, z;
+    std::vector<double> r, z, smoothed_r, smoothed_z;
 #pragma omp for schedule(static)
     for (int profile = 0; profile < num_profiles; ++profile) {
       cloud_index.clear(); position.clear(); r.clear(); z.clear();
@@ -160,39 +160,93 @@ GradientClassifier<PointIn, PointOut>::filter(PointCloudOut& output)
       for (int m = n - 2; m >= 0; --m)
         segment_end[m] = (segment_start[m + 1] == segment_start[m]) ? segment_end[m + 1] : m;
 
-      // Paper: partners beyond d_min. Central: beyond 2·d_min on each side, a baseline of at
-      // least 4·d_min, so noise moves α by a quarter of the paper's one-sided difference.
-      const double partner_sq = mode_ == Mode::Central ? 4.0 * d_min_sq : d_min_sq;
-      auto far_enough = [&](int a, int b) {
-        const double dr = r[a] - r[b], dz = z[a] - z[b];
-        return dr * dr + dz * dz > partner_sq; // sqrt(Δr² + Δz²) > d_min
+      // Central mode: range noise lies along each ray, the beam angles are exact, so average
+      // the range over ±smoothing_ neighbours of one segment and keep each point's direction.
+      if (mode_ == Mode::Central && smoothing_ > 0 && n > 2) {
+        smoothed_r.resize(n);
+        smoothed_z.resize(n);
+        for (int m = 0; m < n; ++m) {
+          const int lo = std::max(segment_start[m], m - smoothing_);
+          const int hi = std::min(segment_end[m], m + smoothing_);
+          double sum = 0.0;
+          for (int q = lo; q <= hi; ++q)
+            sum += std::sqrt(r[q] * r[q] + z[q] * z[q]);
+          const double range = std::sqrt(r[m] * r[m] + z[m] * z[m]);
+          const double scale = range > 0 ? (sum / (hi - lo + 1)) / range : 1.0;
+          smoothed_r[m] = r[m] * scale;
+          smoothed_z[m] = z[m] * scale;
+        }
+        r.swap(smoothed_r);
+        z.swap(smoothed_z);
+      }
+
+      // Nearest partner below / above p_m (same segment) farther than sqrt(limit_sq) in (r, z).
+      auto partnerBelow = [&](int m, double limit_sq) {
+        int k = m - 1;
+        while (k >= segment_start[m] && (r[m] - r[k]) * (r[m] - r[k]) + (z[m] - z[k]) * (z[m] - z[k]) <= limit_sq)
+          --k;
+        return k >= segment_start[m] ? k : -1;
+      };
+      auto partnerAbove = [&](int m, double limit_sq) {
+        int k = m + 1;
+        while (k <= segment_end[m] && (r[m] - r[k]) * (r[m] - r[k]) + (z[m] - z[k]) * (z[m] - z[k]) <= limit_sq)
+          ++k;
+        return k <= segment_end[m] ? k : -1;
+      };
+      // tan α = (z_upper − z_lower) / (r_upper − r_lower)
+      auto slopeLabel = [&](int lower, int upper) {
+        return labelFromGradient(gradientAngle(z[upper] - z[lower], r[upper] - r[lower]), tau_);
       };
       for (int m = 0; m < n; ++m) {
-        int below = m - 1; // smallest k with the partner p_{j−k} beyond d_min
-        while (below >= segment_start[m] && !far_enough(m, below))
-          --below;
-        const bool has_below = below >= segment_start[m];
-        int above = m + 1;
-        const bool need_above = mode_ == Mode::Central || !has_below;
-        if (need_above)
-          while (above <= segment_end[m] && !far_enough(above, m))
-            ++above;
-        const bool has_above = need_above && above <= segment_end[m];
-        int lower, upper;
-        if (mode_ == Mode::Central && has_below && has_above) {
-          lower = below; upper = above;
+        SemanticLabel label;
+        if (mode_ == Mode::Paper) {
+          // k: the smallest step back with sqrt(Δr² + Δz²) > d_min; at a segment start, forward.
+          const int below = partnerBelow(m, d_min_sq);
+          const int above = below < 0 ? partnerAbove(m, d_min_sq) : -1;
+          if (below >= 0)
+            label = slopeLabel(below, m);
+          else if (above >= 0)
+            label = slopeLabel(m, above);
+          else
+            continue; // no partner beyond d_min in this segment: unknown
         }
-        else if (has_below) {
-          lower = below; upper = m;
+        else {
+          // Central: partners beyond 2·d_min on both sides (baseline ≥ 4·d_min).
+          const int below = partnerBelow(m, 4.0 * d_min_sq);
+          const int above = partnerAbove(m, 4.0 * d_min_sq);
+          if (below >= 0 && above >= 0) {
+            label = slopeLabel(below, above);
+            const SemanticLabel label_below = slopeLabel(below, m), label_above = slopeLabel(m, above);
+            if (label_below != label_above) {
+              // Near an edge (floor/wall, wall/ceiling) the long baseline straddles it. The
+              // point lies on the side that looks the same at half the scale (d_min).
+              const int near_below = partnerBelow(m, d_min_sq), near_above = partnerAbove(m, d_min_sq);
+              const bool below_straight = near_below >= 0 && slopeLabel(near_below, m) == label_below;
+              const bool above_straight = near_above >= 0 && slopeLabel(m, near_above) == label_above;
+              if (below_straight && !above_straight)
+                label = label_below;
+              else if (above_straight && !below_straight)
+                label = label_above;
+            }
+          }
+          else if (below >= 0)
+            label = slopeLabel(below, m);
+          else if (above >= 0)
+            label = slopeLabel(m, above);
+          else {
+            // Short segment: fall back to the paper's partner beyond d_min.
+            const int near_below = partnerBelow(m, d_min_sq), near_above = partnerAbove(m, d_min_sq);
+            if (near_below >= 0 && near_above >= 0)
+              label = slopeLabel(near_below, near_above);
+            else if (near_below >= 0)
+              label = slopeLabel(near_below, m);
+            else if (near_above >= 0)
+              label = slopeLabel(m, near_above);
+            else
+              continue; // no partner beyond d_min in this segment: unknown
+          }
         }
-        else if (has_above) {
-          lower = m; upper = above;
-        }
-        else
-          continue; // no partner beyond d_min in this segment: unknown
-        // tan α = (z_j − z_{j−k}) / (r_j − r_{j−k})
-        const double alpha = gradientAngle(z[upper] - z[lower], r[upper] - r[lower]);
-        setSemanticLabel(output[cloud_index[m]], labelFromGradient(alpha, tau_));
+        setSemanticLabel(output[cloud_index[m]], label);
       }
     }
   }
