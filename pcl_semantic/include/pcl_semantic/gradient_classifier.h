@@ -34,10 +34,16 @@ namespace pcl_semantic
 ///  - Paper: the rule above exactly (backward difference over the first step beyond d_min).
 ///    The first points of a segment, which have no partner below them, use the first point
 ///    above beyond d_min instead (the same slope seen from the other end).
-///  - Central (default): the slope between the nearest points beyond 2·d_min below AND
-///    above the point (one-sided at the ends of a segment). The baseline is at least 4·d_min,
-///    which cuts the noise of α near the nadir, the zenith and at grazing angles (the paper's
-///    Fig. 2a problem); see README for the measured confusion matrices of both modes.
+///  - Central (default), three changes measured with bench_classifier (see README):
+///    1. ranges are averaged over ±1 profile neighbour of the segment before the gradient
+///       (the noise lies along each ray; the beam angles are exact, so directions are kept);
+///    2. the slope is taken between the nearest points beyond 2·d_min below AND above the
+///       point (baseline ≥ 4·d_min), cutting the noise of α near the nadir, the zenith and
+///       at grazing angles (the paper's Fig. 2a problem);
+///    3. where the slope below and the slope above give different labels (an edge such as
+///       wall/ceiling lies within the baseline) the point takes the label of the side that
+///       looks the same at the paper's scale d_min.
+///    One-sided at segment ends; segments too short for 2·d_min fall back to d_min.
 /// Points of a segment in which no partner beyond d_min exists get label unknown.
 ///
 /// Artefact region: points inside a vertical cylinder about the scanner axis (robot body and
