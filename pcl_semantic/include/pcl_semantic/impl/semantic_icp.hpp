@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_semantic/arun_transformation_estimation.h>
 #include <pcl_semantic/errors.h>
 #include <pcl_semantic/semantic_icp.h>
 
@@ -31,8 +32,8 @@ SemanticIterativeClosestPoint<PointT, Scalar>::SemanticIterativeClosestPoint()
 {
   reg_name_ = "SemanticIterativeClosestPoint";
   max_iterations_ = 50;
-  transformation_estimation_.reset(
-      new pcl::registration::TransformationEstimationSVD<PointT, PointT, Scalar>());
+  // Arun's SVD estimate (a TransformationEstimationSVD, one pass over the pairs).
+  transformation_estimation_.reset(new ArunTransformationEstimation<PointT, PointT, Scalar>());
   all_points_tree_.reset(new Tree());
   // Our trees replace pcl::Registration's FLANN tree: Registration::initCompute must not
   // build one (that alone would cost more than our whole registration).
