@@ -50,13 +50,14 @@ namespace
 {
 const char* kUsage =
     "usage: bench_scaling [--scene corridor|arena] [--pairs N] [--seed S] [--repeat R]\n"
-    "                     [--sizes WxH,WxH,...] [--no-pcl-above N] [--md FILE]\n"
+    "                     [--sizes WxH,WxH,...] [--no-pcl-above N] [--method-budget S] [--md FILE]\n"
     "  Time per registered pair and peak memory against points per scan.\n"
     "  --sizes         scanner resolutions, profiles x points per profile\n"
     "                  (default 120x91,240x181,480x362,960x724)\n"
     "  --pairs N       consecutive pairs per resolution, time is the mean per pair (default 3)\n"
     "  --repeat R      runs per method, the median is reported (default 3)\n"
-    "  --no-pcl-above N  skip pcl::IterativeClosestPoint above N points per scan (default: never)\n"
+    "  --no-pcl-above N  skip pcl::IterativeClosestPoint above N points per scan (default 200000)\n"
+    "  --method-budget S  a method is not run again once its runs took S seconds (default 30)\n"
     "  --md FILE       write the table\n";
 
 double
@@ -157,6 +158,7 @@ runChild(const CommandLine& cl)
   const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
   const int repeat = cl.getInteger("--repeat", 3, 1, 1000);
   const bool run_pcl = cl.has("--child-pcl");
+  const double budget_ms = 1000.0 * cl.getNumber("--method-budget", 30.0, 0.0, 1e6);
   pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
 
   ScannerModel scanner;
@@ -242,7 +244,10 @@ runChild(const CommandLine& cl)
     const bool reset = resetPeakRss();
     std::vector<double> per_pair_ms; // median over runs of the mean per pair
     int iterations = 0;
+    const auto method_start = Clock::now();
     for (int r = 0; r < repeat; ++r) {
+      if (r > 0 && msSince(method_start) > budget_ms)
+        break; // slow methods are timed fewer times (the table says how often)
       const auto t0 = Clock::now();
       int its = 0;
       for (int k = 1; k <= num_pairs; ++k)
@@ -252,7 +257,7 @@ runChild(const CommandLine& cl)
     }
     const long peak_kb = procStatusKb("VmHWM");
     std::cout << "RESULT id=" << id << " ms=" << fmt(median(per_pair_ms), 3)
-              << " iterations=" << fmt(double(iterations) / num_pairs, 1) << " rss_before_kb=" << rss_before_kb
+              << " runs=" << per_pair_ms.size() << " iterations=" << fmt(double(iterations) / num_pairs, 1) << " rss_before_kb=" << rss_before_kb
               << " peak_kb=" << peak_kb << " peak_reset=" << (reset ? 1 : 0) << "\n";
     std::cout.flush();
   }
@@ -296,7 +301,8 @@ body(const CommandLine& cl)
   const int num_pairs = cl.getInteger("--pairs", 3, 1, 1000);
   const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
   const int repeat = cl.getInteger("--repeat", 3, 1, 1000);
-  const double no_pcl_above = cl.getNumber("--no-pcl-above", 1e18, 0, 1e18);
+  const double no_pcl_above = cl.getNumber("--no-pcl-above", 200000, 0, 1e18);
+  const double budget_s = cl.getNumber("--method-budget", 30.0, 0.0, 1e6);
   std::vector<std::pair<int, int>> sizes;
   {
     std::istringstream in(cl.get("--sizes", "120x91,240x181,480x362,960x724"));
@@ -317,10 +323,10 @@ body(const CommandLine& cl)
   struct Row { std::map<std::string, std::string> scan; std::map<std::string, std::map<std::string, std::string>> results; };
   std::vector<Row> rows;
   for (const auto& [w, h] : sizes) {
-    const bool pcl = double(w) * h <= no_pcl_above;
+    const bool pcl = double(w) * h <= no_pcl_above; // its row is missing above that
     const std::string cmd = "'" + self + "' --child-width " + std::to_string(w) + " --child-height " +
                             std::to_string(h) + " --pairs " + std::to_string(num_pairs) + " --seed " +
-                            std::to_string(seed) + " --repeat " + std::to_string(repeat) + " --scene " + scene +
+                            std::to_string(seed) + " --repeat " + std::to_string(repeat) + " --method-budget " + fmt(budget_s, 3) + " --scene " + scene +
                             (pcl ? " --child-pcl" : "");
     std::cerr << "bench_scaling: " << w << " x " << h << " ...\n";
     FILE* pipe = popen(cmd.c_str(), "r");
@@ -349,16 +355,17 @@ body(const CommandLine& cl)
   md << "Machine: " << std::thread::hardware_concurrency() << " cores (nproc), " << cpuModel() << ".\n\n";
   md << "Scene `" << scene << "`, seed " << seed << ", the paper's yawing scanner at each resolution; " << num_pairs
      << " consecutive pairs (scan k source, scan k-1 target, odometry guess) per resolution. Time = median over "
-     << repeat << " runs of the mean time per pair, including the search-tree builds; iterations = mean per pair. "
+     << repeat << " runs (fewer once a method's runs took " << fmt(budget_s, 0)
+     << " s) of the mean time per pair, including the search-tree builds; iterations = mean per pair. "
         "Artefact and non-finite points removed. Memory: the input = the labelled clouds the registrations read ("
      << sizeof(PointXYZSemantic) << " bytes per point: all points of " << num_pairs + 1
      << " scans, plus their reduced and XYZ copies); \"peak extra\" = peak RSS during the method's runs (kernel "
         "peak-RSS mark reset just before) minus the RSS before them, i.e. the registration's own working memory; "
         "\"process peak\" = VmHWM of the child process after setting up the scans.\n\n";
-  md << "| scan (profiles x points) | points per scan | used points per source scan | method | ms per pair | "
+  md << "| scan (profiles x points) | points per scan | used points per source scan | method | ms per pair | runs | "
         "µs per point | iterations per pair | µs per point and iteration | peak extra (MB) | peak extra / one "
         "source+target pair's input |\n";
-  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|\n";
+  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& row : rows) {
     const auto& s = row.scan;
     const double all_pts = std::stod(s.at("all")), reduced_pts = std::stod(s.at("reduced"));
@@ -377,7 +384,7 @@ body(const CommandLine& cl)
       const double pair_input_mb = 2.0 * used * bytes_per_point / (1024.0 * 1024.0);
       md << "| " << s.at("width") << " x " << s.at("height") << " | " << s.at("raw") << " | " << s.at("all")
          << (std::string(spec.id) == "forest_reduced" ? " (reduced " + s.at("reduced") + ")" : std::string())
-         << " | " << spec.name << " | " << fmt(ms, 1) << " | " << fmt(1000.0 * ms / used, 3) << " | " << fmt(its, 1)
+         << " | " << spec.name << " | " << fmt(ms, 1) << " | " << f.at("runs") << " | " << fmt(1000.0 * ms / used, 3) << " | " << fmt(its, 1)
          << " | " << fmt(1000.0 * ms / used / std::max(1.0, its), 4) << " | "
          << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb), 1) : std::string("n/a")) << " | "
          << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb) / pair_input_mb, 2) + "×" : std::string("n/a"))
@@ -408,6 +415,6 @@ int
 main(int argc, char** argv)
 {
   return runTool("bench_scaling", kUsage, body, argc, argv, {"--child-pcl"},
-                 {"--scene", "--pairs", "--seed", "--repeat", "--sizes", "--no-pcl-above", "--md",
+                 {"--scene", "--pairs", "--seed", "--repeat", "--sizes", "--no-pcl-above", "--method-budget", "--md",
                   "--child-width", "--child-height"});
 }
