@@ -1,0 +1,159 @@
+// bench_real_pairs: the real sample pairs registered from the same guess by the semantic ICP,
+// pcl::IterativeClosestPoint and pcl::NormalDistributionsTransform; prints the transforms'
+// differences (there is no ground truth for these scans, so agreement is what can be shown).
+// usage: bench_real_pairs [DATA_DIR]   (default: ../shared/data next to the source tree)
+#include <pcl_semantic/command_line.h>
+#include <pcl_semantic/gradient_classifier.h>
+#include <pcl_semantic/profile_organizer.h>
+#include <pcl_semantic/semantic_icp.h>
+#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/trajectory_error.h>
+#include <pcl_semantic/uos_reader.h>
+
+#include <pcl/filters/approximate_voxel_grid.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/ndt.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+using namespace pcl_semantic;
+using Cloud = pcl::PointCloud<PointXYZSemantic>;
+using Xyz = pcl::PointCloud<pcl::PointXYZ>;
+
+namespace
+{
+const char* kUsage = "usage: bench_real_pairs [DATA_DIR]\n";
+
+double
+msSince(std::chrono::steady_clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Cloud::Ptr
+classify(const Xyz::Ptr& organized, bool rows)
+{
+  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
+  if (rows)
+    c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
+  c.setInputCloud(organized);
+  Cloud::Ptr out(new Cloud);
+  c.filter(*out);
+  return out;
+}
+
+// The same points PCL's methods get: finite and not on the robot.
+Xyz::Ptr
+matchable(const Cloud& labelled)
+{
+  Xyz::Ptr out(new Xyz);
+  for (const auto& p : labelled)
+    if (std::isfinite(p.x) && p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      out->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+  return out;
+}
+
+void
+row(const char* method, const Eigen::Matrix4f& t, const Eigen::Matrix4f& reference, double ms, bool converged)
+{
+  const Eigen::Matrix4d d = (reference.cast<double>().inverse() * t.cast<double>());
+  std::printf("| %s | %.4f %.4f %.4f | %.3f | %.2f | %.3f | %.0f | %s |\n", method, t(0, 3), t(1, 3), t(2, 3),
+              std::atan2(t(1, 0), t(0, 0)) * 180 / M_PI, d.topRightCorner<3, 1>().norm() * 100,
+              rotationAngleDeg(d.topLeftCorner<3, 3>()), ms, converged ? "yes" : "no");
+}
+
+void
+comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr& target, const Eigen::Matrix4f& guess,
+            double coarse)
+{
+  std::printf("\n### %s\n\n| method | translation (m) | yaw (deg) | Δt vs semantic ICP (cm) | ΔR (deg) | time (ms) | converged |\n|---|---|---|---|---|---|---|\n",
+              title.c_str());
+  SemanticIterativeClosestPoint<PointXYZSemantic> icp;
+  icp.setMaxDistanceSchedule({{0, coarse}, {15, 0.05}});
+  icp.setMaximumIterations(100);
+  icp.setInputSource(source);
+  icp.setInputTarget(target);
+  Cloud aligned;
+  auto t0 = std::chrono::steady_clock::now();
+  icp.align(aligned, guess);
+  const Eigen::Matrix4f reference = icp.getFinalTransformation();
+  row("semantic ICP (forest)", reference, reference, msSince(t0), icp.hasConverged());
+
+  const auto src = matchable(*source), tgt = matchable(*target);
+  // PCL ICP with the same d_max schedule, chained through the guess.
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> pcl_icp;
+  pcl_icp.setInputSource(src);
+  pcl_icp.setInputTarget(tgt);
+  pcl_icp.setTransformationEpsilon(1e-8);
+  pcl_icp.setEuclideanFitnessEpsilon(1e-6);
+  Xyz out;
+  t0 = std::chrono::steady_clock::now();
+  pcl_icp.setMaxCorrespondenceDistance(coarse);
+  pcl_icp.setMaximumIterations(15);
+  pcl_icp.align(out, guess);
+  pcl_icp.setMaxCorrespondenceDistance(0.05);
+  pcl_icp.setMaximumIterations(85);
+  pcl_icp.align(out, pcl_icp.getFinalTransformation());
+  row("pcl::IterativeClosestPoint", pcl_icp.getFinalTransformation(), reference, msSince(t0), pcl_icp.hasConverged());
+
+  // PCL's NDT with its tutorial's parameters.
+  Xyz::Ptr filtered(new Xyz);
+  pcl::ApproximateVoxelGrid<pcl::PointXYZ> grid;
+  grid.setLeafSize(0.2f, 0.2f, 0.2f);
+  grid.setInputCloud(src);
+  grid.filter(*filtered);
+  pcl::NormalDistributionsTransform<pcl::PointXYZ, pcl::PointXYZ> ndt;
+  ndt.setTransformationEpsilon(0.01);
+  ndt.setStepSize(0.1);
+  ndt.setResolution(1.0f);
+  ndt.setMaximumIterations(35);
+  ndt.setInputSource(filtered);
+  ndt.setInputTarget(tgt);
+  t0 = std::chrono::steady_clock::now();
+  ndt.align(out, guess);
+  row("pcl::NormalDistributionsTransform", ndt.getFinalTransformation(), reference, msSince(t0), ndt.hasConverged());
+}
+
+int
+run(const CommandLine& cl)
+{
+  cl.requirePositional(0, 1);
+  const std::filesystem::path data = cl.positional().empty() ? std::filesystem::path(PCL_SEMANTIC_DATA_DIR)
+                                                             : std::filesystem::path(cl.positional()[0]);
+  // PCL's room scans, NDT tutorial guess.
+  auto load_room = [&](const char* name) {
+    const auto raw = loadScan((data / "pcl_room_scans" / name).string());
+    return classify(organizeProfiles(*raw, ProfileOrganizerOptions(), name).cloud, false);
+  };
+  const auto room1 = load_room("room_scan1.pcd"), room2 = load_room("room_scan2.pcd");
+  Eigen::Matrix4f guess = Eigen::Matrix4f::Identity();
+  guess.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.6931f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  guess.topRightCorner<3, 1>() = Eigen::Vector3f(1.79387f, 0.720047f, 0.f);
+  comparePair("room_scan2 → room_scan1 (NDT tutorial guess; first d_max 0.5 m)", room2, room1, guess, 0.5);
+
+  // 3DTK pairs, odometry as the guess.
+  for (int k = 1; k <= 2; ++k) {
+    char a[32], b[32], pa[32], pb[32];
+    std::snprintf(a, sizeof a, "scan%03d.3d", k);
+    std::snprintf(b, sizeof b, "scan%03d.3d", k - 1);
+    std::snprintf(pa, sizeof pa, "scan%03d.pose", k);
+    std::snprintf(pb, sizeof pb, "scan%03d.pose", k - 1);
+    const auto source = classify(readUosScan((data / "3dtk_dat" / a).string()).cloud, true);
+    const auto target = classify(readUosScan((data / "3dtk_dat" / b).string()).cloud, true);
+    const Eigen::Isometry3d odo = readUosPose((data / "3dtk_dat" / pb).string()).inverse() *
+                                  readUosPose((data / "3dtk_dat" / pa).string());
+    comparePair(std::string("3DTK ") + a + " → " + b + " (odometry guess; first d_max 0.15 m)", source, target,
+                odo.matrix().cast<float>(), 0.15);
+  }
+  return 0;
+}
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  return runTool("bench_real_pairs", kUsage, run, argc, argv, {}, {});
+}
