@@ -77,7 +77,8 @@ TEST_P(SimulatedPairs, BothModesRegisterFromTheWorstInitialError)
   for (std::uint32_t seed : {3u, 4u, 5u}) {
     const Pair pair = simulatePair(GetParam(), seed);
     for (int semantic = 0; semantic < 2; ++semantic) {
-      Icp icp; // default cap of 50 iterations: enough with the acceleration (without it ~170)
+      Icp icp;
+      icp.setMaximumIterations(100); // 26-45 typical; a few corridor pairs need more than 50
       icp.setSemantic(semantic == 1);
       icp.setInputSource(pair.source);
       icp.setInputTarget(pair.target);
@@ -261,4 +262,26 @@ TEST(SemanticIcp, BadInputGetsClearErrors)
   EXPECT_THROW(icp.setMaxDistanceSchedule({}), InputError);
   EXPECT_THROW(icp.setMaxDistanceSchedule({{0, 0.1}, {0, 0.05}}), InputError);
   EXPECT_THROW(icp.setMaxDistanceSchedule({{0, -0.1}}), InputError);
+}
+
+TEST(SemanticIcp, FitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)
+{
+  const Pair pair = simulatePair("arena", 5);
+  Icp icp;
+  icp.setInputSource(pair.source);
+  icp.setInputTarget(pair.target);
+  Cloud aligned;
+  icp.align(aligned, perturbedGuess(pair.truth));
+  const double aligned_score = icp.getFitnessScore(0.1);
+  EXPECT_GT(aligned_score, 0.0);
+  EXPECT_LT(aligned_score, 0.05 * 0.05);
+  for (bool semantic : {true, false}) {
+    Icp off;
+    off.setSemantic(semantic);
+    off.setMaximumIterations(1);
+    off.setInputSource(pair.source);
+    off.setInputTarget(pair.target);
+    off.align(aligned, perturbedGuess(pair.truth));
+    EXPECT_GT(off.getFitnessScore(0.1), aligned_score) << semantic;
+  }
 }

@@ -9,6 +9,7 @@
 
 #include <pcl/registration/registration.h>
 
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -103,6 +104,11 @@ public:
   /// Threads for the pairing (0 = OpenMP default).
   void setNumberOfThreads(int threads) { threads_ = threads; }
 
+  /// Mean squared distance from the aligned source points to their same-label nearest target
+  /// point within max_range (exact search), like pcl::Registration::getFitnessScore, which
+  /// this hides: the base version would search a tree this class does not build.
+  double getFitnessScore(double max_range = std::numeric_limits<double>::max());
+
   /// Statistics of the last align().
   const RegistrationResult& getResult() const { return result_; }
 
@@ -143,6 +149,7 @@ private:
   int threads_ = 0;
 
   bool trees_outdated_ = true;
+  std::size_t target_points_ = 0;
   Forest forest_;
   std::shared_ptr<Tree> all_points_tree_;
   RegistrationResult result_;

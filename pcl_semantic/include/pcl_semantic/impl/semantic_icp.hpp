@@ -64,7 +64,45 @@ template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::setSemantic(bool semantic)
 {
+  if (semantic != semantic_)
+    trees_outdated_ = true;
   semantic_ = semantic;
+}
+
+template <typename PointT, typename Scalar>
+double
+SemanticIterativeClosestPoint<PointT, Scalar>::getFitnessScore(double max_range)
+{
+  if (!input_ || !target_)
+    throw InputError("SemanticIterativeClosestPoint: getFitnessScore needs source and target");
+  if (trees_outdated_)
+    buildTrees();
+  const Eigen::Matrix4f t = final_transformation_.template cast<float>();
+  const float limit = static_cast<float>(std::min(max_range, 1e30));
+  forest_.setMaxDistance(std::numeric_limits<float>::infinity());
+  forest_.setSearchMode(KdSearchMode::Exact);
+  all_points_tree_->setMaxDistance(std::numeric_limits<float>::infinity());
+  all_points_tree_->setSearchMode(KdSearchMode::Exact);
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (const auto& p : *input_) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      continue;
+    const Tree* tree = semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+    if (!tree)
+      continue;
+    PointT q = p;
+    q.getVector3fMap() = t.topLeftCorner<3, 3>() * p.getVector3fMap() + t.topRightCorner<3, 1>();
+    int index;
+    float sq_dist;
+    if (tree->nearest(q, index, sq_dist) && sq_dist <= limit * limit) {
+      sum += sq_dist;
+      ++count;
+    }
+  }
+  return count ? sum / count : std::numeric_limits<double>::max();
 }
 
 template <typename PointT, typename Scalar>
@@ -140,16 +178,21 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
   }
   if (usable->empty())
     throw InputError("SemanticIterativeClosestPoint: the target has no finite, matchable points");
+  // Only the trees this mode searches: one of all points, or the forest.
   all_points_tree_->setBucketSize(bucket_size_);
-  all_points_tree_->setInputCloud(target_, usable);
-  forest_.setBucketSize(bucket_size_);
-  forest_.setMissingLabelPolicy(missing_label_policy_);
-  std::vector<std::uint32_t> excluded;
-  if (!match_artefacts_)
-    excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
-  forest_.setExcludedLabels(excluded);
-  forest_.setInputCloud(target_);
-  result_.target_points = usable->size();
+  if (semantic_) {
+    all_points_tree_->setInputCloud(PointCloudTargetConstPtr(new PointCloudTarget)); // empty: frees memory
+    forest_.setBucketSize(bucket_size_);
+    forest_.setMissingLabelPolicy(missing_label_policy_);
+    std::vector<std::uint32_t> excluded;
+    if (!match_artefacts_)
+      excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
+    forest_.setExcludedLabels(excluded);
+    forest_.setInputCloud(target_);
+  }
+  else
+    all_points_tree_->setInputCloud(target_, usable);
+  target_points_ = usable->size();
   trees_outdated_ = false;
 }
 
@@ -169,9 +212,10 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     const auto build_start = std::chrono::steady_clock::now();
     buildTrees();
     result_.build_ms = detail::millisecondsSince(build_start);
+    result_.target_points = target_points_;
   }
   else
-    result_.target_points = all_points_tree_->getIndices()->size();
+    result_.target_points = target_points_;
 
   // Source points taking part, and the tree each one searches (fixed for the whole run).
   std::vector<int> source_index;
