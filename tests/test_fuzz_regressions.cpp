@@ -100,6 +100,16 @@ TEST(FuzzRegressions, PcdWithoutHeaderIsAnIoError)
   EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
 }
 
+TEST(FuzzRegressions, ZeroBytePcdIsAnIoError)
+{
+  // The first input fuzz_load_scan tried (an interrupted copy leaves the same): SEGV in
+  // pcl::PCDReader::read like the file without a header.
+  TempDir dir;
+  const std::string path = dir.write("zero_bytes.pcd", "");
+  EXPECT_DOCUMENTED_ERROR(loadScan(path));
+  EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
+}
+
 TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)
 {
   TempDir dir;
