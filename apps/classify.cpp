@@ -47,6 +47,11 @@ run(const CommandLine& cl)
   const auto scan = loadScan(in);
   if (!scan->isOrganized())
     throw InputError(in + ": the cloud is unorganized (height 1); convert it first with pcl_semantic_convert");
+  std::size_t finite = 0;
+  for (const auto& p : *scan)
+    finite += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  if (finite == 0)
+    throw InputError(in + ": has no finite points (every return is NaN)");
   c.setInputCloud(scan);
   pcl::PointCloud<PointXYZSemantic> labelled;
   c.filter(labelled);

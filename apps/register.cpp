@@ -9,6 +9,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <vector>
@@ -34,30 +35,40 @@ const char* kUsage =
 Cloud::Ptr
 loadLabelledOrClassify(const std::string& path, bool rows)
 {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) // also keeps readHeader off directories
+    throw IoError(path + (std::filesystem::exists(path, ec) ? ": not a regular file" : ": no such file"));
   pcl::PCLPointCloud2 header;
   pcl::PCDReader reader;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
   int version, type;
   unsigned int offset;
-  if (reader.readHeader(path, header, origin, orientation, version, type, offset) < 0)
-    throw IoError(path + ": not a readable .pcd file");
   bool has_label = false;
-  for (const auto& f : header.fields)
-    has_label |= f.name == "label";
+  if (reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0)
+    for (const auto& f : header.fields)
+      has_label |= f.name == "label";
+  Cloud::Ptr labelled;
   if (has_label)
-    return loadLabelledScan(path);
-  const auto scan = loadScan(path);
-  if (!scan->isOrganized())
-    throw InputError(path + ": has no labels and is unorganized, so it cannot be classified "
-                            "(convert it with pcl_semantic_convert first)");
-  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
-  if (rows)
-    c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
-  c.setInputCloud(scan);
-  Cloud::Ptr out(new Cloud);
-  c.filter(*out);
-  return out;
+    labelled = loadLabelledScan(path); // validates header and points, naming the file
+  else {
+    const auto scan = loadScan(path);
+    if (!scan->isOrganized())
+      throw InputError(path + ": has no labels and is unorganized, so it cannot be classified "
+                              "(convert it with pcl_semantic_convert first)");
+    GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
+    if (rows)
+      c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
+    c.setInputCloud(scan);
+    labelled.reset(new Cloud);
+    c.filter(*labelled);
+  }
+  std::size_t finite = 0;
+  for (const auto& p : *labelled)
+    finite += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  if (finite == 0)
+    throw InputError(path + ": has no finite points");
+  return labelled;
 }
 
 Eigen::Matrix4f

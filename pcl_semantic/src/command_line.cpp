@@ -1,5 +1,7 @@
 #include <pcl_semantic/command_line.h>
 
+#include <pcl/console/print.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -104,6 +106,9 @@ runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), in
         const char* const* argv, const std::set<std::string>& switches,
         const std::set<std::string>& options)
 {
+  // The tools report every problem in one line of their own; PCL's console messages would
+  // only repeat it over several.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   try {
     const CommandLine cl(argc, argv, switches, options);
     if (cl.helpRequested()) {

@@ -118,6 +118,12 @@ organizeProfiles(const pcl::PointCloud<pcl::PointXYZ>& raw, const ProfileOrganiz
   // 2. Place: column = profile, row = count - 1 - beam (row 0 = lowest beam).
   const std::size_t width = static_cast<std::size_t>(profile + 1);
   const std::size_t height = static_cast<std::size_t>(beams.count);
+  // Not profile-ordered (e.g. a row-ordered or already organized cloud): the grid would be far
+  // larger than the points it holds. Refuse before allocating.
+  if (width * height > 16 * raw.size() + 4096 || width * height > std::numeric_limits<std::uint32_t>::max())
+    throw InputError(name + ": does not look like a profile-ordered yawing scan (" + std::to_string(width) +
+                     " profiles x " + std::to_string(height) + " beams for " + std::to_string(raw.size()) +
+                     " points)");
   pcl::PointXYZ nan_point;
   nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(width, height, nan_point);

@@ -2,6 +2,7 @@
 #include <pcl_semantic/atomic_file.h>
 #include <pcl_semantic/errors.h>
 
+#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
 #include <cstdio>
@@ -50,8 +51,21 @@ loadPcd(const std::string& path)
     throw IoError(path + ": not a regular file");
   typename pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
   pcl::PCDReader reader;
-  if (reader.read(path, *cloud) < 0)
-    throw IoError(path + ": not a readable .pcd file (corrupt or truncated)");
+  // PCL prints its own multi-line complaints; our one-line error says it all.
+  const auto verbosity = pcl::console::getVerbosityLevel();
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, type = 0;
+  unsigned int offset = 0;
+  // PCDReader::read crashes on a file without a header: check the header first.
+  const bool header_ok = reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0 &&
+                         !header.fields.empty();
+  const bool ok = header_ok && reader.read(path, *cloud) >= 0;
+  pcl::console::setVerbosityLevel(verbosity);
+  if (!ok)
+    throw IoError(path + ": not a readable .pcd file (corrupt, truncated or no header)");
   if (cloud->empty())
     throw InputError(path + ": holds no points");
   return cloud;

@@ -183,6 +183,13 @@ readUosScan(const std::string& path, const UosReadOptions& options)
       options.points_per_line > 0 ? static_cast<std::size_t>(options.points_per_line)
                                   : static_cast<std::size_t>(max_index + 1);
 
+  // A grid far larger than the points it holds means the fan step came out wrong (corrupt or
+  // unusual file); refuse it before allocating (PCL also counts width·height in 32 bits).
+  if (width * height > 64 * n + 4096 || width * height > std::numeric_limits<std::uint32_t>::max())
+    throw InputError(path + ": cannot recover the scan layout (" + std::to_string(width) + " lines x " +
+                     std::to_string(height) + " points per line for " + std::to_string(n) +
+                     " points; fan step " + std::to_string(step) + " deg)");
+
   // 4. Fill the organized cloud: column = raw line, row = fan index; NaN where nothing landed.
   pcl::PointXYZ nan_point;
   nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
