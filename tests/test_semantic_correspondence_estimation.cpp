@@ -5,6 +5,8 @@
 #include <pcl_semantic/trajectory_error.h>
 
 #include <pcl/common/transforms.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/impl/icp.hpp> // pcl::IterativeClosestPoint for our point type
 #include <gtest/gtest.h>
 
 using namespace pcl_semantic;
@@ -47,6 +49,39 @@ TEST(SemanticCorrespondenceEstimation, PairsOnlyEqualLabelsWithinTheDistance)
   ce.determineReciprocalCorrespondences(mutual, 0.1);
   EXPECT_GT(mutual.size(), 0u);
   EXPECT_LT(mutual.size(), pairs.size());
+}
+
+TEST(SemanticCorrespondenceEstimation, DropsIntoPclsIterativeClosestPoint)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto path = sim.groundTruthPath(2, 5);
+  const auto target = labelled(sim.simulate(path[0], 1).cloud);
+  const auto source = labelled(sim.simulate(path[1], 2).cloud);
+  const Eigen::Isometry3d truth = path[0].inverse() * path[1];
+  Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+  error.translation() << 0.05, -0.04, 0.0;
+  error.linear() = Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  double dt[2], dr[2];
+  for (int with_labels = 0; with_labels < 2; ++with_labels) {
+    Estimation::Ptr estimation(new Estimation());
+    if (with_labels)
+      estimation->setLabelSource(source); // PCL's ICP drops the labels of its moved copy
+    pcl::IterativeClosestPoint<PointXYZSemantic, PointXYZSemantic> icp;
+    icp.setCorrespondenceEstimation(estimation);
+    icp.setMaxCorrespondenceDistance(0.15);
+    icp.setMaximumIterations(100);
+    icp.setTransformationEpsilon(1e-10);
+    icp.setInputSource(source);
+    icp.setInputTarget(target);
+    Cloud aligned;
+    icp.align(aligned, (truth * error).matrix().cast<float>());
+    const Eigen::Isometry3d diff = truth.inverse() * Eigen::Isometry3d(icp.getFinalTransformation().cast<double>());
+    dt[with_labels] = diff.translation().norm();
+    dr[with_labels] = rotationAngleDeg(diff.rotation());
+  }
+  EXPECT_LT(dt[1], 0.03);
+  EXPECT_LT(dr[1], 0.3);
+  EXPECT_GT(dt[0], dt[1]); // without the label source every label reads 0 inside PCL's loop
 }
 
 TEST(SemanticCorrespondenceEstimation, NeedsSourceAndTarget)

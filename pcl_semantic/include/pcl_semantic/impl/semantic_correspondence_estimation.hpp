@@ -32,6 +32,7 @@ void
 SemanticCorrespondenceEstimation<PointT, Scalar>::pair(const pcl::PointCloud<PointT>& queries,
                                                        const pcl::Indices& indices,
                                                        const KdTreeForest<PointT>& forest,
+                                                       const pcl::PointCloud<PointT>* labels,
                                                        std::vector<int>& match,
                                                        std::vector<float>& sq_dist) const
 {
@@ -46,11 +47,12 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::pair(const pcl::PointCloud<Poi
     const PointT& q = queries[indices[i]];
     if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
       continue;
-    if (!match_artefacts_ && q.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
+    const std::uint32_t label = labels ? (*labels)[indices[i]].label : q.label;
+    if (!match_artefacts_ && label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
       continue;
     int index;
     float d;
-    if (forest.nearest(q, index, d)) {
+    if (forest.nearest(label, q, index, d)) {
       match[i] = index;
       sq_dist[i] = d;
     }
@@ -70,7 +72,7 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::determineCorrespondences(
   prepareForest(target_forest_, this->target_, built_for_, max_distance);
   std::vector<int> match;
   std::vector<float> sq_dist;
-  pair(*this->input_, *this->indices_, target_forest_, match, sq_dist);
+  pair(*this->input_, *this->indices_, target_forest_, sourceLabels(), match, sq_dist);
   correspondences.clear();
   for (std::size_t i = 0; i < match.size(); ++i)
     if (match[i] >= 0)
@@ -91,12 +93,12 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::determineReciprocalCorresponde
   prepareForest(source_forest_, this->input_, source_built_for_, max_distance);
   std::vector<int> match, back;
   std::vector<float> sq_dist, back_dist;
-  pair(*this->input_, *this->indices_, target_forest_, match, sq_dist);
+  pair(*this->input_, *this->indices_, target_forest_, sourceLabels(), match, sq_dist);
   pcl::Indices matched;
   for (int m : match)
     if (m >= 0)
       matched.push_back(m);
-  pair(*this->target_, matched, source_forest_, back, back_dist);
+  pair(*this->target_, matched, source_forest_, nullptr, back, back_dist);
   correspondences.clear();
   std::size_t k = 0;
   for (std::size_t i = 0; i < match.size(); ++i) {
