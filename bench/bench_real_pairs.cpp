@@ -2,6 +2,7 @@
 // pcl::IterativeClosestPoint and pcl::NormalDistributionsTransform; prints the transforms'
 // differences (there is no ground truth for these scans, so agreement is what can be shown).
 // usage: bench_real_pairs [DATA_DIR]   (default: ../shared/data next to the source tree)
+#include <pcl_semantic/approximate_kd_tree.h>
 #include <pcl_semantic/command_line.h>
 #include <pcl_semantic/gradient_classifier.h>
 #include <pcl_semantic/profile_organizer.h>
@@ -56,21 +57,60 @@ matchable(const Cloud& labelled)
   return out;
 }
 
+// Label-blind alignment quality of a transform: the share of source points with a target
+// point within 5 cm and their RMS distance (exact search), the same yardstick for every method.
+struct Overlap
+{
+  double inliers = 0, rms = 0;
+};
+
+Overlap
+overlap(const Xyz& source, const ApproximateKdTree<pcl::PointXYZ>& target_tree, const Eigen::Matrix4f& t)
+{
+  Overlap o;
+  double sum = 0;
+  std::size_t n = 0;
+  for (const auto& p : source) {
+    pcl::PointXYZ q;
+    q.getVector3fMap() = t.topLeftCorner<3, 3>() * p.getVector3fMap() + t.topRightCorner<3, 1>();
+    int index;
+    float d;
+    if (target_tree.nearest(q, index, d)) {
+      sum += d;
+      ++n;
+    }
+  }
+  o.inliers = source.empty() ? 0 : double(n) / source.size();
+  o.rms = n ? std::sqrt(sum / n) : 0;
+  return o;
+}
+
+const Xyz* g_source = nullptr;
+const ApproximateKdTree<pcl::PointXYZ>* g_target_tree = nullptr;
+
 void
 row(const char* method, const Eigen::Matrix4f& t, const Eigen::Matrix4f& reference, double ms, bool converged)
 {
   const Eigen::Matrix4d d = (reference.cast<double>().inverse() * t.cast<double>());
-  std::printf("| %s | %.4f %.4f %.4f | %.3f | %.2f | %.3f | %.0f | %s |\n", method, t(0, 3), t(1, 3), t(2, 3),
-              std::atan2(t(1, 0), t(0, 0)) * 180 / M_PI, d.topRightCorner<3, 1>().norm() * 100,
-              rotationAngleDeg(d.topLeftCorner<3, 3>()), ms, converged ? "yes" : "no");
+  const Overlap o = overlap(*g_source, *g_target_tree, t);
+  std::printf("| %s | %.4f %.4f %.4f | %.3f | %.2f | %.3f | %.1f %% / %.2f cm | %.0f | %s |\n", method, t(0, 3), t(1, 3),
+              t(2, 3), std::atan2(t(1, 0), t(0, 0)) * 180 / M_PI, d.topRightCorner<3, 1>().norm() * 100,
+              rotationAngleDeg(d.topLeftCorner<3, 3>()), o.inliers * 100, o.rms * 100, ms, converged ? "yes" : "no");
 }
 
 void
 comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr& target, const Eigen::Matrix4f& guess,
             double coarse)
 {
-  std::printf("\n### %s\n\n| method | translation (m) | yaw (deg) | Δt vs semantic ICP (cm) | ΔR (deg) | time (ms) | converged |\n|---|---|---|---|---|---|---|\n",
+  std::printf("\n### %s\n\n| method | translation (m) | yaw (deg) | Δt vs semantic ICP (cm) | ΔR (deg) | source points within 5 cm / their RMS | time (ms) | converged |\n|---|---|---|---|---|---|---|---|\n",
               title.c_str());
+  const auto src = matchable(*source), tgt = matchable(*target);
+  ApproximateKdTree<pcl::PointXYZ> target_tree(KdSearchMode::Exact);
+  target_tree.setMaxDistance(0.05f);
+  target_tree.setInputCloud(tgt);
+  g_source = src.get();
+  g_target_tree = &target_tree;
+
   SemanticIterativeClosestPoint<PointXYZSemantic> icp;
   icp.setMaxDistanceSchedule({{0, coarse}, {15, 0.05}});
   icp.setMaximumIterations(100);
@@ -81,8 +121,8 @@ comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr
   icp.align(aligned, guess);
   const Eigen::Matrix4f reference = icp.getFinalTransformation();
   row("semantic ICP (forest)", reference, reference, msSince(t0), icp.hasConverged());
+  row("the guess alone", guess, reference, 0.0, false);
 
-  const auto src = matchable(*source), tgt = matchable(*target);
   // PCL ICP with the same d_max schedule, chained through the guess.
   pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> pcl_icp;
   pcl_icp.setInputSource(src);
