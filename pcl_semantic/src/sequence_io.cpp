@@ -62,8 +62,12 @@ loadPcd(const std::string& path)
   // PCDReader::read crashes on a file without a header: check the header first.
   const bool header_ok = reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0 &&
                          !header.fields.empty();
-  const bool ok = header_ok && reader.read(path, *cloud) >= 0;
+  // PCL's conversion indexes point 0 even of an empty cloud: stop at an empty header.
+  const bool empty = header_ok && std::uint64_t(header.width) * header.height == 0;
+  const bool ok = header_ok && (empty || reader.read(path, *cloud) >= 0);
   pcl::console::setVerbosityLevel(verbosity);
+  if (empty)
+    throw InputError(path + ": holds no points");
   if (!ok)
     throw IoError(path + ": not a readable .pcd file (corrupt, truncated or no header)");
   if (cloud->empty())
