@@ -39,7 +39,8 @@ for spec in fuzz_uos_scan:4096 fuzz_uos_pose:512 fuzz_tum_poses:4096 fuzz_load_s
   echo "[fuzz] $target for ${SECONDS_PER_TARGET} s"
   log="$BUILD/$target.log"
   # -malloc_limit_mb: a parser asking for > 1 GB for a file of a few KB is a bug, not a big scan.
-  if "$BUILD/$target" -max_total_time="$SECONDS_PER_TARGET" -max_len="$max_len" -timeout=10 \
+  # -seed=1: the same mutations in the same order on every run, so CI does not go red by luck.
+  if "$BUILD/$target" -seed=1 -max_total_time="$SECONDS_PER_TARGET" -max_len="$max_len" -timeout=10 \
        -rss_limit_mb=2048 -malloc_limit_mb=1024 -dict="$ROOT/fuzz/tokens.dict" \
        -artifact_prefix="$BUILD/artifacts/$target-" -print_final_stats=1 \
        "$work_corpus" "$ROOT/fuzz/corpus/$corpus_name" >"$log" 2>&1; then

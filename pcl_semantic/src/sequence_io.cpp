@@ -59,12 +59,19 @@ loadPcd(const std::string& path)
   Eigen::Quaternionf orientation;
   int version = 0, type = 0;
   unsigned int offset = 0;
-  // PCDReader::read crashes on a file without a header: check the header first.
-  const bool header_ok = reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0 &&
-                         !header.fields.empty();
-  // PCL's conversion indexes point 0 even of an empty cloud: stop at an empty header.
-  const bool empty = header_ok && std::uint64_t(header.width) * header.height == 0;
-  const bool ok = header_ok && (empty || reader.read(path, *cloud) >= 0);
+  // PCDReader::read crashes on a file without a header: check the header first. PCL may also
+  // throw (e.g. std::out_of_range on a garbled FIELDS line): that is a corrupt file too.
+  bool header_ok = false, empty = false, ok = false;
+  try {
+    header_ok = reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0 &&
+                !header.fields.empty();
+    // PCL's conversion indexes point 0 even of an empty cloud: stop at an empty header.
+    empty = header_ok && std::uint64_t(header.width) * header.height == 0;
+    ok = header_ok && (empty || reader.read(path, *cloud) >= 0);
+  }
+  catch (const std::exception&) {
+    ok = empty = false;
+  }
   pcl::console::setVerbosityLevel(verbosity);
   if (empty)
     throw InputError(path + ": holds no points");
