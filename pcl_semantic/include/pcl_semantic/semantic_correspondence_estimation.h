@@ -64,6 +64,8 @@ public:
 private:
   void prepareForest(KdTreeForest<PointT>& forest, const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
                      std::shared_ptr<const pcl::PointCloud<PointT>>& built_for, double max_distance);
+  /// Checks the inputs, builds the target forest if needed and pairs every source point.
+  void pairWithTarget(double max_distance, std::vector<int>& match, std::vector<float>& sq_dist);
   void pair(const pcl::PointCloud<PointT>& queries, const pcl::Indices& indices, const KdTreeForest<PointT>& forest,
             const pcl::PointCloud<PointT>* labels, std::vector<int>& match, std::vector<float>& sq_dist) const;
 

@@ -61,8 +61,8 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::pair(const pcl::PointCloud<Poi
 
 template <typename PointT, typename Scalar>
 void
-SemanticCorrespondenceEstimation<PointT, Scalar>::determineCorrespondences(
-    pcl::Correspondences& correspondences, double max_distance)
+SemanticCorrespondenceEstimation<PointT, Scalar>::pairWithTarget(double max_distance, std::vector<int>& match,
+                                                                 std::vector<float>& sq_dist)
 {
   if (!this->input_ || !this->target_)
     throw InputError("SemanticCorrespondenceEstimation: source and target must be set");
@@ -70,9 +70,17 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::determineCorrespondences(
   if (!pcl::PCLBase<PointT>::initCompute())
     throw InputError("SemanticCorrespondenceEstimation: the source cloud is empty");
   prepareForest(target_forest_, this->target_, built_for_, max_distance);
+  pair(*this->input_, *this->indices_, target_forest_, sourceLabels(), match, sq_dist);
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticCorrespondenceEstimation<PointT, Scalar>::determineCorrespondences(
+    pcl::Correspondences& correspondences, double max_distance)
+{
   std::vector<int> match;
   std::vector<float> sq_dist;
-  pair(*this->input_, *this->indices_, target_forest_, sourceLabels(), match, sq_dist);
+  pairWithTarget(max_distance, match, sq_dist);
   correspondences.clear();
   for (std::size_t i = 0; i < match.size(); ++i)
     if (match[i] >= 0)
@@ -85,15 +93,10 @@ void
 SemanticCorrespondenceEstimation<PointT, Scalar>::determineReciprocalCorrespondences(
     pcl::Correspondences& correspondences, double max_distance)
 {
-  if (!this->input_ || !this->target_)
-    throw InputError("SemanticCorrespondenceEstimation: source and target must be set");
-  if (!pcl::PCLBase<PointT>::initCompute())
-    throw InputError("SemanticCorrespondenceEstimation: the source cloud is empty");
-  prepareForest(target_forest_, this->target_, built_for_, max_distance);
-  prepareForest(source_forest_, this->input_, source_built_for_, max_distance);
   std::vector<int> match, back;
   std::vector<float> sq_dist, back_dist;
-  pair(*this->input_, *this->indices_, target_forest_, sourceLabels(), match, sq_dist);
+  pairWithTarget(max_distance, match, sq_dist);
+  prepareForest(source_forest_, this->input_, source_built_for_, max_distance);
   pcl::Indices matched;
   for (int m : match)
     if (m >= 0)
