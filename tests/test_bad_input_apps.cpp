@@ -7,6 +7,8 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include "test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -27,17 +29,11 @@ const std::string kBinDir = PCL_SEMANTIC_BIN_DIR;
 /// A tool that hangs on bad input is as wrong as one that crashes; no case needs this long.
 const int kTimeoutSeconds = 30;
 
-struct TempDir
+using test_support::slurp;
+
+struct TempDir : test_support::TempDir
 {
-  fs::path path;
-  TempDir()
-  {
-    std::string pattern = (fs::temp_directory_path() / "bad_input_apps_XXXXXX").string();
-    path = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string
-  operator/(const std::string& name) const { return (path / name).string(); }
+  TempDir() : test_support::TempDir("bad_input_apps") {}
 };
 
 struct RunResult
@@ -46,12 +42,6 @@ struct RunResult
   std::string command, err;
 };
 
-std::string
-slurp(const std::string& path)
-{
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 std::string
 quote(const std::string& arg)

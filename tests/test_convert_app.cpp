@@ -3,6 +3,8 @@
 #include <pcl_semantic/sequence_io.h>
 #include <pcl_semantic/uos_reader.h>
 
+#include "test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -22,17 +24,11 @@ namespace
 const std::string kApp = std::string(PCL_SEMANTIC_BIN_DIR) + "/pcl_semantic_convert";
 const std::string kData = PCL_SEMANTIC_DATA_DIR;
 
-struct TempDir
+using test_support::slurp;
+
+struct TempDir : test_support::TempDir
 {
-  fs::path path;
-  TempDir()
-  {
-    std::string pattern = (fs::temp_directory_path() / "convert_app_XXXXXX").string();
-    path = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string
-  operator/(const std::string& name) const { return (path / name).string(); }
+  TempDir() : test_support::TempDir("convert_app") {}
 };
 
 struct RunResult
@@ -41,12 +37,6 @@ struct RunResult
   std::string out, err;
 };
 
-std::string
-slurp(const std::string& path)
-{
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 /// Runs the app with the given (already quoted) arguments, capturing stdout and stderr.
 RunResult
