@@ -28,6 +28,7 @@ const char* kUsage =
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
     "  --exact | --cached    exact nearest neighbours / approximate with leaf cache\n"
+    "  --refine              after approximate convergence, iterate on with exact search\n"
     "  --global              global relaxation with pcl::registration::LUM afterwards\n"
     "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N    ICP iteration cap (default 50)\n"
@@ -61,9 +62,12 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
     const auto& records = mapper.getRecords();
     for (std::size_t i = 0; i < records.size(); ++i) {
       const auto& r = records[i];
+      int exact_iterations = 0; // --exact, or the --refine tail
+      for (const auto& it : r.registration.per_iteration)
+        exact_iterations += it.exact_search ? 1 : 0;
       out << "    {\"index\": " << seq.indices[i] << ", \"file\": " << jsonString(seq.scan_files[i])
           << ", \"points\": " << r.points << ", \"matched_points\": " << r.reduced_points
-          << ", \"iterations\": " << r.registration.iterations
+          << ", \"iterations\": " << r.registration.iterations << ", \"exact_search_iterations\": " << exact_iterations
           << ", \"converged\": " << (i == 0 || r.registration.converged ? "true" : "false")
           << ", \"pairs\": " << r.registration.pairs << ", \"rms_m\": " << r.registration.rms
           << ", \"registration_ms\": " << r.registration.time_ms << ", \"search_ms\": " << r.registration.search_ms
@@ -109,6 +113,7 @@ run(const CommandLine& cl)
     options.search_mode = ScanMapper::Icp::SearchMode::Exact;
   if (cl.has("--cached"))
     options.search_mode = ScanMapper::Icp::SearchMode::Cached;
+  options.exact_refinement = cl.has("--refine");
   const double floor_height = cl.getNumber("--floor-height", 1.25, -100.0, 100.0);
   const double band = cl.getNumber("--band", 0.15, 0.0, 100.0);
   const std::string axis = cl.get("--profile-axis", "columns");
@@ -220,6 +225,6 @@ int
 main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
-                 {"--metascan", "--no-semantic", "--exact", "--cached", "--global", "--quiet"},
+                 {"--metascan", "--no-semantic", "--exact", "--cached", "--refine", "--global", "--quiet"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule"});
 }

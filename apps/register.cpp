@@ -28,6 +28,7 @@ const char* kUsage =
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
     "  --exact | --cached     exact nearest neighbours / approximate with leaf cache\n"
+    "  --refine               after approximate convergence, iterate on with exact search\n"
     "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N     iteration cap (default 50)\n"
     "  --profile-axis columns|rows   layout for classifying unlabelled scans\n";
@@ -129,6 +130,7 @@ run(const CommandLine& cl)
     icp.setSearchMode(Icp::SearchMode::Exact);
   if (cl.has("--cached"))
     icp.setSearchMode(Icp::SearchMode::Cached);
+  icp.setExactRefinement(cl.has("--refine"));
   icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
   if (cl.has("--schedule")) {
     std::vector<Icp::DistanceStep> schedule;
@@ -177,6 +179,6 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached"},
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--refine"},
                  {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial"});
 }

@@ -65,7 +65,7 @@ const char* kUsage =
     "                          [--json FILE] [--md FILE] [--dat FILE]\n"
     "  Registers every consecutive pair of a simulated sequence (default corridor, 32 scans of\n"
     "  240 x 181 points, seed 1) with every method and prints a markdown table.\n"
-    "  --repeat R       runs of the whole sequence per method, the median time is reported (3)\n"
+    "  --repeat R       runs of the whole sequence per method, the median time is reported (5)\n"
     "  --gicp-stride K  GICP on all points uses every K-th point (default 1: all of them)\n"
     "  --method-budget S  a method is not run again once its runs took S seconds (default 60),\n"
     "                   so the slow PCL rows are timed once; the table gives the runs per row\n"
@@ -175,6 +175,8 @@ struct Outcome
   int iterations = 0;
   bool converged = false; ///< the method's own convergence test passed (not its iteration cap)
   double build_ms = 0.0;  ///< our ICP: search-tree build time (getResult().build_ms)
+  double search_ms = 0.0; ///< our ICP: correspondence search time
+  double estimation_ms = 0.0; ///< our ICP: transformation estimation time
 };
 
 struct Method
@@ -188,6 +190,7 @@ struct Method
   std::vector<std::vector<double>> pair_ms; ///< [repeat][pair]
   std::vector<Outcome> outcomes;            ///< of the first run (all runs are deterministic)
   double build_ms = 0.0;                    ///< our ICP: search-tree builds of the first run
+  std::vector<double> search_ms, estimation_ms; ///< our ICP: per run, totals over all pairs
   std::vector<double> t_err, r_err;         ///< per pair: m, degrees
   double total_ms = 0.0;                    ///< median over runs
   std::size_t mean_points = 0;
@@ -289,7 +292,7 @@ body(const CommandLine& cl)
   const std::string scene_name = cl.get("--scene", "corridor");
   const int num_scans = cl.getInteger("--scans", quick ? 8 : 32, 2, 10000);
   const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
-  const int repeat = cl.getInteger("--repeat", quick ? 1 : 3, 1, 1000);
+  const int repeat = cl.getInteger("--repeat", quick ? 1 : 5, 1, 1000);
   const int gicp_stride = cl.getInteger("--gicp-stride", 1, 1, 1000);
   const double method_budget_ms = 1000.0 * cl.getNumber("--method-budget", 60.0, 0.0, 1e6);
   const bool ours_only = cl.has("--ours-only");
@@ -342,23 +345,26 @@ body(const CommandLine& cl)
 
   // ---- methods ----
   std::vector<Method> methods;
-  struct OurVariant { const char* name; bool semantic; Icp::SearchMode mode; int threads; };
+  struct OurVariant { const char* name; bool semantic; Icp::SearchMode mode; int threads; bool refine; bool all_only; };
   const std::vector<OurVariant> variants = {
-      {"single approximate kd-tree", false, Icp::SearchMode::Approximate, 0},
-      {"forest of approximate kd-trees", true, Icp::SearchMode::Approximate, 0},
-      {"exact single kd-tree", false, Icp::SearchMode::Exact, 0},
-      {"exact forest", true, Icp::SearchMode::Exact, 0},
-      {"cached forest", true, Icp::SearchMode::Cached, 0},
-      {"forest of approximate kd-trees, 1 thread", true, Icp::SearchMode::Approximate, 1}};
+      {"single approximate kd-tree", false, Icp::SearchMode::Approximate, 0, false, false},
+      {"forest of approximate kd-trees", true, Icp::SearchMode::Approximate, 0, false, false},
+      {"exact single kd-tree", false, Icp::SearchMode::Exact, 0, false, false},
+      {"exact forest", true, Icp::SearchMode::Exact, 0, false, false},
+      {"cached forest", true, Icp::SearchMode::Cached, 0, false, false},
+      {"single approximate kd-tree + exact refinement", false, Icp::SearchMode::Approximate, 0, true, true},
+      {"forest of approximate kd-trees + exact refinement", true, Icp::SearchMode::Approximate, 0, true, true},
+      {"forest of approximate kd-trees, 1 thread", true, Icp::SearchMode::Approximate, 1, false, true}};
   for (const std::string points : {"all", "reduced"}) {
     const bool all = points == "all";
     for (const auto& v : variants) {
-      if (v.threads == 1 && !all)
+      if (v.all_only && !all)
         continue;
       auto icp = std::make_shared<Icp>();
       icp->setSemantic(v.semantic);
       icp->setSearchMode(v.mode);
       icp->setNumberOfThreads(v.threads);
+      icp->setExactRefinement(v.refine);
       Method m;
       m.points = points;
       m.search = v.name;
@@ -376,6 +382,8 @@ body(const CommandLine& cl)
         o.iterations = icp->getResult().iterations;
         o.converged = icp->getResult().converged;
         o.build_ms = icp->getResult().build_ms;
+        o.search_ms = icp->getResult().search_ms;
+        o.estimation_ms = icp->getResult().estimation_ms;
         return o;
       };
       methods.push_back(std::move(m));
@@ -468,17 +476,22 @@ body(const CommandLine& cl)
       if (r > 0 && spent_ms[j] >= method_budget_ms)
         continue;
       std::vector<double> times;
+      double search_ms = 0.0, estimation_ms = 0.0;
       const auto run_start = Clock::now();
       for (const auto& p : pairs) {
         const auto t = Clock::now();
         const Outcome o = m.run(p);
         times.push_back(msSince(t));
+        search_ms += o.search_ms;
+        estimation_ms += o.estimation_ms;
         if (r == 0) {
           m.outcomes.push_back(o);
           m.build_ms += o.build_ms;
         }
       }
       m.pair_ms.push_back(times);
+      m.search_ms.push_back(search_ms);
+      m.estimation_ms.push_back(estimation_ms);
       spent_ms[j] += msSince(run_start);
       std::cerr << "  run " << r + 1 << "/" << repeat << "  " << m.points << "  " << m.search
                 << ": " << fmt(msSince(run_start), 0) << " ms\n";
@@ -577,10 +590,10 @@ body(const CommandLine& cl)
      << " pairs, including the search-tree builds; methods interleaved within each run. Errors: relative "
         "pose of each pair vs ground truth.\n\n";
   md << "| used points | search | time (ms, total over all pairs) | runs | ms per pair | of which tree builds (ms, total) "
-        "| iterations (total) | converged pairs | translation error mean / max (cm) | rotation error mean / max (°) "
+        "| iterations (total) | search / estimation per iteration (ms) | converged pairs | translation error mean / max (cm) | rotation error mean / max (°) "
         "| speedup vs pcl ICP (0.15 -> 0.05 m, same points) | speedup vs pcl ICP 0.25 m (same points) |\n";
-  md << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  md << "| — | odometry guess (no registration) | — | — | — | — | — | — | " << fmt(mean(odo_t) * 100, 2) << " / "
+  md << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  md << "| — | odometry guess (no registration) | — | — | — | — | — | — | — | " << fmt(mean(odo_t) * 100, 2) << " / "
      << fmt(maxOf(odo_t) * 100, 2) << " | " << fmt(mean(odo_r), 3) << " / " << fmt(maxOf(odo_r), 3)
      << " | — | — |\n";
   for (const auto& m : methods) {
@@ -594,11 +607,41 @@ body(const CommandLine& cl)
     const double b1 = baseline_ms["pcl-flann-" + m.points], b2 = baseline_ms["pcl-025-" + m.points];
     md << "| " << used << " | " << (m.ours ? "ours: " : "") << m.search << " | " << fmt(m.total_ms, 0) << " | "
        << m.pair_ms.size() << " | " << fmt(m.total_ms / pairs.size(), 1) << " | "
-       << (m.ours ? fmt(m.build_ms, 0) : std::string("—")) << " | " << iterations << " | " << converged << "/" << pairs.size()
+       << (m.ours ? fmt(m.build_ms, 0) : std::string("—")) << " | " << iterations << " | "
+       << (m.ours && iterations > 0
+               ? fmt(median(m.search_ms) / iterations, 2) + " / " + fmt(median(m.estimation_ms) / iterations, 2)
+               : std::string("—"))
+       << " | " << converged << "/" << pairs.size()
        << " | " << fmt(mean(m.t_err) * 100, 2) << " / " << fmt(maxOf(m.t_err) * 100, 2) << " | "
        << fmt(mean(m.r_err), 3) << " / " << fmt(maxOf(m.r_err), 3) << " | "
        << (b1 > 0 ? fmt(b1 / m.total_ms, 1) + "×" : "—") << " | " << (b2 > 0 ? fmt(b2 / m.total_ms, 1) + "×" : "—")
        << " |\n";
+  }
+  // The paper's comparison, in one line per point set.
+  for (const std::string points : {"all", "reduced"}) {
+    const Method* tree = nullptr;
+    const Method* forest = nullptr;
+    for (const auto& m : methods)
+      if (m.ours && m.points == points) {
+        if (m.search == "single approximate kd-tree")
+          tree = &m;
+        if (m.search == "forest of approximate kd-trees")
+          forest = &m;
+      }
+    if (!tree || !forest)
+      continue;
+    int tree_iterations = 0, forest_iterations = 0;
+    for (const auto& o : tree->outcomes)
+      tree_iterations += o.iterations;
+    for (const auto& o : forest->outcomes)
+      forest_iterations += o.iterations;
+    md << (points == "all" ? "\n" : "") << "Forest vs single approximate tree, " << points << " points: "
+       << fmt(tree->total_ms / forest->total_ms, 2) << "× the speed (" << fmt(tree->total_ms, 0) << " -> "
+       << fmt(forest->total_ms, 0) << " ms), iterations " << tree_iterations << " -> " << forest_iterations
+       << ", search per iteration " << fmt(median(tree->search_ms) / tree_iterations, 2) << " -> "
+       << fmt(median(forest->search_ms) / forest_iterations, 2) << " ms, translation error mean / max "
+       << fmt(mean(tree->t_err) * 100, 2) << " / " << fmt(maxOf(tree->t_err) * 100, 2) << " -> "
+       << fmt(mean(forest->t_err) * 100, 2) << " / " << fmt(maxOf(forest->t_err) * 100, 2) << " cm.\n";
   }
   md << "\nWhole map: first " << map_scans << " scans (" << (map_runs[0].points) << " points) from raw scans "
      << "to poses with ScanMapper (classification + reduction + registration, pairwise, no relaxation), "
@@ -677,7 +720,11 @@ body(const CommandLine& cl)
       js << "    {\"points\": " << jsonString(m.points) << ", \"search\": " << jsonString(m.search)
          << ", \"ours\": " << (m.ours ? "true" : "false") << ", \"mean_source_points\": " << m.mean_points
          << ", \"total_ms_median\": " << fmt(m.total_ms, 3) << ", \"runs\": " << m.pair_ms.size()
-         << ", \"tree_build_ms\": " << fmt(m.build_ms, 3) << ",\n     \"pairs\": [";
+         << ", \"tree_build_ms\": " << fmt(m.build_ms, 3);
+      if (m.ours)
+        js << ", \"search_ms_median\": " << fmt(median(m.search_ms), 3)
+           << ", \"estimation_ms_median\": " << fmt(median(m.estimation_ms), 3);
+      js << ",\n     \"pairs\": [";
       for (std::size_t i = 0; i < pairs.size(); ++i) {
         std::vector<double> per_run;
         for (const auto& run : m.pair_ms)

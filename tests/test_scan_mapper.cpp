@@ -127,6 +127,26 @@ TEST(MapApp, MapsASimulatedSequenceEndToEnd)
   std::stringstream text;
   text << report.rdbuf();
   EXPECT_NE(text.str().find("\"ate_m\""), std::string::npos);
+  // Scans whose registration ran exact-search iterations, from a report's text.
+  auto scansWithExactSearch = [](const std::string& json) {
+    const std::string key = "\"exact_search_iterations\": ";
+    std::size_t scans = 0;
+    for (std::size_t at = json.find(key); at != std::string::npos; at = json.find(key, at + 1))
+      scans += std::atoi(json.c_str() + at + key.size()) > 0 ? 1 : 0;
+    return scans;
+  };
+  EXPECT_NE(text.str().find("\"exact_search_iterations\": 0"), std::string::npos);
+  EXPECT_EQ(scansWithExactSearch(text.str()), 0u) << "approximate search only by default";
+
+  // --refine: scans whose approximate search converged go on with exact search (a scan that
+  // reaches the iteration cap first has none).
+  ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "refined").string() +
+                       " --refine --quiet"),
+            0);
+  std::ifstream refined_report((dir / "refined" / "report.json").string());
+  std::stringstream refined_text;
+  refined_text << refined_report.rdbuf();
+  EXPECT_GE(scansWithExactSearch(refined_text.str()), 1u) << refined_text.str();
 
   // Bad input: no partial outputs.
   EXPECT_NE(runCommand(bin + "/pcl_semantic_map " + (dir / "missing").string() + " --out " + (dir / "out2").string()), 0);

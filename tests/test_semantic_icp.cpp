@@ -195,6 +195,43 @@ TEST(SemanticIcp, ExactModeIsAccurateFromASmallInitialError)
   }
 }
 
+TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
+{
+  const Pair pair = simulatePair("corridor", 4);
+  Eigen::Isometry3d small_error = Eigen::Isometry3d::Identity();
+  small_error.translation() = Eigen::Vector3d(0.05, 0.03, 0.0);
+  small_error.linear() = Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix4f guess = (pair.truth * small_error).matrix().cast<float>();
+  Cloud aligned;
+
+  Icp plain;
+  EXPECT_FALSE(plain.getExactRefinement());
+  plain.setInputSource(pair.source);
+  plain.setInputTarget(pair.target);
+  plain.align(aligned, guess);
+  ASSERT_TRUE(plain.hasConverged());
+  for (const auto& it : plain.getResult().per_iteration)
+    EXPECT_FALSE(it.exact_search);
+  EXPECT_EQ(plain.getResult().stop_reason, "converged");
+
+  Icp refined;
+  refined.setExactRefinement(true);
+  refined.setInputSource(pair.source);
+  refined.setInputTarget(pair.target);
+  refined.align(aligned, guess);
+  ASSERT_TRUE(refined.hasConverged());
+  const auto& steps = refined.getResult().per_iteration;
+  ASSERT_GT(steps.size(), plain.getResult().per_iteration.size());
+  // The approximate iterations are those of the plain run; exact ones follow, none before.
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    EXPECT_EQ(steps[i].exact_search, i >= plain.getResult().per_iteration.size()) << "iteration " << i;
+  EXPECT_EQ(refined.getResult().stop_reason, "converged (exact refinement)");
+  double dt, dr;
+  errors(refined, pair.truth, dt, dr);
+  EXPECT_LT(dt, 0.02);
+  EXPECT_LT(dr, 0.2);
+}
+
 TEST(SemanticIcp, CachedModeHitsTheCacheAndMatchesApproximateMode)
 {
   const Pair pair = simulatePair("arena", 3);

@@ -42,6 +42,7 @@ ScanMapper::setOptions(const Options& options)
   options_ = options;
   icp_.setSemantic(options.semantic);
   icp_.setSearchMode(options.search_mode);
+  icp_.setExactRefinement(options.exact_refinement);
   icp_.setMaximumIterations(options.max_iterations);
   icp_.setMaxDistanceSchedule(options.schedule);
   reduction_.setVoxelSize(options.voxel_size);

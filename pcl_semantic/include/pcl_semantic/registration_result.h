@@ -15,6 +15,8 @@ namespace pcl_semantic
 struct RegistrationIteration
 {
   double max_distance = 0.0;  ///< d_max used for pairing (m)
+  bool exact_search = false;  ///< pairs came from exact (backtracking) search
+  double search_ms = 0.0;     ///< time of this iteration's correspondence search
   std::size_t pairs = 0;      ///< point pairs within d_max
   std::array<std::size_t, kNumLabels> pairs_per_label{}; ///< by the source point's label
   double rms = 0.0;           ///< sqrt(mean squared pair distance) at pairing time (m)

@@ -32,6 +32,7 @@ public:
   {
     bool semantic = true;                       ///< forest of trees (false: one tree)
     Icp::SearchMode search_mode = Icp::SearchMode::Approximate;
+    bool exact_refinement = false;              ///< exact search after approximate convergence
     bool metascan = false;                      ///< register against all scans so far
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
     int max_iterations = 50;

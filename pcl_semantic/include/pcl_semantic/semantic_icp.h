@@ -34,10 +34,11 @@ namespace pcl_semantic
 /// step at once (setAdvanceOnConvergence(false) keeps the paper's fixed iteration counts).
 /// Reaching the iteration cap (default 50) is NOT convergence: hasConverged() is false.
 ///
-/// Two additions to the paper, both switchable: Besl–McKay acceleration (when consecutive
-/// parameter updates point the same way, jump ahead by their geometric sum: from a 5° start
-/// this cuts ~170 iterations to ~26), and an exact-search refinement after the approximate
-/// search converged (approximate answers are the true nearest point only ~3 times in 4).
+/// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default: when
+/// consecutive parameter updates point the same way, jump ahead by their geometric sum; from a
+/// 5° start this cuts ~170 iterations to ~26), and an exact-search refinement after the
+/// approximate search converged (off by default: on the simulated benchmark it costs 30-40 %
+/// more time and leaves the error against ground truth where it was, see README).
 ///
 /// The target's trees are built once per setInputTarget(); repeated align() calls reuse
 /// them. Artefact points (robot, scanner mount) are never paired unless setMatchArtefacts().
@@ -98,7 +99,7 @@ public:
   void setAcceleration(bool accelerate) { accelerate_ = accelerate; }
   bool getAcceleration() const { return accelerate_; }
   /// After approximate search converged, continue with exact search until it converges
-  /// again (default on; no effect in Exact mode).
+  /// again (default off; no effect in Exact mode).
   void setExactRefinement(bool refine) { exact_refinement_ = refine; }
   bool getExactRefinement() const { return exact_refinement_; }
   /// Threads for the pairing (0 = OpenMP default).
@@ -145,7 +146,7 @@ private:
   double relative_mse_epsilon_ = 1e-6;
   bool advance_on_convergence_ = true;
   bool accelerate_ = true;
-  bool exact_refinement_ = true;
+  bool exact_refinement_ = false;
   int threads_ = 0;
 
   bool trees_outdated_ = true;

@@ -318,7 +318,8 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
       match[i] = found;
       match_sq_dist[i] = sq_dist;
     }
-    result_.search_ms += detail::millisecondsSince(search_start);
+    const double search_ms = detail::millisecondsSince(search_start);
+    result_.search_ms += search_ms;
     cache_hits += hits;
     cache_queries += (search_mode_ == SearchMode::Cached && !refining) ? n : 0;
 
@@ -326,6 +327,8 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     pairs.clear();
     RegistrationIteration stats;
     stats.max_distance = d_max;
+    stats.exact_search = tree_mode == KdSearchMode::Exact;
+    stats.search_ms = search_ms;
     double sum_sq = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       if (match[i] < 0 || match_sq_dist[i] > d_max_sq)
@@ -383,7 +386,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
       const bool last_step = step + 1 >= schedule_.size();
       if (last_step && exact_refinement_ && tree_mode != KdSearchMode::Exact) {
         // Approximate answers are the true nearest point only ~3 times in 4: finish with
-        // exact search from the approximate solution (few, cheap iterations).
+        // exact search from the approximate solution.
         tree_mode = KdSearchMode::Exact;
         refining = true;
         previous_mse = std::numeric_limits<double>::max();
