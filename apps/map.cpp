@@ -27,7 +27,8 @@ const char* kUsage =
     "  --metascan            register each scan against all registered scans (default: previous)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
-    "  --exact | --cached    exact nearest neighbours / approximate with leaf cache\n"
+    "  --exact | --uncached  exact nearest neighbours / approximate without the leaf cache\n"
+    "                        (default --cached: the paper's approximate answers, leaf cache)\n"
     "  --refine              after approximate convergence, iterate on with exact search\n"
     "  --global              global relaxation with pcl::registration::LUM afterwards\n"
     "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
@@ -96,8 +97,8 @@ run(const CommandLine& cl)
   const std::string out_dir = cl.get("--out", "");
   if (out_dir.empty())
     throw UsageError("--out OUTDIR is required");
-  if (cl.has("--exact") && cl.has("--cached"))
-    throw UsageError("--exact and --cached exclude each other");
+  if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
+    throw UsageError("--exact, --cached and --uncached exclude each other");
   ScanMapper::Options options;
   options.metascan = cl.has("--metascan");
   options.semantic = !cl.has("--no-semantic");
@@ -111,8 +112,8 @@ run(const CommandLine& cl)
   }
   if (cl.has("--exact"))
     options.search_mode = ScanMapper::Icp::SearchMode::Exact;
-  if (cl.has("--cached"))
-    options.search_mode = ScanMapper::Icp::SearchMode::Cached;
+  if (cl.has("--uncached"))
+    options.search_mode = ScanMapper::Icp::SearchMode::Approximate;
   options.exact_refinement = cl.has("--refine");
   const double floor_height = cl.getNumber("--floor-height", 1.25, -100.0, 100.0);
   const double band = cl.getNumber("--band", 0.15, 0.0, 100.0);
@@ -225,6 +226,6 @@ int
 main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
-                 {"--metascan", "--no-semantic", "--exact", "--cached", "--refine", "--global", "--quiet"},
+                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule"});
 }

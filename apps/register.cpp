@@ -27,7 +27,8 @@ const char* kUsage =
     "  --out FILE             aligned source (default aligned.pcd)\n"
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
-    "  --exact | --cached     exact nearest neighbours / approximate with leaf cache\n"
+    "  --exact | --uncached   exact nearest neighbours / approximate without the leaf cache\n"
+    "                         (default --cached: the paper's approximate answers, leaf cache)\n"
     "  --refine               after approximate convergence, iterate on with exact search\n"
     "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N     iteration cap (default 50)\n"
@@ -119,8 +120,8 @@ int
 run(const CommandLine& cl)
 {
   cl.requirePositional(2, 2);
-  if (cl.has("--exact") && cl.has("--cached"))
-    throw UsageError("--exact and --cached exclude each other");
+  if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
+    throw UsageError("--exact, --cached and --uncached exclude each other");
   const std::string axis = cl.get("--profile-axis", "columns");
   if (axis != "columns" && axis != "rows")
     throw UsageError("--profile-axis must be columns or rows, got '" + axis + "'");
@@ -128,8 +129,8 @@ run(const CommandLine& cl)
   icp.setSemantic(!cl.has("--no-semantic"));
   if (cl.has("--exact"))
     icp.setSearchMode(Icp::SearchMode::Exact);
-  if (cl.has("--cached"))
-    icp.setSearchMode(Icp::SearchMode::Cached);
+  if (cl.has("--uncached"))
+    icp.setSearchMode(Icp::SearchMode::Approximate);
   icp.setExactRefinement(cl.has("--refine"));
   icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
   if (cl.has("--schedule")) {
@@ -179,6 +180,6 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--refine"},
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine"},
                  {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial"});
 }

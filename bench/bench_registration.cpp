@@ -351,6 +351,7 @@ body(const CommandLine& cl)
       {"forest of approximate kd-trees", true, Icp::SearchMode::Approximate, 0, false, false},
       {"exact single kd-tree", false, Icp::SearchMode::Exact, 0, false, false},
       {"exact forest", true, Icp::SearchMode::Exact, 0, false, false},
+      {"cached single kd-tree", false, Icp::SearchMode::Cached, 0, false, false},
       {"cached forest", true, Icp::SearchMode::Cached, 0, false, false},
       {"single approximate kd-tree + exact refinement", false, Icp::SearchMode::Approximate, 0, true, true},
       {"forest of approximate kd-trees + exact refinement", true, Icp::SearchMode::Approximate, 0, true, true},

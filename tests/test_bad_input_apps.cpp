@@ -326,6 +326,8 @@ TEST_F(BadInputApps, RegisterRejectsBadGuessUnwritableOutputAndBadFlags)
   expectUsageError("register", runTool("register", {good_, good_, "--bogus", "--out", out}, cwd), "--bogus");
   expectUsageError("register", runTool("register", {good_, good_, "--exact", "--cached", "--out", out}, cwd),
                    "--exact");
+  expectUsageError("register", runTool("register", {good_, good_, "--exact", "--uncached", "--out", out}, cwd),
+                   "--uncached");
   expectUsageError("register", runTool("register", {good_, good_, "--max-iterations", "0", "--out", out}, cwd),
                    "--max-iterations");
   expectNoOutput(out, out_dir);
@@ -391,6 +393,7 @@ TEST_F(BadInputApps, MapRejectsUnwritableOutputAndBadFlags)
   expectUsageError("map", runTool("map", {seq, "--out", out, "--bogus"}, cwd), "--bogus");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--reduce", "-1"}, cwd), "--reduce");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--exact", "--cached"}, cwd), "--exact");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--cached", "--uncached"}, cwd), "--uncached");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--profile-axis", "diagonal"}, cwd), "--profile-axis");
   expectNoOutput(out);
 }

@@ -232,24 +232,30 @@ TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
   EXPECT_LT(dr, 0.2);
 }
 
-TEST(SemanticIcp, CachedModeHitsTheCacheAndMatchesApproximateMode)
+TEST(SemanticIcp, CachedModeIsTheDefaultAndGivesExactlyTheApproximateResult)
 {
+  // The leaf cache only skips descents whose answer it already knows: same pairs, same
+  // iterations, bit-identical transform.
   const Pair pair = simulatePair("arena", 3);
+  EXPECT_EQ(Icp().getSearchMode(), Icp::SearchMode::Cached);
   Eigen::Matrix4f result[2];
+  int iterations[2];
   double hit_rate = 0;
   for (int cached = 0; cached < 2; ++cached) {
     Icp icp;
-    icp.setMaximumIterations(20);
     icp.setSearchMode(cached ? Icp::SearchMode::Cached : Icp::SearchMode::Approximate);
     icp.setInputSource(pair.source);
     icp.setInputTarget(pair.target);
     Cloud aligned;
-    icp.align(aligned, pair.truth.matrix().cast<float>());
+    icp.align(aligned, perturbedGuess(pair.truth));
     result[cached] = icp.getFinalTransformation();
-    hit_rate = icp.getResult().cache_hit_rate;
+    iterations[cached] = icp.getResult().iterations;
+    if (cached)
+      hit_rate = icp.getResult().cache_hit_rate;
   }
   EXPECT_GT(hit_rate, 0.5);
-  EXPECT_TRUE(result[0].isApprox(result[1], 1e-4f));
+  EXPECT_EQ(iterations[0], iterations[1]);
+  EXPECT_EQ(result[0], result[1]);
 }
 
 TEST(SemanticIcp, ParallelRegistrationsOnSharedTargetsEqualSequentialOnes)

@@ -31,7 +31,7 @@ public:
   struct Options
   {
     bool semantic = true;                       ///< forest of trees (false: one tree)
-    Icp::SearchMode search_mode = Icp::SearchMode::Approximate;
+    Icp::SearchMode search_mode = Icp::SearchMode::Cached; ///< approximate answers, leaf cache
     bool exact_refinement = false;              ///< exact search after approximate convergence
     bool metascan = false;                      ///< register against all scans so far
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
