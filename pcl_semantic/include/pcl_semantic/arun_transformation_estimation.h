@@ -5,7 +5,10 @@
 
 #include <pcl/registration/transformation_estimation_svd.h>
 
+#include <algorithm>
+#include <cstddef>
 #include <memory>
+#include <vector>
 
 namespace pcl_semantic
 {
@@ -38,15 +41,31 @@ public:
       Base::estimateRigidTransformation(cloud_src, cloud_tgt, correspondences, transformation_matrix);
       return;
     }
-    // Centroids c_d (source, "data") and c_m (target, "model"), eq. (3).
+    // Centroids c_d (source, "data") and c_m (target, "model"), eq. (3), and Σ d_i m_iᵀ.
+    // Summed in fixed blocks (in parallel) and the blocks in order: the result does not depend
+    // on the number of threads.
+    constexpr std::size_t kBlock = 4096;
+    const std::size_t blocks = (n + kBlock - 1) / kBlock;
+    std::vector<Sums> partial(blocks);
+#pragma omp parallel for schedule(static) if (blocks > 1)
+    for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(blocks); ++b) {
+      Sums& sums = partial[b];
+      const std::size_t end = std::min(n, (b + 1) * kBlock);
+      for (std::size_t i = b * kBlock; i < end; ++i) {
+        const auto& c = correspondences[i];
+        const Eigen::Vector3d d = cloud_src[c.index_query].getVector3fMap().template cast<double>();
+        const Eigen::Vector3d m = cloud_tgt[c.index_match].getVector3fMap().template cast<double>();
+        sums.d += d;
+        sums.m += m;
+        sums.dm += d * m.transpose();
+      }
+    }
     Eigen::Vector3d c_d = Eigen::Vector3d::Zero(), c_m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d sum_dm = Eigen::Matrix3d::Zero();
-    for (const auto& c : correspondences) {
-      const Eigen::Vector3d d = cloud_src[c.index_query].getVector3fMap().template cast<double>();
-      const Eigen::Vector3d m = cloud_tgt[c.index_match].getVector3fMap().template cast<double>();
-      c_d += d;
-      c_m += m;
-      sum_dm += d * m.transpose();
+    for (const Sums& sums : partial) {
+      c_d += sums.d;
+      c_m += sums.m;
+      sum_dm += sums.dm;
     }
     c_d /= double(n);
     c_m /= double(n);
@@ -62,5 +81,13 @@ public:
     transformation_matrix.template topLeftCorner<3, 3>() = r.template cast<Scalar>();
     transformation_matrix.template topRightCorner<3, 1>() = (c_m - r * c_d).template cast<Scalar>(); // eq. (7)
   }
+
+private:
+  struct Sums
+  {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d dm = Eigen::Matrix3d::Zero();
+  };
 };
 } // namespace pcl_semantic
