@@ -143,9 +143,9 @@ struct MethodSpec
   const char* name;
 };
 const std::vector<MethodSpec> kMethods = {
-    {"forest_all", "ours: forest of approximate kd-trees, all points"},
-    {"tree_all", "ours: single approximate kd-tree, all points"},
-    {"forest_reduced", "ours: forest of approximate kd-trees, reduced points (voxel 0.1 m)"},
+    {"forest_all", "ours (defaults: forest, cached approximate search), all points"},
+    {"tree_all", "ours: single tree, cached approximate search, all points"},
+    {"forest_reduced", "ours (defaults), reduced points (voxel 0.1 m)"},
     {"pcl_all", "pcl::IterativeClosestPoint, FLANN, d_max 0.15 -> 0.05 m, all points"}};
 
 /// Child: one resolution; prints "RESULT key=value ..." lines.

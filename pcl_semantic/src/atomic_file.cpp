@@ -16,7 +16,8 @@ writeFileAtomically(const std::string& final_path,
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
-    throw IoError(final_path + ": output directory '" + dir.string() + "' does not exist");
+    throw IoError(final_path + ": output directory '" + dir.string() +
+                  (fs::exists(dir, ec) ? "' is not a directory" : "' does not exist"));
   // Same directory so rename() stays on one file system; pid keeps parallel writers apart.
   const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
   bool ok = false;

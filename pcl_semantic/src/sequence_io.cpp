@@ -111,9 +111,22 @@ readSequenceDirectory(const std::string& directory)
   for (const auto& entry : fs::directory_iterator(directory, ec)) {
     std::smatch m;
     const std::string name = entry.path().filename().string();
-    if (entry.is_regular_file() && std::regex_match(name, m, scan_name))
-      files[std::stoi(m[1])] = entry.path().string();
+    if (!std::regex_match(name, m, scan_name))
+      continue;
+    // A scan name that is no scan is an error, not a gap in the sequence.
+    std::error_code type_ec;
+    if (!entry.is_regular_file(type_ec))
+      throw IoError(entry.path().string() + ": not a regular file");
+    if (m[1].length() > 9)
+      throw InputError(entry.path().string() + ": scan index too large");
+    const int index = std::stoi(m[1]);
+    const auto [at, inserted] = files.emplace(index, entry.path().string());
+    if (!inserted)
+      throw InputError(directory + ": two scans with index " + std::to_string(index) + ": " +
+                       fs::path(at->second).filename().string() + " and " + name);
   }
+  if (ec)
+    throw IoError(directory + ": cannot be listed: " + ec.message());
   if (files.empty())
     throw InputError(directory + ": no scanNNN.pcd files");
   for (const auto& [index, file] : files) {

@@ -32,7 +32,8 @@ std::string
 labelFileName(int index);
 
 /// Lists a sequence directory and reads its pose files. Throws IoError / InputError when the
-/// directory is missing, holds no scans, or a pose file misses a scan.
+/// directory is missing, holds no scans, a scanNNN.pcd is not a regular file, two names give
+/// the same index (scan1.pcd and scan001.pcd), or a pose file misses a scan.
 ScanSequence
 readSequenceDirectory(const std::string& directory);
 
