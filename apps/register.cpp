@@ -1,6 +1,7 @@
 // pcl_semantic_register: semantic ICP of two scans; prints the transform and the statistics.
 #include <pcl_semantic/command_line.h>
 #include <pcl_semantic/errors.h>
+#include <pcl_semantic/pcd_header_check.h>
 #include <pcl_semantic/gradient_classifier.h>
 #include <pcl_semantic/semantic_icp.h>
 #include <pcl_semantic/sequence_io.h>
@@ -40,6 +41,7 @@ loadLabelledOrClassify(const std::string& path, bool rows)
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) // also keeps readHeader off directories
     throw IoError(path + (std::filesystem::exists(path, ec) ? ": not a regular file" : ": no such file"));
+  checkPcdHeader(path); // PCL's readHeader below trusts the header's sizes
   pcl::PCLPointCloud2 header;
   pcl::PCDReader reader;
   Eigen::Vector4f origin;

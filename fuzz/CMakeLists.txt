@@ -33,6 +33,7 @@ add_library(fuzzed_parsers STATIC
   ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/tum_pose_file.cpp
   ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/atomic_file.cpp
   ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/sequence_io.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/pcd_header_check.cpp
   ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/point_types.cpp)
 target_include_directories(fuzzed_parsers PUBLIC ${PCL_SEMANTIC_ROOT}/pcl_semantic/include)
 target_compile_options(fuzzed_parsers PRIVATE -fsanitize=fuzzer-no-link ${SANITIZERS})

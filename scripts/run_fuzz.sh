@@ -29,11 +29,10 @@ cmake --build "$BUILD" -j "$JOBS"
 
 mkdir -p "$BUILD/artifacts"
 failed=()
-# target : largest input in bytes (the .3d/.pose/TUM parsers are line based, a few KB suffice)
-# fuzz_load_scan is built but not run here: within a minute it finds heap overflows inside
-# PCL 1.13's own PCDReader / fromPCLPointCloud2 on garbled headers (not our parser); run it by
-# hand with FUZZ_TARGETS to work on a header pre-check. Our own parsers are fuzzed every run.
-for spec in ${FUZZ_TARGETS:-fuzz_uos_scan:4096 fuzz_uos_pose:512 fuzz_tum_poses:4096}; do
+# target : largest input in bytes (the .3d/.pose/TUM parsers are line based, a few KB suffice).
+# fuzz_load_scan runs our PCD header check in front of PCL's PCDReader: before that check it
+# found PCL 1.13 allocating by a garbled header (seed garbled_fields_huge_allocation.pcd).
+for spec in ${FUZZ_TARGETS:-fuzz_uos_scan:4096 fuzz_uos_pose:512 fuzz_tum_poses:4096 fuzz_load_scan:4096}; do
   target="${spec%%:*}"
   max_len="${spec##*:}"
   corpus_name="${target#fuzz_}"

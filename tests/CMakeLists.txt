@@ -7,7 +7,8 @@ foreach(src ${TEST_SOURCES})
   target_link_libraries(${name} PRIVATE pcl_semantic::pcl_semantic GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PCL_SEMANTIC_DATA_DIR="${PCL_SEMANTIC_DATA_DIR}"
-    PCL_SEMANTIC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+    PCL_SEMANTIC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+    PCL_SEMANTIC_FUZZ_CORPUS_DIR="${PROJECT_SOURCE_DIR}/fuzz/corpus")
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900)
 endforeach()

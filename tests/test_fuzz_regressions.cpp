@@ -7,6 +7,8 @@
 #include <pcl_semantic/tum_pose_file.h>
 #include <pcl_semantic/uos_reader.h>
 
+#include <pcl/io/pcd_io.h>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -108,6 +110,64 @@ TEST(FuzzRegressions, ZeroBytePcdIsAnIoError)
   const std::string path = dir.write("zero_bytes.pcd", "");
   EXPECT_DOCUMENTED_ERROR(loadScan(path));
   EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
+}
+
+TEST(FuzzRegressions, PcdWithGarbledFieldsIsRefusedBeforePclAllocates)
+{
+  // fuzz_load_scan: a garbled FIELDS line and no valid WIDTH / POINTS made PCL 1.13's
+  // PCDReader::readHeader ask for a 1.2 TB buffer (ASan: allocation-size-too-big).
+  const std::string path =
+      std::string(PCL_SEMANTIC_FUZZ_CORPUS_DIR) + "/load_scan/garbled_fields_huge_allocation.pcd";
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_DOCUMENTED_ERROR(loadScan(path));
+  EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
+}
+
+TEST(FuzzRegressions, PcdHeadersThatPromiseMoreThanTheFileHoldsAreIoErrors)
+{
+  TempDir dir;
+  const std::string head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  const std::string binary_huge = dir.write(
+      "binary_huge.pcd", head + "WIDTH 4000000000\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4000000000\nDATA binary\n1234");
+  const std::string ascii_short = dir.write(
+      "ascii_short.pcd", head + "WIDTH 1000\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000\nDATA ascii\n1 2 3\n");
+  const std::string wrong_points = dir.write(
+      "wrong_points.pcd", head + "WIDTH 2\nHEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 2 3\n");
+  const std::string bad_size = dir.write(
+      "bad_size.pcd",
+      "FIELDS x y z\nSIZE 4 3 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  const std::string huge_count = dir.write(
+      "huge_count.pcd",
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 99999999\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  for (const auto& path : {binary_huge, ascii_short, wrong_points, bad_size, huge_count}) {
+    EXPECT_DOCUMENTED_ERROR(loadScan(path)) << path;
+    try {
+      loadScan(path);
+      ADD_FAILURE() << path << " was accepted";
+    }
+    catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a readable .pcd file ("), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(FuzzRegressions, TheHeaderCheckAcceptsPclsOwnFiles)
+{
+  // Every encoding PCL writes, and the real room scan (binary_compressed).
+  TempDir dir;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (int i = 0; i < 100; ++i)
+    cloud.push_back(pcl::PointXYZ(float(i), 0.5f * i, 1.f));
+  const std::string ascii = (dir.path / "a.pcd").string(), binary = (dir.path / "b.pcd").string(),
+                    compressed = (dir.path / "c.pcd").string();
+  pcl::io::savePCDFileASCII(ascii, cloud);
+  pcl::io::savePCDFileBinary(binary, cloud);
+  pcl::io::savePCDFileBinaryCompressed(compressed, cloud);
+  for (const auto& path : {ascii, binary, compressed})
+    EXPECT_EQ(loadScan(path)->size(), 100u) << path;
+  const std::string room = std::string(PCL_SEMANTIC_DATA_DIR) + "/pcl_room_scans/room_scan1.pcd";
+  if (fs::exists(room))
+    EXPECT_EQ(loadScan(room)->size(), 112586u);
 }
 
 TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)

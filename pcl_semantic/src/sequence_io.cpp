@@ -1,6 +1,7 @@
 #include <pcl_semantic/sequence_io.h>
 #include <pcl_semantic/atomic_file.h>
 #include <pcl_semantic/errors.h>
+#include <pcl_semantic/pcd_header_check.h>
 
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
@@ -49,6 +50,7 @@ loadPcd(const std::string& path)
     throw IoError(path + ": no such file");
   if (!fs::is_regular_file(path, ec))
     throw IoError(path + ": not a regular file");
+  checkPcdHeader(path); // before PCL: its readHeader trusts the header's sizes
   typename pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
   pcl::PCDReader reader;
   // PCL prints its own multi-line complaints; our one-line error says it all.
