@@ -629,13 +629,15 @@ body(const CommandLine& cl)
         if (m.search == "forest of approximate kd-trees")
           forest = &m;
       }
-    if (!tree || !forest)
+    if (!tree || !forest || tree->total_ms <= 0 || forest->total_ms <= 0)
       continue;
     int tree_iterations = 0, forest_iterations = 0;
     for (const auto& o : tree->outcomes)
       tree_iterations += o.iterations;
     for (const auto& o : forest->outcomes)
       forest_iterations += o.iterations;
+    if (tree_iterations == 0 || forest_iterations == 0)
+      continue;
     md << (points == "all" ? "\n" : "") << "Forest vs single approximate tree, " << points << " points: "
        << fmt(tree->total_ms / forest->total_ms, 2) << "× the speed (" << fmt(tree->total_ms, 0) << " -> "
        << fmt(forest->total_ms, 0) << " ms), iterations " << tree_iterations << " -> " << forest_iterations

@@ -55,3 +55,33 @@ TEST(ArunTransformationEstimation, NeverReturnsAReflection)
   EXPECT_NEAR(t(0, 3), 0.3f, 1e-5f);
   EXPECT_TRUE((t.topLeftCorner<3, 3>().isApprox(Eigen::Matrix3f::Identity(), 1e-5f)));
 }
+
+TEST(ArunTransformationEstimation, ManyPairsGiveTheSameResultForAnyThreadCount)
+{
+  // 20000 pairs = 5 blocks summed in parallel; the blocks are added in order, so 1, 2 or 3
+  // threads give the same bits, and the result still equals PCL's estimate.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-20.f, 20.f);
+  pcl::PointCloud<PointXYZSemantic> src, tgt;
+  for (int i = 0; i < 20000; ++i)
+    src.push_back(PointXYZSemantic(u(rng), u(rng), 0.1f * u(rng), 1));
+  Eigen::Affine3f truth = Eigen::Affine3f::Identity();
+  truth.rotate(Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitZ()));
+  truth.translation() << 0.3f, 0.1f, -0.02f;
+  pcl::transformPointCloud(src, tgt, truth);
+  pcl::Correspondences pairs;
+  for (int i = 0; i < 20000; ++i)
+    pairs.emplace_back(i, i, 0.f);
+  ArunTransformationEstimation<PointXYZSemantic, PointXYZSemantic> arun;
+  Eigen::Matrix4f result[3];
+  for (int threads = 1; threads <= 3; ++threads) {
+    arun.setNumberOfThreads(threads);
+    arun.estimateRigidTransformation(src, tgt, pairs, result[threads - 1]);
+  }
+  EXPECT_EQ(result[0], result[1]);
+  EXPECT_EQ(result[0], result[2]);
+  Eigen::Matrix4f pcls;
+  pcl::registration::TransformationEstimationSVD<PointXYZSemantic, PointXYZSemantic> svd;
+  svd.estimateRigidTransformation(src, tgt, pairs, pcls);
+  EXPECT_TRUE(result[0].isApprox(pcls, 1e-4f)) << result[0] << "\n" << pcls;
+}

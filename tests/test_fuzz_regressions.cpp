@@ -3,6 +3,7 @@
 // IoError; each case runs in a child process (a death test), so a crash fails only its own test.
 // The same files are in fuzz/corpus/, so the fuzzers re-check them first on every run.
 #include <pcl_semantic/errors.h>
+#include <pcl_semantic/pcd_header_check.h>
 #include <pcl_semantic/sequence_io.h>
 #include <pcl_semantic/tum_pose_file.h>
 #include <pcl_semantic/uos_reader.h>
@@ -17,6 +18,8 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace fs = std::filesystem;
 using namespace pcl_semantic;
@@ -123,37 +126,63 @@ TEST(FuzzRegressions, PcdWithGarbledFieldsIsRefusedBeforePclAllocates)
   EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
 }
 
-TEST(FuzzRegressions, PcdHeadersThatPromiseMoreThanTheFileHoldsAreIoErrors)
+namespace
+{
+/// checkPcdHeader's reason for refusing `path` ("" when it accepts the file).
+std::string
+headerProblem(const std::string& path)
+{
+  try {
+    checkPcdHeader(path);
+  }
+  catch (const IoError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kXyz = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+} // namespace
+
+TEST(FuzzRegressions, PcdHeadersThatWouldMisleadPclAreRefusedWithTheReason)
 {
   TempDir dir;
-  const std::string head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
-  const std::string binary_huge = dir.write(
-      "binary_huge.pcd", head + "WIDTH 4000000000\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4000000000\nDATA binary\n1234");
-  const std::string ascii_short = dir.write(
-      "ascii_short.pcd", head + "WIDTH 1000\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000\nDATA ascii\n1 2 3\n");
-  const std::string wrong_points = dir.write(
-      "wrong_points.pcd", head + "WIDTH 2\nHEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 2 3\n");
-  const std::string bad_size = dir.write(
-      "bad_size.pcd",
-      "FIELDS x y z\nSIZE 4 3 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
-  const std::string huge_count = dir.write(
-      "huge_count.pcd",
-      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 99999999\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
-  for (const auto& path : {binary_huge, ascii_short, wrong_points, bad_size, huge_count}) {
-    EXPECT_DOCUMENTED_ERROR(loadScan(path)) << path;
-    try {
-      loadScan(path);
-      ADD_FAILURE() << path << " was accepted";
-    }
-    catch (const IoError& e) {
-      EXPECT_NE(std::string(e.what()).find("not a readable .pcd file ("), std::string::npos) << e.what();
-    }
+  std::string compressed_block(8, '\0'); // compressed 4 bytes, unpacks to 12: POINTS 100 need 1200
+  compressed_block[0] = 4;
+  compressed_block[4] = 12;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {kXyz + "WIDTH 300000000\nHEIGHT 1\nPOINTS 300000000\nDATA binary\n1234", "cannot fit in a file"},
+      {kXyz + "WIDTH 1000\nHEIGHT 1\nPOINTS 1000\nDATA ascii\n1 2 3\n", "need more data than the file holds"},
+      {kXyz + "WIDTH 100\nHEIGHT 1\nPOINTS 100\nDATA binary\n" + std::string(1199, 'a'), "need 1200 data bytes"},
+      {kXyz + "WIDTH 100\nHEIGHT 1\nPOINTS 100\nDATA binary_compressed\n" + compressed_block + "abcd",
+       "unpacks to 12 bytes, POINTS need 1200"},
+      {kXyz + "WIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n1 2 3\n", "is not POINTS = 3"},
+      {"FIELDS x y z\nSIZE 4 3 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "SIZE of field 2"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 99999999\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "COUNT of field 3"},
+      // PCL reads keys by prefix: "POINTSX" would size its buffer a second time.
+      {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nPOINTSX 300000000\nDATA ascii\n1 2 3\n", "garbled header key 'POINTSX'"},
+      // PCL parses the first line after DATA as a header line too.
+      {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\nPOINTS 30000000\n" + std::string(12, 'a'), "after DATA"},
+      // PCL sizes its buffer with the point size known at the POINTS line.
+      {"FIELDS x y z\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nSIZE 8 8 8\nTYPE F F F\nDATA ascii\n1 2 3\n", "SIZE after POINTS"},
+      {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "repeated POINTS"},
+      {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\n1 2 3\n", "unknown header line '1' before DATA"},
+      {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA text\n1 2 3\n", "DATA must be"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string path = dir.write("case" + std::to_string(i) + ".pcd", cases[i].first);
+    const std::string problem = headerProblem(path);
+    EXPECT_NE(problem.find("not a readable .pcd file ("), std::string::npos) << "case " << i << ": " << problem;
+    EXPECT_NE(problem.find(cases[i].second), std::string::npos) << "case " << i << ": " << problem;
+    EXPECT_DOCUMENTED_ERROR(loadScan(path)) << "case " << i;
   }
 }
 
-TEST(FuzzRegressions, TheHeaderCheckAcceptsPclsOwnFiles)
+TEST(FuzzRegressions, TheHeaderCheckAcceptsWhatPclReads)
 {
-  // Every encoding PCL writes, and the real room scan (binary_compressed).
+  // Every encoding PCL writes, the real room scan (binary_compressed), and the older or looser
+  // headers PCL's reader takes: no COUNT, no HEIGHT, neither WIDTH nor HEIGHT, COLUMNS,
+  // lower-case types, indented comments, CRLF line ends.
   TempDir dir;
   pcl::PointCloud<pcl::PointXYZ> cloud;
   for (int i = 0; i < 100; ++i)
@@ -163,11 +192,28 @@ TEST(FuzzRegressions, TheHeaderCheckAcceptsPclsOwnFiles)
   pcl::io::savePCDFileASCII(ascii, cloud);
   pcl::io::savePCDFileBinary(binary, cloud);
   pcl::io::savePCDFileBinaryCompressed(compressed, cloud);
-  for (const auto& path : {ascii, binary, compressed})
+  for (const auto& path : {ascii, binary, compressed}) {
+    EXPECT_EQ(headerProblem(path), "") << path;
     EXPECT_EQ(loadScan(path)->size(), 100u) << path;
+  }
   const std::string room = std::string(PCL_SEMANTIC_DATA_DIR) + "/pcl_room_scans/room_scan1.pcd";
-  if (fs::exists(room))
-    EXPECT_EQ(loadScan(room)->size(), 112586u);
+  ASSERT_TRUE(fs::exists(room)) << room;
+  EXPECT_EQ(headerProblem(room), "");
+  EXPECT_EQ(loadScan(room)->size(), 112586u);
+
+  const std::vector<std::string> loose = {
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+      "COLUMNS x y z\nSIZE 4 4 4\nTYPE f f f\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+      "  # a comment\n  # another\nVERSION .7\n" + kXyz + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
+      "VERSION 0.7\r\nFIELDS x y z\r\nSIZE 4 4 4\r\nTYPE F F F\r\nCOUNT 1 1 1\r\nWIDTH 2\r\nHEIGHT 1\r\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\r\nPOINTS 2\r\nDATA ascii\r\n1 2 3\r\n4 5 6\r\n"};
+  for (std::size_t i = 0; i < loose.size(); ++i) {
+    const std::string path = dir.write("loose" + std::to_string(i) + ".pcd", loose[i]);
+    EXPECT_EQ(headerProblem(path), "") << "loose header " << i;
+    EXPECT_EQ(loadScan(path)->size(), 2u) << "loose header " << i;
+  }
 }
 
 TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)

@@ -78,9 +78,13 @@ TEST(SequenceDirectory, AnIndexBeyondIntIsAnInputErrorNotACrash)
 {
   TempDir dir("pcl_semantic_seq");
   writeSequence(dir, {0});
+  saveScan(dir / "scan0000000000002.pcd", pcl::PointCloud<pcl::PointXYZ>(1, 1)); // zeros do not count
   std::ofstream(dir / "scan99999999999.pcd") << "x";
   const std::string message = messageOf<InputError>([&] { readSequenceDirectory(dir.path.string()); });
-  EXPECT_NE(message.find("scan index too large"), std::string::npos) << message;
+  EXPECT_NE(message.find("scan99999999999.pcd: scan index too large"), std::string::npos) << message;
+  fs::remove(dir / "scan99999999999.pcd");
+  writeTumPoses(dir / "odometry.txt", {{0, Eigen::Isometry3d::Identity()}, {2, Eigen::Isometry3d::Identity()}});
+  EXPECT_EQ(readSequenceDirectory(dir.path.string()).indices, (std::vector<int>{0, 2}));
 }
 
 TEST(AtomicOutput, SaysWhenTheOutputDirectoryIsAFile)

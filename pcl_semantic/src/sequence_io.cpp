@@ -6,6 +6,7 @@
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -119,9 +120,11 @@ readSequenceDirectory(const std::string& directory)
     std::error_code type_ec;
     if (!entry.is_regular_file(type_ec))
       throw IoError(entry.path().string() + ": not a regular file");
-    if (m[1].length() > 9)
+    const std::string digits = m[1].str();
+    const std::size_t first = std::min(digits.find_first_not_of('0'), digits.size() - 1);
+    if (digits.size() - first > 9) // leading zeros do not count
       throw InputError(entry.path().string() + ": scan index too large");
-    const int index = std::stoi(m[1]);
+    const int index = std::stoi(digits.substr(first));
     const auto [at, inserted] = files.emplace(index, entry.path().string());
     if (!inserted)
       throw InputError(directory + ": two scans with index " + std::to_string(index) + ": " +

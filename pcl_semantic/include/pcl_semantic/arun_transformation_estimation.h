@@ -10,6 +10,10 @@
 #include <memory>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace pcl_semantic
 {
 /// A pcl::registration::TransformationEstimationSVD (same results, usable wherever PCL takes
@@ -30,6 +34,10 @@ public:
 
   ArunTransformationEstimation() : Base(false) {}
 
+  /// Threads for the sums (0 = OpenMP default); the result is the same for any number.
+  void setNumberOfThreads(int threads) { threads_ = threads; }
+  int getNumberOfThreads() const { return threads_; }
+
   void
   estimateRigidTransformation(const pcl::PointCloud<PointSource>& cloud_src,
                               const pcl::PointCloud<PointTarget>& cloud_tgt,
@@ -47,7 +55,10 @@ public:
     constexpr std::size_t kBlock = 4096;
     const std::size_t blocks = (n + kBlock - 1) / kBlock;
     std::vector<Sums> partial(blocks);
-#pragma omp parallel for schedule(static) if (blocks > 1)
+#ifdef _OPENMP
+    const int threads = threads_ > 0 ? threads_ : omp_get_max_threads();
+#endif
+#pragma omp parallel for schedule(static) if (blocks > 1) num_threads(threads)
     for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(blocks); ++b) {
       Sums& sums = partial[b];
       const std::size_t end = std::min(n, (b + 1) * kBlock);
@@ -83,6 +94,7 @@ public:
   }
 
 private:
+  int threads_ = 0;
   struct Sums
   {
     Eigen::Vector3d d = Eigen::Vector3d::Zero();

@@ -37,7 +37,7 @@ namespace pcl_semantic
 /// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default: when
 /// consecutive parameter updates point the same way, jump ahead by their geometric sum; from a
 /// 5° start this cuts ~170 iterations to ~26), and an exact-search refinement after the
-/// approximate search converged (off by default: on the simulated benchmark it costs 30-40 %
+/// approximate search converged (off by default: on the simulated benchmark it costs 35-63 %
 /// more time and leaves the error against ground truth where it was, see README).
 ///
 /// The target's trees are built once per setInputTarget(); repeated align() calls reuse
@@ -61,7 +61,7 @@ public:
 
   /// How nearest points are searched: the paper's approximate tree (descend from the root every
   /// time), the same tree with backtracking (exact), or the paper's approximate answers with a
-  /// leaf cache per source point (default: the same pairs, ~35 % less search time, because
+  /// leaf cache per source point (default: the same pairs, ~40 % less search time, because
   /// a point that stays inside its last leaf's cell needs no descent).
   enum class SearchMode { Approximate, Exact, Cached };
 
@@ -104,7 +104,8 @@ public:
   /// again (default off; no effect in Exact mode).
   void setExactRefinement(bool refine) { exact_refinement_ = refine; }
   bool getExactRefinement() const { return exact_refinement_; }
-  /// Threads for the pairing (0 = OpenMP default).
+  /// Threads for the pairing and for an ArunTransformationEstimation (the default estimator),
+  /// 0 = OpenMP default.
   void setNumberOfThreads(int threads) { threads_ = threads; }
 
   /// Mean squared distance from the aligned source points to their same-label nearest target

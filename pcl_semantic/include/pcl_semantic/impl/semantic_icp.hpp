@@ -217,6 +217,11 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   else
     result_.target_points = target_points_;
 
+  // The default estimator sums in parallel: with the pairing's thread count.
+  if (auto arun = std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(
+          transformation_estimation_))
+    arun->setNumberOfThreads(threads_);
+
   // Source points taking part, and the tree each one searches (fixed for the whole run).
   std::vector<int> source_index;
   std::vector<const Tree*> source_tree;
