@@ -7,7 +7,6 @@
 #include <pcl_semantic/sequence_io.h>
 
 #include <pcl/common/transforms.h>
-#include <pcl/io/pcd_io.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -41,17 +40,9 @@ loadLabelledOrClassify(const std::string& path, bool rows)
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) // also keeps readHeader off directories
     throw IoError(path + (std::filesystem::exists(path, ec) ? ": not a regular file" : ": no such file"));
-  checkPcdHeader(path); // PCL's readHeader below trusts the header's sizes
-  pcl::PCLPointCloud2 header;
-  pcl::PCDReader reader;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int version, type;
-  unsigned int offset;
   bool has_label = false;
-  if (reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0)
-    for (const auto& f : header.fields)
-      has_label |= f.name == "label";
+  for (const auto& field : checkPcdHeader(path)) // our own header check, before PCL reads it
+    has_label |= field == "label";
   Cloud::Ptr labelled;
   if (has_label)
     labelled = loadLabelledScan(path); // validates header and points, naming the file

@@ -44,7 +44,7 @@ parseUnsigned(const std::string& s, std::uint64_t& value)
 }
 } // namespace
 
-void
+std::vector<std::string>
 checkPcdHeader(const std::string& path)
 {
   auto fail = [&path](const std::string& why) {
@@ -63,6 +63,7 @@ checkPcdHeader(const std::string& path)
 
   std::set<std::string> seen;
   std::size_t fields = 0;
+  std::vector<std::string> field_names;
   std::vector<std::uint64_t> sizes, counts;
   std::uint64_t width = 0, height = 0, points = 0;
   std::string encoding;
@@ -111,6 +112,7 @@ checkPcdHeader(const std::string& path)
       if (values == 0 || values > kMaxFields)
         fail("FIELDS must name 1.." + std::to_string(kMaxFields) + " fields");
       fields = values;
+      field_names.assign(t.begin() + 1, t.end());
       sizes.assign(fields, 4); // PCL's defaults for files without SIZE / TYPE / COUNT
       counts.assign(fields, 1);
     }
@@ -217,5 +219,6 @@ checkPcdHeader(const std::string& path)
     if (uncompressed > kMaxLzfExpansion * compressed + 1024)
       fail("the compressed block cannot unpack to " + std::to_string(uncompressed) + " bytes");
   }
+  return field_names;
 }
 } // namespace pcl_semantic

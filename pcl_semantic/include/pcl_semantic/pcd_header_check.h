@@ -3,6 +3,7 @@
 /// Our own look at a .pcd header before pcl::PCDReader sees the file.
 
 #include <string>
+#include <vector>
 
 namespace pcl_semantic
 {
@@ -13,7 +14,7 @@ namespace pcl_semantic
 /// file and the problem: missing or repeated key, FIELDS / SIZE / TYPE / COUNT disagreeing,
 /// a size or type PCD does not have, WIDTH x HEIGHT != POINTS, an unknown DATA encoding, or
 /// fewer data bytes than the points need (binary), than one per value (ascii) or than an LZF
-/// stream can expand to (binary_compressed).
-void
+/// stream can expand to (binary_compressed). Returns the field names.
+std::vector<std::string>
 checkPcdHeader(const std::string& path);
 } // namespace pcl_semantic

@@ -137,6 +137,11 @@ protected:
 private:
   /// Builds the forest (semantic) and the all-points tree from target_, if outdated.
   void buildTrees();
+  /// Finite, and not on the robot unless artefacts are matched.
+  bool isMatchable(const PointT& p) const;
+  /// The tree a source point searches, nullptr if it takes no part (not matchable, or its
+  /// label has no tree and the policy is Skip). Needs built trees.
+  const Tree* treeFor(const PointT& p) const;
 
   bool semantic_ = true;
   SearchMode search_mode_ = SearchMode::Cached;

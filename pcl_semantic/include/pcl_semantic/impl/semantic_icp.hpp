@@ -86,11 +86,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::getFitnessScore(double max_range)
   double sum = 0.0;
   std::size_t count = 0;
   for (const auto& p : *input_) {
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      continue;
-    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
-      continue;
-    const Tree* tree = semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+    const Tree* tree = treeFor(p);
     if (!tree)
       continue;
     PointT q = p;
@@ -162,20 +158,32 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setConvergenceEpsilons(double tra
 }
 
 template <typename PointT, typename Scalar>
+bool
+SemanticIterativeClosestPoint<PointT, Scalar>::isMatchable(const PointT& p) const
+{
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+         (match_artefacts_ || p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact));
+}
+
+template <typename PointT, typename Scalar>
+const typename SemanticIterativeClosestPoint<PointT, Scalar>::Tree*
+SemanticIterativeClosestPoint<PointT, Scalar>::treeFor(const PointT& p) const
+{
+  if (!isMatchable(p))
+    return nullptr;
+  return semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+}
+
+template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
 {
   // Target points taking part: finite, and not on the robot unless asked for.
   pcl::IndicesPtr usable(new pcl::Indices);
   usable->reserve(target_->size());
-  for (std::size_t i = 0; i < target_->size(); ++i) {
-    const PointT& p = (*target_)[i];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      continue;
-    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
-      continue;
-    usable->push_back(static_cast<pcl::index_t>(i));
-  }
+  for (std::size_t i = 0; i < target_->size(); ++i)
+    if (isMatchable((*target_)[i]))
+      usable->push_back(static_cast<pcl::index_t>(i));
   if (usable->empty())
     throw InputError("SemanticIterativeClosestPoint: the target has no finite, matchable points");
   // Only the trees this mode searches: one of all points, or the forest.
@@ -228,14 +236,9 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   source_index.reserve(indices_->size());
   source_tree.reserve(indices_->size());
   for (const auto idx : *indices_) {
-    const PointT& p = (*input_)[idx];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      continue;
-    if (!match_artefacts_ && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact))
-      continue;
-    const Tree* tree = semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+    const Tree* tree = treeFor((*input_)[idx]);
     if (!tree)
-      continue; // label absent from the target, policy Skip
+      continue; // not matchable, or its label is absent from the target (policy Skip)
     source_index.push_back(static_cast<int>(idx));
     source_tree.push_back(tree);
   }
