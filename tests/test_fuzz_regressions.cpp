@@ -224,3 +224,83 @@ TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)
   EXPECT_DOCUMENTED_ERROR(readTumPoses(path));
   EXPECT_DOCUMENTED_ERROR(readUosPose(path));
 }
+
+TEST(FuzzRegressions, PcdWithOneByteXyzFieldsIsRefusedNotOverread)
+{
+  // fuzz_load_scan (CI, fresh clone at 8953793): FIELDS x y z with SIZE 8 1 1 and no TYPE.
+  // pcl::fromPCLPointCloud2<PointXYZ> copied 4 bytes from each 1-byte field, past the end of
+  // the data (heap-buffer-overflow under ASan; without ASan it reads garbage silently).
+  const std::string path =
+      std::string(PCL_SEMANTIC_FUZZ_CORPUS_DIR) + "/load_scan/one_byte_fields_heap_overflow.pcd";
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_DOCUMENTED_ERROR(loadScan(path));
+  EXPECT_DOCUMENTED_ERROR(loadLabelledScan(path));
+}
+
+namespace
+{
+/// The error loadScan gives for `path`, "" if it loads.
+std::string
+loadProblem(const std::string& path)
+{
+  try {
+    loadScan(path);
+  }
+  catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+} // namespace
+
+TEST(FuzzRegressions, PcdCoordinatesOfEveryNumericTypeAreReadNotZeroed)
+{
+  // x/y/z as doubles loaded as zeros before (and were then labelled "artefact", exit 0).
+  TempDir dir;
+  const std::vector<std::string> types = {"SIZE 8 8 8\nTYPE F F F", "SIZE 2 2 2\nTYPE I I I",
+                                          "SIZE 1 1 1\nTYPE U U U", "SIZE 4 4 4\nTYPE I I I",
+                                          "SIZE 8 8 8\nTYPE I I I", "SIZE 4 8 2\nTYPE F F U"};
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    const std::string path = dir.write("t" + std::to_string(i) + ".pcd",
+        "FIELDS x y z\n" + types[i] + "\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
+    const auto cloud = loadScan(path);
+    ASSERT_EQ(cloud->size(), 2u) << types[i];
+    EXPECT_EQ((*cloud)[1].x, 4.f) << types[i];
+    EXPECT_EQ((*cloud)[1].y, 5.f) << types[i];
+    EXPECT_EQ((*cloud)[1].z, 6.f) << types[i];
+  }
+  // binary doubles with extra fields around them
+  pcl::PointCloud<pcl::PointXYZ> ref;
+  ref.push_back(pcl::PointXYZ(1.5f, -2.25f, 3.f));
+  std::string binary = "FIELDS intensity x y z\nSIZE 4 8 8 8\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                       "VIEWPOINT 1 2 3 1 0 0 0\nPOINTS 1\nDATA binary\n";
+  const float intensity = 7.f;
+  const double xyz[3] = {1.5, -2.25, 3.0};
+  binary.append(reinterpret_cast<const char*>(&intensity), 4);
+  binary.append(reinterpret_cast<const char*>(xyz), 24);
+  const auto cloud = loadScan(dir.write("binary.pcd", binary));
+  ASSERT_EQ(cloud->size(), 1u);
+  EXPECT_EQ((*cloud)[0].x, 1.5f);
+  EXPECT_EQ((*cloud)[0].y, -2.25f);
+  EXPECT_EQ((*cloud)[0].z, 3.f);
+  EXPECT_EQ(cloud->sensor_origin_.head<3>(), Eigen::Vector3f(1, 2, 3)); // VIEWPOINT kept
+}
+
+TEST(FuzzRegressions, PcdWithoutCoordinatesOrLabelsIsRefusedByName)
+{
+  TempDir dir;
+  const std::string no_z = dir.write("no_z.pcd",
+      "FIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n");
+  EXPECT_NE(loadProblem(no_z).find("no_z.pcd: has no 'z' field"), std::string::npos) << loadProblem(no_z);
+  const std::string xyz = dir.write("xyz.pcd", kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  try {
+    loadLabelledScan(xyz);
+    ADD_FAILURE() << "a cloud without labels loaded as labelled";
+  }
+  catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no 'label' field"), std::string::npos) << e.what();
+  }
+  const std::string bad_label = dir.write("bad_label.pcd", "FIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F F\n"
+      "COUNT 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 -1\n");
+  EXPECT_THROW(loadLabelledScan(bad_label), InputError);
+}

@@ -1,12 +1,15 @@
 #include <pcl_semantic/sequence_io.h>
 #include <pcl_semantic/atomic_file.h>
 #include <pcl_semantic/errors.h>
+#include <pcl_semantic/pcd_field_reader.h>
 #include <pcl_semantic/pcd_header_check.h>
 
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
 #include <algorithm>
+#include <cmath>
+#include <type_traits>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -42,35 +45,41 @@ posesForScans(const std::string& path, const std::vector<int>& indices)
   return poses;
 }
 
-template <typename PointT>
-typename pcl::PointCloud<PointT>::Ptr
-loadPcd(const std::string& path)
+/// Reads `path` into PCL's untyped cloud, after our own header check (PCL's readHeader trusts
+/// the header's sizes). Throws IoError / InputError naming the file.
+struct PcdContents
+{
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();           ///< VIEWPOINT translation
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity(); ///< VIEWPOINT rotation
+};
+
+PcdContents
+readPcd(const std::string& path)
 {
   std::error_code ec;
   if (!fs::exists(path, ec))
     throw IoError(path + ": no such file");
   if (!fs::is_regular_file(path, ec))
     throw IoError(path + ": not a regular file");
-  checkPcdHeader(path); // before PCL: its readHeader trusts the header's sizes
-  typename pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
+  checkPcdHeader(path);
   pcl::PCDReader reader;
   // PCL prints its own multi-line complaints; our one-line error says it all.
   const auto verbosity = pcl::console::getVerbosityLevel();
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PCLPointCloud2 header;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
+  PcdContents contents;
+  pcl::PCLPointCloud2& blob = contents.blob;
+  Eigen::Vector4f& origin = contents.origin;
+  Eigen::Quaternionf& orientation = contents.orientation;
   int version = 0, type = 0;
   unsigned int offset = 0;
-  // PCDReader::read crashes on a file without a header: check the header first. PCL may also
-  // throw (e.g. std::out_of_range on a garbled FIELDS line): that is a corrupt file too.
+  // PCL may throw (e.g. std::out_of_range on a garbled FIELDS line): a corrupt file too.
   bool header_ok = false, empty = false, ok = false;
   try {
-    header_ok = reader.readHeader(path, header, origin, orientation, version, type, offset) >= 0 &&
-                !header.fields.empty();
-    // PCL's conversion indexes point 0 even of an empty cloud: stop at an empty header.
-    empty = header_ok && std::uint64_t(header.width) * header.height == 0;
-    ok = header_ok && (empty || reader.read(path, *cloud) >= 0);
+    header_ok = reader.readHeader(path, blob, origin, orientation, version, type, offset) >= 0 &&
+                !blob.fields.empty();
+    empty = header_ok && std::uint64_t(blob.width) * blob.height == 0;
+    ok = header_ok && (empty || reader.read(path, blob, origin, orientation, version) >= 0);
   }
   catch (const std::exception&) {
     ok = empty = false;
@@ -80,8 +89,50 @@ loadPcd(const std::string& path)
     throw InputError(path + ": holds no points");
   if (!ok)
     throw IoError(path + ": not a readable .pcd file (corrupt, truncated or no header)");
-  if (cloud->empty())
+  const std::uint64_t points = std::uint64_t(blob.width) * blob.height;
+  if (points == 0)
     throw InputError(path + ": holds no points");
+  if (blob.point_step == 0 || blob.data.size() < points * blob.point_step)
+    throw IoError(path + ": not a readable .pcd file (data shorter than its header says)");
+  return contents;
+}
+
+template <typename PointT>
+typename pcl::PointCloud<PointT>::Ptr
+loadPcd(const std::string& path)
+{
+  const PcdContents contents = readPcd(path);
+  const pcl::PCLPointCloud2& blob = contents.blob;
+  // Our own conversion, not pcl::fromPCLPointCloud2: that copies sizeof(float) from each
+  // matching field whatever the field's declared SIZE (a 1-byte "x" overflowed the buffer), and
+  // leaves x/y/z of another type at zero. Every numeric PCD type is converted here.
+  const PcdFieldReader x = PcdFieldReader::find(blob, "x", path), y = PcdFieldReader::find(blob, "y", path),
+                       z = PcdFieldReader::find(blob, "z", path);
+  constexpr bool kLabelled = std::is_same_v<PointT, PointXYZSemantic>;
+  PcdFieldReader label;
+  if constexpr (kLabelled)
+    label = PcdFieldReader::find(blob, "label", path);
+  typename pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
+  cloud->resize(std::size_t(blob.width) * blob.height);
+  cloud->width = blob.width;
+  cloud->height = blob.height;
+  cloud->is_dense = false;
+  cloud->sensor_origin_ = contents.origin;
+  cloud->sensor_orientation_ = contents.orientation;
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    const std::uint8_t* point = blob.data.data() + i * blob.point_step;
+    auto& p = (*cloud)[i];
+    p.x = static_cast<float>(x.read(point));
+    p.y = static_cast<float>(y.read(point));
+    p.z = static_cast<float>(z.read(point));
+    if constexpr (kLabelled) {
+      const double value = label.read(point);
+      if (!(value >= 0 && value < 4294967296.0) || value != std::floor(value))
+        throw InputError(path + ": point " + std::to_string(i) + " has label " + std::to_string(value) +
+                         ", not a whole number >= 0");
+      setSemanticLabel(p, static_cast<SemanticLabel>(static_cast<std::uint32_t>(value)));
+    }
+  }
   return cloud;
 }
 
