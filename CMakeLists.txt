@@ -44,6 +44,7 @@ if(PCL_SEMANTIC_BUILD_APPS)
   # The pcl_semantic_* tools are installed and exported with the library
   # (pcl_semantic::pcl_semantic_map, ...), so a user's CMake can run them too.
   get_property(PCL_SEMANTIC_APP_TARGETS DIRECTORY apps PROPERTY BUILDSYSTEM_TARGETS)
+  list(REMOVE_ITEM PCL_SEMANTIC_APP_TARGETS pcl_semantic_tool_support) # the tools' helpers: not installed
   install(TARGETS ${PCL_SEMANTIC_APP_TARGETS} EXPORT pcl_semanticTargets
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

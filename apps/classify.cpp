@@ -1,8 +1,8 @@
 // pcl_semantic_classify: label an organized scan (floor / object / ceiling / artefact).
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/sequence_io.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <cstdio>
 #include <iostream>

@@ -15,12 +15,12 @@
 /// Nothing is left behind on error: every file is written atomically and the files of a failed
 /// run are removed again.
 
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/kitti_reader.h>
-#include <pcl_semantic/profile_organizer.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/tum_pose_file.h>
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/kitti_reader.h>
+#include <pcl_semantic/io/profile_organizer.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 #include <algorithm>
 #include <cmath>

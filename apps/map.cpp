@@ -1,11 +1,11 @@
 // pcl_semantic_map: a sequence directory in, a registered, labelled 3D map out.
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/atomic_file.h>
-#include <pcl_semantic/scan_mapper.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/projection_image.h>
-#include <pcl_semantic/trajectory_error.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/visualization/projection_image.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
 
 #include <atomic>
 #include <csignal>

@@ -1,10 +1,10 @@
 // pcl_semantic_register: semantic ICP of two scans; prints the transform and the statistics.
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/pcd_header_check.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/semantic_icp.h>
-#include <pcl_semantic/sequence_io.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/pcd_header_check.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <pcl/common/transforms.h>
 

@@ -1,8 +1,8 @@
 // pcl_semantic_render: a PNG picture of a labelled cloud (top, side or front parallel view),
 // coloured as in the paper: floor blue, object yellow, ceiling red, artefact green.
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/projection_image.h>
-#include <pcl_semantic/sequence_io.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/visualization/projection_image.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <cstdio>
 

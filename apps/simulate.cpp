@@ -1,11 +1,11 @@
 // pcl_semantic_simulate: writes a simulated scan sequence with ground truth (scans, label
 // clouds, odometry and ground-truth poses) into a sequence directory (see sequence_io.h).
 
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/scan_simulator.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/tum_pose_file.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 
 #include <algorithm>
 #include <chrono>

@@ -1,9 +1,9 @@
 // bench_classifier: agreement of the gradient classifier with the simulator's ground-truth
 // labels, confusion matrices for the default (central) and the paper mode, sigma 0/30/50 mm,
 // both scenes. Usage: bench_classifier [--scans N]
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/scan_simulator.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
 
 #include <array>
 #include <chrono>

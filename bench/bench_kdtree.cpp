@@ -7,10 +7,10 @@
 // first one's frame by the ground-truth poses, provides the queries (the correspondence search
 // of a converged ICP).  With TARGET.pcd QUERY.pcd the query cloud is used as given, or moved by
 // --query-transform tx,ty,tz,yaw (yaw in radians about z).
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/scan_simulator.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/io/pcd_io.h>

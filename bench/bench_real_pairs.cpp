@@ -2,14 +2,14 @@
 // pcl::IterativeClosestPoint and pcl::NormalDistributionsTransform; prints the transforms'
 // differences (there is no ground truth for these scans, so agreement is what can be shown).
 // usage: bench_real_pairs [DATA_DIR]   (default: ../shared/data next to the source tree)
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/profile_organizer.h>
-#include <pcl_semantic/semantic_icp.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/trajectory_error.h>
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/io/profile_organizer.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 #include <pcl/filters/approximate_voxel_grid.h>
 #include <pcl/io/pcd_io.h>

@@ -17,16 +17,16 @@
 // those of the relative pose of each pair against ground truth.
 //
 // Also: a whole 5-scan map (classification, reduction, registration) with ScanMapper.
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/atomic_file.h>
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/label_preserving_reduction.h>
-#include <pcl_semantic/scan_mapper.h>
-#include <pcl_semantic/scan_simulator.h>
-#include <pcl_semantic/semantic_icp.h>
-#include <pcl_semantic/trajectory_error.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/io/atomic_file.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/filters/label_preserving_reduction.h>
+#include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>

@@ -8,14 +8,14 @@
 // program re-executed), so its peak memory is its own; inside the child the kernel's peak-RSS
 // mark is reset before each method (/proc/self/clear_refs), so "peak during registration" is
 // that method's working memory on top of the scans already in memory.
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/atomic_file.h>
-#include <pcl_semantic/command_line.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/label_preserving_reduction.h>
-#include <pcl_semantic/scan_simulator.h>
-#include <pcl_semantic/semantic_icp.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/io/atomic_file.h>
+#include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/filters/label_preserving_reduction.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/registration/semantic_icp.h>
 
 #include <pcl/console/print.h>
 #include <pcl/registration/icp.h>

@@ -1,7 +1,7 @@
 // Make an existing pcl::IterativeClosestPoint faster by one line: plug in the approximate
 // kd-tree as its target search method.  usage: example_faster_pcl_icp SOURCE.pcd TARGET.pcd
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <pcl/registration/icp.h>
 

@@ -1,7 +1,7 @@
 // Label an organized scan with the paper's gradient rule and save it for pcl_viewer.
 // usage: example_label_scan IN.pcd OUT.pcd
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <iostream>
 

@@ -1,7 +1,7 @@
 // Register two labelled scans with the semantic ICP (a pcl::Registration: same calls as
 // pcl::IterativeClosestPoint).  usage: example_register_two_scans SOURCE.pcd TARGET.pcd
-#include <pcl_semantic/semantic_icp.h>
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <iostream>
 

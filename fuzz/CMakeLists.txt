@@ -29,12 +29,13 @@ set(SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 
 # The parsers under test, instrumented for coverage (fuzzer-no-link) and sanitizers.
 add_library(fuzzed_parsers STATIC
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/uos_reader.cpp
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/tum_pose_file.cpp
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/atomic_file.cpp
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/sequence_io.cpp
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/pcd_header_check.cpp
-  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/point_types.cpp)
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/uos_reader.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/tum_pose_file.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/atomic_file.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/sequence_io.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/pcd_header_check.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/io/pcd_field_reader.cpp
+  ${PCL_SEMANTIC_ROOT}/pcl_semantic/src/common/point_types.cpp)
 target_include_directories(fuzzed_parsers PUBLIC ${PCL_SEMANTIC_ROOT}/pcl_semantic/include)
 target_compile_options(fuzzed_parsers PRIVATE -fsanitize=fuzzer-no-link ${SANITIZERS})
 target_link_libraries(fuzzed_parsers PUBLIC pcl_common pcl_io)

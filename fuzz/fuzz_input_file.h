@@ -5,7 +5,7 @@
 /// Expected outcomes of bad input are pcl_semantic::InputError and IoError; any other
 /// exception is a bug, reported as a crash with the exception's message.
 
-#include <pcl_semantic/errors.h>
+#include <pcl_semantic/common/errors.h>
 
 #include <cstdint>
 #include <cstdio>

@@ -3,7 +3,7 @@
 // PCL itself is not instrumented here, so this finds crashes in it but not its silent overflows.
 #include "fuzz_input_file.h"
 
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <pcl/console/print.h>
 

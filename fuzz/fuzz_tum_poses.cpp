@@ -2,7 +2,7 @@
 // must be finite and rigid, with unique non-negative indices.
 #include "fuzz_input_file.h"
 
-#include <pcl_semantic/tum_pose_file.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 
 #include <set>
 

@@ -2,7 +2,7 @@
 // returned must be finite with an orthonormal rotation.
 #include "fuzz_input_file.h"
 
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 extern "C" int
 LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)

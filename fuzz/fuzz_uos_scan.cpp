@@ -3,7 +3,7 @@
 // must be consistent: organized as width x height, and every finite point came from the file.
 #include "fuzz_input_file.h"
 
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 #include <cmath>
 

@@ -1,8 +1,28 @@
-# One shared library. Templates are explicitly instantiated in src/ for the common point
-# types, so users of those types never compile the heavy PCL registration templates.
-file(GLOB PCL_SEMANTIC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# Three shared libraries, one folder per module (see docs/DESIGN.md):
+#   pcl_semantic                common io classification filters search registration mapping
+#   pcl_semantic_simulation     simulation (scenes, scanner and robot models, ground truth)
+#   pcl_semantic_visualization  visualization (label pictures)
+# The core never includes simulation/ or visualization/. Templates are explicitly instantiated
+# in src/ for the point types of common/point_type_lists.h, so users of those types never
+# compile the heavy PCL registration templates.
+set(PCL_SEMANTIC_CORE_MODULES common io classification filters search registration mapping)
+set(PCL_SEMANTIC_SOURCES)
+foreach(module ${PCL_SEMANTIC_CORE_MODULES})
+  file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp)
+  list(APPEND PCL_SEMANTIC_SOURCES ${module_sources})
+endforeach()
 add_library(pcl_semantic SHARED ${PCL_SEMANTIC_SOURCES})
 add_library(pcl_semantic::pcl_semantic ALIAS pcl_semantic)
+
+file(GLOB PCL_SEMANTIC_SIMULATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/simulation/*.cpp)
+add_library(pcl_semantic_simulation SHARED ${PCL_SEMANTIC_SIMULATION_SOURCES})
+add_library(pcl_semantic::pcl_semantic_simulation ALIAS pcl_semantic_simulation)
+target_link_libraries(pcl_semantic_simulation PUBLIC pcl_semantic)
+
+file(GLOB PCL_SEMANTIC_VISUALIZATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/visualization/*.cpp)
+add_library(pcl_semantic_visualization SHARED ${PCL_SEMANTIC_VISUALIZATION_SOURCES})
+add_library(pcl_semantic::pcl_semantic_visualization ALIAS pcl_semantic_visualization)
+target_link_libraries(pcl_semantic_visualization PUBLIC pcl_semantic)
 
 # pcl_semantic/version.h (PCL_SEMANTIC_VERSION_*), generated from project(... VERSION).
 configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in
@@ -21,13 +41,15 @@ target_include_directories(pcl_semantic PUBLIC
 # includes <omp.h> and calls omp_get_max_threads().
 target_link_libraries(pcl_semantic PUBLIC ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
 target_compile_features(pcl_semantic PUBLIC cxx_std_17)
-target_compile_options(pcl_semantic PRIVATE -Wall -Wextra)
+foreach(lib pcl_semantic pcl_semantic_simulation pcl_semantic_visualization)
+  target_compile_options(${lib} PRIVATE -Wall -Wextra)
+endforeach()
 # Before 1.0 a minor release may break the ABI (semantic versioning), so the soname carries
 # major.minor; the package version file uses the same rule (see the top-level CMakeLists).
-set_target_properties(pcl_semantic PROPERTIES VERSION ${PROJECT_VERSION}
-  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+set_target_properties(pcl_semantic pcl_semantic_simulation pcl_semantic_visualization PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
-install(TARGETS pcl_semantic EXPORT pcl_semanticTargets
+install(TARGETS pcl_semantic pcl_semantic_simulation pcl_semantic_visualization EXPORT pcl_semanticTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,7 +4,8 @@ file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE pcl_semantic::pcl_semantic GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE pcl_semantic::pcl_semantic_simulation
+    pcl_semantic::pcl_semantic_visualization GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PCL_SEMANTIC_DATA_DIR="${PCL_SEMANTIC_DATA_DIR}"
     PCL_SEMANTIC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"

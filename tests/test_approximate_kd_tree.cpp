@@ -1,5 +1,5 @@
-#include <pcl_semantic/approximate_kd_tree.h>
-#include <pcl_semantic/errors.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/common/errors.h>
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-#include <pcl_semantic/arun_transformation_estimation.h>
-#include <pcl_semantic/point_types.h>
+#include <pcl_semantic/registration/arun_transformation_estimation.h>
+#include <pcl_semantic/common/point_types.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/registration/impl/transformation_estimation_svd.hpp>

@@ -3,7 +3,7 @@
 // cloud, an unorganized cloud where an organized one is needed, wrong or missing flags, and an
 // output path that cannot be written (under a regular file). Each must exit non-zero (1 = error,
 // 2 = bad usage), say so in one line that names the input (or the flag), and leave no output.
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <pcl/io/pcd_io.h>
 

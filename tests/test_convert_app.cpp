@@ -1,7 +1,7 @@
 // End-to-end tests of pcl_semantic_convert: real 3DTK and room scans, a synthetic KITTI sweep,
 // pose files, errors leaving nothing behind, and bad flags.
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 #include "test_support.h"
 

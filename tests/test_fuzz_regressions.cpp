@@ -2,11 +2,11 @@
 // a reader, kept as regression tests. Each reader must answer bad input with InputError or
 // IoError; each case runs in a child process (a death test), so a crash fails only its own test.
 // The same files are in fuzz/corpus/, so the fuzzers re-check them first on every run.
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/pcd_header_check.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/tum_pose_file.h>
-#include <pcl_semantic/uos_reader.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/pcd_header_check.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
+#include <pcl_semantic/io/uos_reader.h>
 
 #include <pcl/io/pcd_io.h>
 

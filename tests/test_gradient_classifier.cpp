@@ -1,5 +1,5 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/gradient_classifier.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
 
 #include <gtest/gtest.h>
 
@@ -241,7 +241,7 @@ TEST(GradientClassifier, BadInputGetsClearErrors)
   EXPECT_THROW(c.setJumpEdgeThreshold(-1.0, 0.1), InputError);
 }
 
-#include <pcl_semantic/scan_simulator.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
 
 namespace
 {

@@ -1,5 +1,5 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/kd_tree_forest.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <gtest/gtest.h>
 

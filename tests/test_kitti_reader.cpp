@@ -1,5 +1,5 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/kitti_reader.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/kitti_reader.h>
 
 #include <gtest/gtest.h>
 

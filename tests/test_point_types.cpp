@@ -1,7 +1,7 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/point_types.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/tum_pose_file.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/point_types.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/filters/voxel_grid.h>

@@ -1,6 +1,6 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/profile_organizer.h>
-#include <pcl_semantic/sequence_io.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/profile_organizer.h>
+#include <pcl_semantic/io/sequence_io.h>
 
 #include <gtest/gtest.h>
 

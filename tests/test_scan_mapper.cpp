@@ -1,8 +1,8 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/scan_mapper.h>
-#include <pcl_semantic/scan_simulator.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/trajectory_error.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/gradient_classifier.h>
-#include <pcl_semantic/scan_simulator.h>
-#include <pcl_semantic/semantic_correspondence_estimation.h>
-#include <pcl_semantic/trajectory_error.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/registration/semantic_correspondence_estimation.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/registration/icp.h>

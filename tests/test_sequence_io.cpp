@@ -1,8 +1,8 @@
 // Sequence directories and atomic output: the cases a user's file system produces.
-#include <pcl_semantic/atomic_file.h>
-#include <pcl_semantic/errors.h>
-#include <pcl_semantic/sequence_io.h>
-#include <pcl_semantic/tum_pose_file.h>
+#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 
 #include <gtest/gtest.h>
 

@@ -10,3 +10,7 @@ find_package(pcl_semantic 0.1 REQUIRED)
 
 add_executable(label_scan ${CMAKE_CURRENT_SOURCE_DIR}/../label_scan.cpp)
 target_link_libraries(label_scan PRIVATE pcl_semantic::pcl_semantic)
+
+# PCL's own algorithms on PointXYZSemantic, without PCL_NO_PRECOMPILE.
+add_executable(pcl_pipeline_on_semantic_points ${CMAKE_CURRENT_SOURCE_DIR}/../pcl_pipeline_on_semantic_points.cpp)
+target_link_libraries(pcl_pipeline_on_semantic_points PRIVATE pcl_semantic::pcl_semantic)

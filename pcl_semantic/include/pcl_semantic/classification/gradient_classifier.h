@@ -1,0 +1,147 @@
+#pragma once
+/// \file gradient_classifier.h
+/// Floor / object / ceiling labels for organized scans from the gradient along each vertical
+/// profile (Nüchter et al. 2005, section 2).
+
+#include <pcl_semantic/common/point_types.h>
+
+#include <pcl/pcl_base.h>
+#include <pcl/point_cloud.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace pcl_semantic
+{
+/// Labels every point of an organized scan, in the style of pcl::Filter:
+/// setInputCloud(), parameter setters, filter(output).  The output has the input's width,
+/// height and NaN points (label unknown), so it stays organized.
+///
+/// For point p_j of a vertical profile, in cylindrical coordinates about the scanner axis
+/// (r = horizontal range sqrt(x² + y²), z = height), the gradient α is
+///   tan α = (z_j − z_{j−k}) / (r_j − r_{j−k}),   α ∈ [−π/2, 3π/2),
+/// with k ≥ 1 the smallest step back along the profile such that
+///   sqrt((r_j − r_{j−k})² + (z_j − z_{j−k})²) > d_min,   d_min = 2σ,
+/// and the label follows from α: floor α < τ, object τ ≤ α ≤ π − τ, ceiling α > π − τ.
+///
+/// Jump-edge segmentation comes first: a profile is split between consecutive valid points
+/// p, q when ‖p − q‖ > jump_abs + jump_rel · min(‖p‖, ‖q‖) · steps (steps = index distance,
+/// so NaN gaps widen the allowance). Gradients are only taken inside one segment.
+///
+/// Modes:
+///  - Paper: the rule above exactly (backward difference over the first step beyond d_min).
+///    The first points of a segment, which have no partner below them, use the first point
+///    above beyond d_min instead (the same slope seen from the other end).
+///  - Central (default), three changes measured with bench_classifier (see README):
+///    1. ranges are averaged over ±1 profile neighbour of the segment before the gradient
+///       (the noise lies along each ray; the beam angles are exact, so directions are kept);
+///    2. the slope is taken between the nearest points beyond 2·d_min below AND above the
+///       point (baseline ≥ 4·d_min), cutting the noise of α near the nadir, the zenith and
+///       at grazing angles (the paper's Fig. 2a problem);
+///    3. where the slope below and the slope above give different labels (an edge such as
+///       wall/ceiling lies within the baseline) the point takes the label of the side that
+///       looks the same at the paper's scale d_min.
+///    One-sided at segment ends; segments too short for 2·d_min fall back to d_min.
+/// Points of a segment in which no partner beyond d_min exists get label unknown.
+///
+/// Artefact region: points inside a vertical cylinder about the scanner axis (robot body and
+/// scanner mount) get label artefact. Default: radius 0.40 m, −1.0 m ≤ z ≤ 0.20 m in the
+/// sensor frame: a Kurt3D (45 × 33 cm, half diagonal 0.28 m) under the scanner plus a margin
+/// of 3σ; switch off with setArtefactRegionEnabled(false).
+///
+/// Profile layout (documented default of the project): profiles are the columns of the
+/// organized cloud (width = number of profiles) and the row index grows upwards (row 0 is the
+/// lowest beam), as produced by the simulator, the yawing-scan organizer and the Velodyne
+/// organizer. A 3DTK pitching scan has its profiles along the rows: setProfileAxis(Rows).
+///
+/// Errors: InputError for no input, an empty or unorganized cloud, or a parameter out of range.
+template <typename PointIn, typename PointOut = PointXYZSemantic>
+class GradientClassifier : public pcl::PCLBase<PointIn>
+{
+public:
+  using PointCloudIn = pcl::PointCloud<PointIn>;
+  using PointCloudOut = pcl::PointCloud<PointOut>;
+  using Ptr = std::shared_ptr<GradientClassifier<PointIn, PointOut>>;
+  using ConstPtr = std::shared_ptr<const GradientClassifier<PointIn, PointOut>>;
+
+  enum class Mode { Paper, Central };
+  enum class ProfileAxis { Columns, Rows };
+
+  GradientClassifier() = default;
+
+  /// τ in radians, 0 < τ < π/2 (default 20°).
+  void setTau(double tau);
+  double getTau() const { return tau_; }
+  /// Range noise σ in metres (default 0.03); sets d_min = 2σ.
+  void setSigma(double sigma);
+  double getSigma() const { return min_distance_ / 2.0; }
+  /// d_min in metres directly (> 0).
+  void setMinDistance(double d_min);
+  double getMinDistance() const { return min_distance_; }
+  void setMode(Mode mode) { mode_ = mode; }
+  /// Central mode: average the range over ±half_window profile neighbours (same segment)
+  /// before the gradient (default 1, measured with bench_classifier; 0 = off).
+  void setRangeSmoothing(int half_window) { smoothing_ = std::max(0, half_window); }
+  int getRangeSmoothing() const { return smoothing_; }
+  Mode getMode() const { return mode_; }
+  /// Jump-edge criterion parameters (see class comment): jump_abs ≥ 0 metres, jump_rel ≥ 0.
+  void setJumpEdgeThreshold(double jump_abs, double jump_rel);
+  double getJumpAbsolute() const { return jump_abs_; }
+  double getJumpRelative() const { return jump_rel_; }
+  void setProfileAxis(ProfileAxis axis) { profile_axis_ = axis; }
+  ProfileAxis getProfileAxis() const { return profile_axis_; }
+  /// True (default) if the index along a profile grows upwards.
+  void setProfileIndexGrowsUp(bool up) { index_grows_up_ = up; }
+  bool getProfileIndexGrowsUp() const { return index_grows_up_; }
+  void setArtefactRegionEnabled(bool enabled) { artefact_enabled_ = enabled; }
+  bool getArtefactRegionEnabled() const { return artefact_enabled_; }
+  /// Artefact cylinder about the scanner axis: radius > 0, z_min < z_max (sensor frame).
+  void setArtefactRegion(double radius, double z_min, double z_max);
+  double getArtefactRadius() const { return artefact_radius_; }
+  double getArtefactZMin() const { return artefact_z_min_; }
+  double getArtefactZMax() const { return artefact_z_max_; }
+
+  /// Labels the input cloud into output (resized to the input's layout).
+  void filter(PointCloudOut& output);
+  /// Same as filter().
+  void classify(PointCloudOut& output) { filter(output); }
+
+  /// Label of a gradient angle α ∈ [−π/2, 3π/2) for threshold τ (the paper's three rules).
+  static SemanticLabel labelFromGradient(double alpha, double tau);
+  /// α = atan2(dz, dr) mapped into [−π/2, 3π/2).
+  static double gradientAngle(double dz, double dr);
+
+  /// Label counts of the last filter() call, indexed by label value.
+  const std::array<std::size_t, kNumLabels>& getLabelCounts() const { return label_counts_; }
+
+protected:
+  using pcl::PCLBase<PointIn>::input_;
+
+private:
+  double tau_ = 20.0 * M_PI / 180.0;
+  double min_distance_ = 0.06;
+  Mode mode_ = Mode::Central;
+  int smoothing_ = 1;
+  double jump_abs_ = 0.10;
+  double jump_rel_ = 0.15;
+  ProfileAxis profile_axis_ = ProfileAxis::Columns;
+  bool index_grows_up_ = true;
+  bool artefact_enabled_ = true;
+  double artefact_radius_ = 0.40;
+  double artefact_z_min_ = -1.0;
+  double artefact_z_max_ = 0.20;
+  std::array<std::size_t, kNumLabels> label_counts_{};
+};
+} // namespace pcl_semantic
+
+#ifdef PCL_NO_PRECOMPILE
+#include <pcl_semantic/classification/impl/gradient_classifier.hpp>
+#else
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternGradientClassifier(In, Out)                                          \
+  extern template class pcl_semantic::GradientClassifier<In, Out>;
+PCL_INSTANTIATE_PRODUCT(ExternGradientClassifier,
+                        (PCL_SEMANTIC_CLASSIFIER_INPUT_TYPES)(PCL_SEMANTIC_LABELLED_POINT_TYPES))
+#endif

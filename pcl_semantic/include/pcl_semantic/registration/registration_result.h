@@ -1,0 +1,43 @@
+#pragma once
+/// \file registration_result.h
+/// What a semantic ICP run did, honestly: iterations, pairs (per label), residual, time.
+
+#include <pcl_semantic/common/point_types.h>
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace pcl_semantic
+{
+/// One ICP iteration.
+struct RegistrationIteration
+{
+  double max_distance = 0.0;  ///< d_max used for pairing (m)
+  bool exact_search = false;  ///< pairs came from exact (backtracking) search
+  double search_ms = 0.0;     ///< time of this iteration's correspondence search
+  std::size_t pairs = 0;      ///< point pairs within d_max
+  std::array<std::size_t, kNumLabels> pairs_per_label{}; ///< by the source point's label
+  double rms = 0.0;           ///< sqrt(mean squared pair distance) at pairing time (m)
+};
+
+/// Summary of one align() call.
+struct RegistrationResult
+{
+  bool converged = false;       ///< the convergence test passed (never "ran out of iterations")
+  std::string stop_reason;      ///< "converged", "iteration cap", "too few pairs", ...
+  int iterations = 0;
+  std::size_t source_points = 0; ///< source points taking part (finite, label matched)
+  std::size_t target_points = 0; ///< target points in the search trees
+  std::size_t pairs = 0;         ///< pairs of the last iteration
+  std::array<std::size_t, kNumLabels> pairs_per_label{};
+  double rms = 0.0;              ///< of the last iteration (m)
+  double build_ms = 0.0;         ///< search-tree build time (0 if the target's trees were reused)
+  double time_ms = 0.0;          ///< whole align() including any tree build
+  double search_ms = 0.0;        ///< of which: correspondence search
+  double estimation_ms = 0.0;    ///< of which: transformation estimation
+  double cache_hit_rate = 0.0;   ///< fraction of queries answered from the cached leaf (cached mode)
+  std::vector<RegistrationIteration> per_iteration;
+};
+} // namespace pcl_semantic

@@ -1,0 +1,287 @@
+#pragma once
+/// \file approximate_kd_tree.h
+/// The paper's optimized, approximate kd-tree (section 3.2) as a drop-in pcl::search::KdTree.
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+
+#include <pcl_semantic/common/point_types.h>
+
+namespace pcl_semantic
+{
+/// How the tree answers nearest-neighbour queries.
+enum class KdSearchMode
+{
+  /// Paper, section 3.2: descend to the leaf bucket the query lies in and return the closest
+  /// point of that bucket; no ball-within-bounds tests, no backtracking.
+  Approximate,
+  /// Same tree with backtracking: the true nearest neighbours (equals brute force).
+  Exact
+};
+
+/// Where an inner node splits its points (always perpendicular to the longest side of the
+/// node's bounding box, as in the paper).
+enum class KdSplitRule
+{
+  /// At the median point: a balanced tree, every bucket holds between half and all of the
+  /// bucket size.
+  Median,
+  /// At the centre of the bounding box (3DTK's choice): cheaper to build, cells closer to
+  /// cubes, unbalanced on uneven density.  Falls back to the median below depth 40, so the
+  /// depth stays bounded on any input.
+  BoxCentre
+};
+
+/// An optimized kd-tree for ICP correspondence search, with the paper's approximate query.
+///
+/// A pcl::search::KdTree subclass, so it plugs into pcl::Registration::setSearchMethodTarget
+/// and pcl::registration::CorrespondenceEstimation unchanged; it never builds the base class's
+/// FLANN index.  Built once per target: each inner node splits perpendicular to the longest side
+/// of its points' bounding box; the split plane is put in the middle of the gap between the two
+/// halves.  Storage is contiguous: a flat array of 8-byte nodes (left child follows its parent),
+/// a leaf array, and the points' coordinates copied in leaf order next to their original indices.
+///
+/// Conventions of all queries:
+/// - Returned indices are into the cloud given to setInputCloud (not into its indices).
+/// - Squared distances; a point at exactly the max distance / radius is included.
+/// - Ties (equal squared distance) go to the smaller index, so answers do not depend on the
+///   tree layout.
+/// - Non-finite cloud points (and indices pointing at them) are left out of the tree; a
+///   non-finite query finds nothing.
+/// - An empty tree (empty cloud, all points NaN, empty indices) finds nothing: 0 results.
+/// - Approximate mode: the candidates are the points of the bucket the query falls into, so
+///   nearestKSearch returns the k closest points *of that bucket* (fewer if the bucket is
+///   smaller than k) and radiusSearch the bucket's points within the radius.  Exact mode
+///   searches the whole tree.
+/// - All const query methods are safe to call from several threads at once.
+///
+/// setPointRepresentation and setEpsilon of the base class do not affect this tree (it always
+/// uses x, y, z).
+template <typename PointT>
+class ApproximateKdTree : public pcl::search::KdTree<PointT>
+{
+public:
+  using Base = pcl::search::KdTree<PointT>;
+  using PointCloud = typename Base::PointCloud;
+  using PointCloudConstPtr = typename Base::PointCloudConstPtr;
+  using IndicesConstPtr = pcl::IndicesConstPtr;
+  using Ptr = std::shared_ptr<ApproximateKdTree<PointT>>;
+  using ConstPtr = std::shared_ptr<const ApproximateKdTree<PointT>>;
+  using SearchMode = KdSearchMode;
+  using SplitRule = KdSplitRule;
+
+  using Base::getIndices;
+  using Base::getInputCloud;
+  using Base::nearestKSearch; // keep the base class's (cloud, index) and batch overloads
+  using Base::radiusSearch;
+
+  /// Points per leaf bucket and split rule, chosen with bench_kdtree's sweep on two simulated
+  /// 43440-point corridor scans: box-centre splits build about 3x faster than median splits,
+  /// answer exact queries faster and approximate ones better (more answers exact, smaller
+  /// extra distance; PCL's ICP with approximate search ends nearer the truth).  Bucket 10 (the
+  /// paper's authors' value too): as fast approximate queries as 8, faster exact ones, 74 % of
+  /// the approximate answers within 0.15 m exact (8: 72 %, 4: 64 %); 16 and 32 are more exact
+  /// but slower.
+  static constexpr int kDefaultBucketSize = 10;
+  static constexpr KdSplitRule kDefaultSplitRule = KdSplitRule::BoxCentre;
+
+  /// Axis-aligned box; for a leaf cell the outer sides may be +-infinity.
+  struct Box
+  {
+    float min[3];
+    float max[3];
+  };
+
+  explicit ApproximateKdTree(SearchMode mode = SearchMode::Approximate, bool sorted = true);
+  ~ApproximateKdTree() override = default;
+
+  /// Builds the tree over `cloud` (or over `indices` of it).  Throws InputError for a null
+  /// cloud or an index outside the cloud.  Does not build the base class's FLANN tree.
+  void
+  setInputCloud(const PointCloudConstPtr& cloud,
+                const IndicesConstPtr& indices = IndicesConstPtr()) override;
+
+  /// The k nearest neighbours (mode-dependent, see the class comment), sorted by distance.
+  /// Returns the number found; k_indices / k_sqr_distances are resized to it.  k <= 0 finds 0.
+  /// When used inside pcl::Registration keep the max distance infinite: PCL's
+  /// CorrespondenceEstimation reads the first result without checking the count.
+  int
+  nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices,
+                 std::vector<float>& k_sqr_distances) const override;
+
+  /// All neighbours within `radius` (and within the max distance, whichever is smaller);
+  /// mode-dependent, see the class comment.  max_nn > 0 keeps only the max_nn closest.
+  /// Sorted by distance unless setSortedResults(false).  Returns the number found.
+  int
+  radiusSearch(const PointT& point, double radius, pcl::Indices& k_indices,
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override;
+
+  /// The single nearest neighbour in the current mode, without allocating.  Returns false
+  /// (index = -1) when nothing is found within the max distance.
+  bool
+  nearest(const PointT& query, int& index, float& sq_dist) const
+  {
+    return mode_ == SearchMode::Exact ? nearestExact(query, index, sq_dist)
+                                      : nearestApproximate(query, index, sq_dist);
+  }
+
+  /// Exact nearest neighbour within the max distance, whatever the mode.
+  bool
+  nearestExact(const PointT& query, int& index, float& sq_dist) const;
+
+  /// The paper's approximate nearest neighbour (closest point of the query's bucket), whatever
+  /// the mode; false if that point is farther than the max distance.
+  bool
+  nearestApproximate(const PointT& query, int& index, float& sq_dist) const;
+
+  /// Approximate nearest neighbour with a per-query leaf cache for ICP ("cached kd-tree"):
+  /// the caller keeps one `leaf_hint` per query point between iterations (start with -1).  If
+  /// the moved query still lies in the hint leaf's cell that bucket is scanned directly
+  /// (cache_hit = true), else the tree is descended from the root and the hint updated.  Always
+  /// returns the same as nearestApproximate; an out-of-range or stale hint is just a miss.
+  /// Returns the index into the cloud, or -1 (nothing within the max distance, empty tree or
+  /// non-finite query; the hint is still updated when the query is finite).
+  int
+  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
+                           bool& cache_hit) const;
+  int
+  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist) const
+  {
+    bool hit;
+    return nearestApproximateCached(query, leaf_hint, sq_dist, hit);
+  }
+
+  void
+  setSearchMode(SearchMode mode) { mode_ = mode; }
+  SearchMode
+  getSearchMode() const { return mode_; }
+
+  /// Queries find nothing farther than `max_distance` (metres, > 0; +infinity = no limit, the
+  /// default).  Exact mode uses it to prune the search.  Throws InputError for <= 0 or NaN.
+  void
+  setMaxDistance(float max_distance);
+  float
+  getMaxDistance() const { return max_distance_; }
+
+  /// Maximum points per leaf bucket (>= 1; more only where points coincide).  Rebuilds the
+  /// tree if the value changes and a cloud is set.
+  void
+  setBucketSize(int bucket_size);
+  int
+  getBucketSize() const { return bucket_size_; }
+
+  /// Rebuilds the tree if the value changes and a cloud is set.
+  void
+  setSplitRule(SplitRule rule);
+  SplitRule
+  getSplitRule() const { return split_rule_; }
+
+  // ---- introspection (tests, benchmarks) ----
+
+  /// Number of points in the tree (finite points of the input / of its indices).
+  std::size_t
+  size() const { return point_index_.size(); }
+  bool
+  empty() const { return point_index_.empty(); }
+  int
+  getNumLeaves() const { return static_cast<int>(leaves_.size()); }
+  int
+  getNumNodes() const { return static_cast<int>(nodes_.size()); }
+  /// Levels from the root to the deepest leaf (a single leaf tree has depth 1, empty 0).
+  int
+  getDepth() const { return depth_; }
+
+  /// The leaf the query descends to (its bucket), or -1 for an empty tree / non-finite query.
+  int
+  getLeafOf(const PointT& query) const;
+  /// Indices (into the cloud) of the points in a leaf's bucket.  Throws InputError if `leaf`
+  /// is out of range.
+  pcl::Indices
+  getLeafIndices(int leaf) const;
+  /// The leaf's cell: the region of space whose queries descend to it (min inclusive, max
+  /// exclusive; outer sides infinite).  Throws InputError if `leaf` is out of range.
+  Box
+  getLeafCell(int leaf) const;
+
+protected:
+  using Base::indices_;
+  using Base::input_;
+  using Base::sorted_results_;
+
+private:
+  /// Inner node: split plane `split` on axis `kind` (0..2), left child at this index + 1, right
+  /// child at `child`.  Leaf: kind == kLeaf, `child` = leaf number.
+  struct Node
+  {
+    float split;
+    std::uint32_t packed; // (child << 2) | kind
+  };
+  static constexpr std::uint32_t kLeaf = 3;
+
+  struct Leaf
+  {
+    Box cell;
+    std::uint32_t begin; // range in the leaf-ordered point arrays
+    std::uint32_t end;
+  };
+
+  struct BuildPoint
+  {
+    float p[3];
+    int index;
+  };
+
+  /// (squared distance, index) candidates, kept sorted, at most `k`.
+  struct KnnSet;
+
+  void
+  rebuild();
+  void
+  buildNode(std::uint32_t begin, std::uint32_t end, const Box& bbox, const Box& cell, int depth);
+
+  /// Leaf number for a finite query (tree not empty).
+  std::uint32_t
+  descend(const float q[3]) const;
+  /// Closest point of a leaf under the tie rule; updates the best so far.
+  void
+  scanLeaf(const Leaf& leaf, const float q[3], float& best_d, int& best_index) const;
+  void
+  exactNearest(std::uint32_t node, const float q[3], float cell_dist, float off[3],
+               float& best_d, int& best_index) const;
+  void
+  exactKnn(std::uint32_t node, const float q[3], float cell_dist, float off[3],
+           KnnSet& result) const;
+  void
+  exactRadius(std::uint32_t node, const float q[3], float cell_dist, float off[3],
+              float sq_radius, pcl::Indices& indices, std::vector<float>& sq_dists) const;
+
+  SearchMode mode_;
+  SplitRule split_rule_ = kDefaultSplitRule;
+  int bucket_size_ = kDefaultBucketSize;
+  float max_distance_ = std::numeric_limits<float>::infinity();
+  float max_sq_distance_ = std::numeric_limits<float>::infinity();
+
+  std::vector<Node> nodes_;
+  std::vector<Leaf> leaves_;
+  std::vector<float> coords_;      ///< x, y, z of the points in leaf order
+  std::vector<int> point_index_;   ///< index into the input cloud, in leaf order
+  std::vector<BuildPoint> build_;  ///< scratch for building, kept to avoid reallocation
+  int depth_ = 0;
+};
+
+} // namespace pcl_semantic
+
+#ifdef PCL_NO_PRECOMPILE
+#include <pcl_semantic/search/impl/approximate_kd_tree.hpp>
+#else
+extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZ>;
+extern template class pcl_semantic::ApproximateKdTree<pcl_semantic::PointXYZSemantic>;
+extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZL>;
+extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZRGBL>;
+#endif

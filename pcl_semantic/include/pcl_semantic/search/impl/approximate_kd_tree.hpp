@@ -1,0 +1,626 @@
+#pragma once
+/// \file impl/approximate_kd_tree.hpp
+/// Template definitions of ApproximateKdTree (included by the header under PCL_NO_PRECOMPILE,
+/// and by src/approximate_kd_tree.cpp for the explicitly instantiated point types).
+
+#include <pcl_semantic/search/approximate_kd_tree.h>
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include <pcl_semantic/common/errors.h>
+
+namespace pcl_semantic
+{
+namespace kd_detail
+{
+/// Float rounding can make the incremental cell distance a hair larger than the true one; visit
+/// a cell unless it is clearly beyond the current bound, so exact mode stays exact on ties.
+constexpr float kPruneSlack = 1.0f - 1e-5f;
+/// Below this depth BoxCentre splits fall back to median splits (bounds the depth, see header).
+constexpr int kMaxCentreSplitDepth = 40;
+
+template <typename PointT>
+inline bool
+loadFinite(const PointT& p, float q[3])
+{
+  q[0] = p.x;
+  q[1] = p.y;
+  q[2] = p.z;
+  return std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
+}
+
+/// Tie rule of every query: smaller squared distance first, then smaller cloud index.
+inline bool
+closer(float d, int index, float other_d, int other_index)
+{
+  return d < other_d || (d == other_d && index < other_index);
+}
+} // namespace kd_detail
+
+/// The k best (squared distance, index) pairs seen so far, sorted, stored straight in the
+/// caller's output vectors; only candidates within `bound` are accepted.
+template <typename PointT>
+struct ApproximateKdTree<PointT>::KnnSet
+{
+  KnnSet(std::size_t k, float bound, pcl::Indices& indices, std::vector<float>& sq_dists)
+    : k_(k), bound_(bound), indices_(indices), sq_dists_(sq_dists)
+  {
+    indices_.resize(k);
+    sq_dists_.resize(k);
+  }
+
+  /// Largest squared distance a new candidate may have.
+  float
+  worst() const { return count_ < k_ ? bound_ : sq_dists_[k_ - 1]; }
+
+  void
+  add(float d, int index)
+  {
+    if (k_ == 0)
+      return;
+    if (count_ < k_) {
+      if (!(d <= bound_))
+        return;
+    }
+    else if (!kd_detail::closer(d, index, sq_dists_[k_ - 1], indices_[k_ - 1]))
+      return;
+    std::size_t pos = count_ < k_ ? count_++ : k_ - 1;
+    while (pos > 0 && kd_detail::closer(d, index, sq_dists_[pos - 1], indices_[pos - 1])) {
+      sq_dists_[pos] = sq_dists_[pos - 1];
+      indices_[pos] = indices_[pos - 1];
+      --pos;
+    }
+    sq_dists_[pos] = d;
+    indices_[pos] = index;
+  }
+
+  int
+  finish()
+  {
+    indices_.resize(count_);
+    sq_dists_.resize(count_);
+    return static_cast<int>(count_);
+  }
+
+  std::size_t k_;
+  std::size_t count_ = 0;
+  float bound_;
+  pcl::Indices& indices_;
+  std::vector<float>& sq_dists_;
+};
+
+template <typename PointT>
+ApproximateKdTree<PointT>::ApproximateKdTree(SearchMode mode, bool sorted)
+  : Base(sorted), mode_(mode)
+{
+  this->name_ = "ApproximateKdTree";
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::setMaxDistance(float max_distance)
+{
+  if (!(max_distance > 0.0f))
+    throw InputError("ApproximateKdTree: max distance must be > 0 (or infinity), got " +
+                     std::to_string(max_distance));
+  max_distance_ = max_distance;
+  const double sq = static_cast<double>(max_distance) * max_distance;
+  max_sq_distance_ = sq > std::numeric_limits<float>::max()
+                         ? std::numeric_limits<float>::infinity()
+                         : static_cast<float>(sq);
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::setBucketSize(int bucket_size)
+{
+  if (bucket_size < 1)
+    throw InputError("ApproximateKdTree: bucket size must be >= 1, got " +
+                     std::to_string(bucket_size));
+  if (bucket_size == bucket_size_)
+    return;
+  bucket_size_ = bucket_size;
+  if (input_)
+    rebuild();
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::setSplitRule(SplitRule rule)
+{
+  if (rule == split_rule_)
+    return;
+  split_rule_ = rule;
+  if (input_)
+    rebuild();
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::setInputCloud(const PointCloudConstPtr& cloud,
+                                         const IndicesConstPtr& indices)
+{
+  if (!cloud)
+    throw InputError("ApproximateKdTree::setInputCloud: the input cloud is null");
+  if (indices) {
+    const auto n = static_cast<pcl::index_t>(cloud->size());
+    for (const pcl::index_t i : *indices)
+      if (i < 0 || i >= n)
+        throw InputError("ApproximateKdTree::setInputCloud: index " + std::to_string(i) +
+                         " is outside the input cloud of " + std::to_string(n) + " points");
+  }
+  // Deliberately not Base::setInputCloud: that would build the FLANN index we replace.
+  input_ = cloud;
+  indices_ = indices;
+  rebuild();
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::rebuild()
+{
+  const PointCloud& cloud = *input_;
+  build_.clear();
+  auto gather = [&](int i) {
+    BuildPoint b;
+    if (kd_detail::loadFinite(cloud[i], b.p)) {
+      b.index = i;
+      build_.push_back(b);
+    }
+  };
+  if (indices_) {
+    build_.reserve(indices_->size());
+    for (const pcl::index_t i : *indices_)
+      gather(i);
+  }
+  else {
+    build_.reserve(cloud.size());
+    for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
+      gather(i);
+  }
+
+  nodes_.clear();
+  leaves_.clear();
+  coords_.clear();
+  point_index_.clear();
+  depth_ = 0;
+  const auto n = static_cast<std::uint32_t>(build_.size());
+  if (n == 0)
+    return;
+
+  nodes_.reserve(4 * (n / static_cast<std::uint32_t>(bucket_size_)) + 16);
+  leaves_.reserve(2 * (n / static_cast<std::uint32_t>(bucket_size_)) + 8);
+  Box bbox, cell;
+  for (int a = 0; a < 3; ++a) {
+    bbox.min[a] = bbox.max[a] = build_[0].p[a];
+    cell.min[a] = -std::numeric_limits<float>::infinity();
+    cell.max[a] = std::numeric_limits<float>::infinity();
+  }
+  for (const BuildPoint& b : build_)
+    for (int a = 0; a < 3; ++a) {
+      bbox.min[a] = std::min(bbox.min[a], b.p[a]);
+      bbox.max[a] = std::max(bbox.max[a], b.p[a]);
+    }
+  buildNode(0, n, bbox, cell, 1);
+
+  coords_.resize(3 * static_cast<std::size_t>(n));
+  point_index_.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    coords_[3 * i + 0] = build_[i].p[0];
+    coords_[3 * i + 1] = build_[i].p[1];
+    coords_[3 * i + 2] = build_[i].p[2];
+    point_index_[i] = build_[i].index;
+  }
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::buildNode(std::uint32_t begin, std::uint32_t end, const Box& bbox,
+                                     const Box& cell, int depth)
+{
+  const auto me = static_cast<std::uint32_t>(nodes_.size());
+  nodes_.push_back({0.0f, 0u});
+  depth_ = std::max(depth_, depth);
+
+  // Paper: split perpendicular to the longest side of the bounding box.
+  int axis = 0;
+  float extent = bbox.max[0] - bbox.min[0];
+  for (int a = 1; a < 3; ++a)
+    if (bbox.max[a] - bbox.min[a] > extent) {
+      extent = bbox.max[a] - bbox.min[a];
+      axis = a;
+    }
+
+  // A bucket; also when all points coincide (duplicates cannot be split).
+  if (end - begin <= static_cast<std::uint32_t>(bucket_size_) || !(extent > 0.0f)) {
+    const auto leaf = static_cast<std::uint32_t>(leaves_.size());
+    leaves_.push_back({cell, begin, end});
+    nodes_[me].packed = (leaf << 2) | kLeaf;
+    return;
+  }
+
+  BuildPoint* const first = build_.data() + begin;
+  BuildPoint* const last = build_.data() + end;
+  auto less_than = [axis](float s) {
+    return [axis, s](const BuildPoint& b) { return b.p[axis] < s; };
+  };
+  BuildPoint* middle;
+  if (split_rule_ == SplitRule::BoxCentre && depth < kd_detail::kMaxCentreSplitDepth) {
+    float s = 0.5f * bbox.min[axis] + 0.5f * bbox.max[axis];
+    if (!(s > bbox.min[axis]))
+      s = bbox.max[axis];
+    middle = std::partition(first, last, less_than(s));
+  }
+  else {
+    middle = first + (end - begin) / 2;
+    std::nth_element(first, middle, last, [axis](const BuildPoint& l, const BuildPoint& r) {
+      return l.p[axis] < r.p[axis];
+    });
+    const float median = middle->p[axis];
+    float left_max = -std::numeric_limits<float>::infinity();
+    for (const BuildPoint* b = first; b != middle; ++b)
+      left_max = std::max(left_max, b->p[axis]);
+    if (!(left_max < median)) {
+      // Points equal to the median on both sides: split them off as a group.
+      middle = std::partition(first, last, less_than(median));
+      if (middle == first)
+        middle = std::partition(first, last, [axis, median](const BuildPoint& b) {
+          return b.p[axis] <= median;
+        });
+    }
+  }
+
+  Box left_box, right_box;
+  auto box_of = [](const BuildPoint* b, const BuildPoint* e, Box& box) {
+    for (int a = 0; a < 3; ++a) {
+      box.min[a] = std::numeric_limits<float>::infinity();
+      box.max[a] = -std::numeric_limits<float>::infinity();
+    }
+    for (; b != e; ++b)
+      for (int a = 0; a < 3; ++a) {
+        box.min[a] = std::min(box.min[a], b->p[a]);
+        box.max[a] = std::max(box.max[a], b->p[a]);
+      }
+  };
+  box_of(first, middle, left_box);
+  box_of(middle, last, right_box);
+
+  // Split plane in the middle of the empty gap between the halves: a query in the gap descends
+  // to the nearer half, which makes the approximate answer better.  left < split <= right.
+  const float gap_low = left_box.max[axis];
+  const float gap_high = right_box.min[axis];
+  float split = 0.5f * gap_low + 0.5f * gap_high;
+  if (!(split > gap_low) || split > gap_high)
+    split = gap_high;
+  nodes_[me].split = split;
+
+  Box left_cell = cell, right_cell = cell;
+  left_cell.max[axis] = split;
+  right_cell.min[axis] = split;
+  const auto mid = static_cast<std::uint32_t>(middle - build_.data());
+  buildNode(begin, mid, left_box, left_cell, depth + 1);
+  nodes_[me].packed = (static_cast<std::uint32_t>(nodes_.size()) << 2) |
+                      static_cast<std::uint32_t>(axis);
+  buildNode(mid, end, right_box, right_cell, depth + 1);
+}
+
+template <typename PointT>
+inline std::uint32_t
+ApproximateKdTree<PointT>::descend(const float q[3]) const
+{
+  const Node* const nodes = nodes_.data();
+  std::uint32_t n = 0;
+  for (;;) {
+    const Node node = nodes[n];
+    const std::uint32_t kind = node.packed & 3u;
+    if (kind == kLeaf)
+      return node.packed >> 2;
+    n = q[kind] < node.split ? n + 1 : node.packed >> 2;
+  }
+}
+
+template <typename PointT>
+inline void
+ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], float& best_d,
+                                    int& best_index) const
+{
+  const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+  for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
+    const float dx = c[0] - q[0];
+    const float dy = c[1] - q[1];
+    const float dz = c[2] - q[2];
+    const float d = dx * dx + dy * dy + dz * dz;
+    if (d < best_d || (d == best_d && point_index_[i] < best_index)) {
+      best_d = d;
+      best_index = point_index_[i];
+    }
+  }
+}
+
+template <typename PointT>
+bool
+ApproximateKdTree<PointT>::nearestApproximate(const PointT& query, int& index,
+                                              float& sq_dist) const
+{
+  float q[3];
+  index = -1;
+  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+    return false;
+  float best_d = max_sq_distance_;
+  int best_index = INT_MAX;
+  scanLeaf(leaves_[descend(q)], q, best_d, best_index);
+  if (best_index == INT_MAX)
+    return false;
+  index = best_index;
+  sq_dist = best_d;
+  return true;
+}
+
+template <typename PointT>
+int
+ApproximateKdTree<PointT>::nearestApproximateCached(const PointT& query, int& leaf_hint,
+                                                    float& sq_dist, bool& cache_hit) const
+{
+  float q[3];
+  cache_hit = false;
+  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+    return -1;
+  std::uint32_t leaf;
+  if (leaf_hint >= 0 && leaf_hint < static_cast<int>(leaves_.size())) {
+    const Box& c = leaves_[leaf_hint].cell;
+    cache_hit = q[0] >= c.min[0] && q[0] < c.max[0] && q[1] >= c.min[1] && q[1] < c.max[1] &&
+                q[2] >= c.min[2] && q[2] < c.max[2];
+  }
+  if (cache_hit)
+    leaf = static_cast<std::uint32_t>(leaf_hint);
+  else {
+    leaf = descend(q);
+    leaf_hint = static_cast<int>(leaf);
+  }
+  float best_d = max_sq_distance_;
+  int best_index = INT_MAX;
+  scanLeaf(leaves_[leaf], q, best_d, best_index);
+  if (best_index == INT_MAX)
+    return -1;
+  sq_dist = best_d;
+  return best_index;
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::exactNearest(std::uint32_t node, const float q[3], float cell_dist,
+                                        float off[3], float& best_d, int& best_index) const
+{
+  const Node nd = nodes_[node];
+  const std::uint32_t kind = nd.packed & 3u;
+  if (kind == kLeaf) {
+    scanLeaf(leaves_[nd.packed >> 2], q, best_d, best_index);
+    return;
+  }
+  const float diff = q[kind] - nd.split;
+  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
+  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
+  exactNearest(near_child, q, cell_dist, off, best_d, best_index);
+  // Incremental distance from q to the far cell (Arya & Mount): replace this axis's offset.
+  const float old_off = off[kind];
+  const float far_dist = cell_dist - old_off * old_off + diff * diff;
+  if (far_dist * kd_detail::kPruneSlack <= best_d) {
+    off[kind] = diff;
+    exactNearest(far_child, q, far_dist, off, best_d, best_index);
+    off[kind] = old_off;
+  }
+}
+
+template <typename PointT>
+bool
+ApproximateKdTree<PointT>::nearestExact(const PointT& query, int& index, float& sq_dist) const
+{
+  float q[3];
+  index = -1;
+  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+    return false;
+  float off[3] = {0.0f, 0.0f, 0.0f};
+  float best_d = max_sq_distance_;
+  int best_index = INT_MAX;
+  exactNearest(0, q, 0.0f, off, best_d, best_index);
+  if (best_index == INT_MAX)
+    return false;
+  index = best_index;
+  sq_dist = best_d;
+  return true;
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::exactKnn(std::uint32_t node, const float q[3], float cell_dist,
+                                    float off[3], KnnSet& result) const
+{
+  const Node nd = nodes_[node];
+  const std::uint32_t kind = nd.packed & 3u;
+  if (kind == kLeaf) {
+    const Leaf& leaf = leaves_[nd.packed >> 2];
+    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
+      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
+      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
+    }
+    return;
+  }
+  const float diff = q[kind] - nd.split;
+  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
+  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
+  exactKnn(near_child, q, cell_dist, off, result);
+  const float old_off = off[kind];
+  const float far_dist = cell_dist - old_off * old_off + diff * diff;
+  if (far_dist * kd_detail::kPruneSlack <= result.worst()) {
+    off[kind] = diff;
+    exactKnn(far_child, q, far_dist, off, result);
+    off[kind] = old_off;
+  }
+}
+
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::exactRadius(std::uint32_t node, const float q[3], float cell_dist,
+                                       float off[3], float sq_radius, pcl::Indices& indices,
+                                       std::vector<float>& sq_dists) const
+{
+  const Node nd = nodes_[node];
+  const std::uint32_t kind = nd.packed & 3u;
+  if (kind == kLeaf) {
+    const Leaf& leaf = leaves_[nd.packed >> 2];
+    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
+      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
+      const float d = dx * dx + dy * dy + dz * dz;
+      if (d <= sq_radius) {
+        indices.push_back(point_index_[i]);
+        sq_dists.push_back(d);
+      }
+    }
+    return;
+  }
+  const float diff = q[kind] - nd.split;
+  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
+  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
+  exactRadius(near_child, q, cell_dist, off, sq_radius, indices, sq_dists);
+  const float old_off = off[kind];
+  const float far_dist = cell_dist - old_off * old_off + diff * diff;
+  if (far_dist * kd_detail::kPruneSlack <= sq_radius) {
+    off[kind] = diff;
+    exactRadius(far_child, q, far_dist, off, sq_radius, indices, sq_dists);
+    off[kind] = old_off;
+  }
+}
+
+template <typename PointT>
+int
+ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices,
+                                          std::vector<float>& k_sqr_distances) const
+{
+  if (k == 1) { // the ICP case: no set, no reallocation of the caller's size-1 vectors
+    int index;
+    float d;
+    if (nearest(point, index, d)) {
+      k_indices.resize(1);
+      k_sqr_distances.resize(1);
+      k_indices[0] = index;
+      k_sqr_distances[0] = d;
+      return 1;
+    }
+    k_indices.clear();
+    k_sqr_distances.clear();
+    return 0;
+  }
+  float q[3];
+  if (k <= 0 || nodes_.empty() || !kd_detail::loadFinite(point, q)) {
+    k_indices.clear();
+    k_sqr_distances.clear();
+    return 0;
+  }
+  if (mode_ == SearchMode::Approximate) {
+    const Leaf& leaf = leaves_[descend(q)];
+    KnnSet result(std::min<std::size_t>(k, leaf.end - leaf.begin), max_sq_distance_, k_indices,
+                  k_sqr_distances);
+    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
+      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
+      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
+    }
+    return result.finish();
+  }
+  KnnSet result(std::min<std::size_t>(k, size()), max_sq_distance_, k_indices, k_sqr_distances);
+  float off[3] = {0.0f, 0.0f, 0.0f};
+  exactKnn(0, q, 0.0f, off, result);
+  return result.finish();
+}
+
+template <typename PointT>
+int
+ApproximateKdTree<PointT>::radiusSearch(const PointT& point, double radius,
+                                        pcl::Indices& k_indices,
+                                        std::vector<float>& k_sqr_distances,
+                                        unsigned int max_nn) const
+{
+  k_indices.clear();
+  k_sqr_distances.clear();
+  float q[3];
+  if (!(radius >= 0.0) || nodes_.empty() || !kd_detail::loadFinite(point, q))
+    return 0;
+  const double sq_radius_d = radius * radius;
+  const float sq_radius =
+      std::min(max_sq_distance_, sq_radius_d > std::numeric_limits<float>::max()
+                                     ? std::numeric_limits<float>::infinity()
+                                     : static_cast<float>(sq_radius_d));
+  if (mode_ == SearchMode::Approximate) {
+    const Leaf& leaf = leaves_[descend(q)];
+    std::size_t k = leaf.end - leaf.begin;
+    if (max_nn > 0)
+      k = std::min<std::size_t>(k, max_nn);
+    KnnSet result(k, sq_radius, k_indices, k_sqr_distances);
+    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
+      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
+      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
+    }
+    return result.finish();
+  }
+  float off[3] = {0.0f, 0.0f, 0.0f};
+  if (max_nn > 0 && max_nn < size()) { // only the max_nn closest: a bounded kNN search
+    KnnSet result(max_nn, sq_radius, k_indices, k_sqr_distances);
+    exactKnn(0, q, 0.0f, off, result);
+    return result.finish();
+  }
+  exactRadius(0, q, 0.0f, off, sq_radius, k_indices, k_sqr_distances);
+  if (sorted_results_ && k_indices.size() > 1) {
+    std::vector<std::pair<float, int>> found(k_indices.size());
+    for (std::size_t i = 0; i < found.size(); ++i)
+      found[i] = {k_sqr_distances[i], k_indices[i]};
+    std::sort(found.begin(), found.end());
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      k_sqr_distances[i] = found[i].first;
+      k_indices[i] = found[i].second;
+    }
+  }
+  return static_cast<int>(k_indices.size());
+}
+
+template <typename PointT>
+int
+ApproximateKdTree<PointT>::getLeafOf(const PointT& query) const
+{
+  float q[3];
+  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+    return -1;
+  return static_cast<int>(descend(q));
+}
+
+template <typename PointT>
+pcl::Indices
+ApproximateKdTree<PointT>::getLeafIndices(int leaf) const
+{
+  if (leaf < 0 || leaf >= getNumLeaves())
+    throw InputError("ApproximateKdTree::getLeafIndices: leaf " + std::to_string(leaf) +
+                     " out of range (tree has " + std::to_string(getNumLeaves()) + " leaves)");
+  const Leaf& l = leaves_[leaf];
+  return pcl::Indices(point_index_.begin() + l.begin, point_index_.begin() + l.end);
+}
+
+template <typename PointT>
+typename ApproximateKdTree<PointT>::Box
+ApproximateKdTree<PointT>::getLeafCell(int leaf) const
+{
+  if (leaf < 0 || leaf >= getNumLeaves())
+    throw InputError("ApproximateKdTree::getLeafCell: leaf " + std::to_string(leaf) +
+                     " out of range (tree has " + std::to_string(getNumLeaves()) + " leaves)");
+  return leaves_[leaf].cell;
+}
+
+} // namespace pcl_semantic
+
+#define PCL_SEMANTIC_INSTANTIATE_ApproximateKdTree(T)                                          \
+  template class pcl_semantic::ApproximateKdTree<T>;

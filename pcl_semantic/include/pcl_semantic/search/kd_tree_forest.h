@@ -1,0 +1,191 @@
+#pragma once
+/// \file kd_tree_forest.h
+/// The paper's forest of kd-trees (section 3.2): one ApproximateKdTree per semantic label.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/common/point_types.h>
+
+namespace pcl_semantic
+{
+/// What a query of a label without a tree (no target point has it, it is excluded, or it is
+/// not a SemanticLabel value) searches.
+enum class MissingLabelPolicy
+{
+  Skip,         ///< nothing: the query finds no partner
+  FallBackToAll ///< one extra tree of all (non-excluded) points, built on first need
+};
+
+/// One ApproximateKdTree per label of a labelled cloud (PointT with a `label` field:
+/// PointXYZSemantic, pcl::PointXYZL, pcl::PointXYZRGBL): "for every color, i.e., semantic
+/// label, a separate search kd-tree is created" (paper, section 3.2).  A query with label L is
+/// answered from the points of label L only; indices returned are into the original cloud.
+///
+/// Labels 0..4 (SemanticLabel) get a tree each, built in one pass over the cloud.  Points with
+/// any other label value get no label tree (they are counted, see getNumInvalidLabelPoints, and
+/// belong to the all-points tree); a query with such a label follows the MissingLabelPolicy.
+/// Points of excluded labels (setExcludedLabels, e.g. artefact) are in no tree at all.
+/// Non-finite points are skipped.  Search mode, max distance, bucket size and split rule apply
+/// to every tree of the forest.  All const queries are safe to call from several threads.
+template <typename PointT>
+class KdTreeForest
+{
+public:
+  using Tree = ApproximateKdTree<PointT>;
+  using PointCloud = pcl::PointCloud<PointT>;
+  using PointCloudConstPtr = typename PointCloud::ConstPtr;
+  using Ptr = std::shared_ptr<KdTreeForest<PointT>>;
+  using ConstPtr = std::shared_ptr<const KdTreeForest<PointT>>;
+
+  explicit KdTreeForest(KdSearchMode mode = KdSearchMode::Approximate);
+  KdTreeForest(const KdTreeForest&) = delete;
+  KdTreeForest&
+  operator=(const KdTreeForest&) = delete;
+
+  /// Builds one tree per label present in `cloud` (or in its `indices`).  Throws InputError for
+  /// a null cloud or an index outside it.  The all-points tree is dropped and rebuilt on need.
+  void
+  setInputCloud(const PointCloudConstPtr& cloud,
+                const pcl::IndicesConstPtr& indices = pcl::IndicesConstPtr());
+  PointCloudConstPtr
+  getInputCloud() const { return input_; }
+  pcl::IndicesConstPtr
+  getIndices() const { return indices_; }
+
+  void
+  setSearchMode(KdSearchMode mode);
+  KdSearchMode
+  getSearchMode() const { return mode_; }
+  /// See ApproximateKdTree::setMaxDistance.
+  void
+  setMaxDistance(float max_distance);
+  float
+  getMaxDistance() const { return max_distance_; }
+  /// Rebuilds the trees if the value changes and a cloud is set.
+  void
+  setBucketSize(int bucket_size);
+  int
+  getBucketSize() const { return bucket_size_; }
+  void
+  setSplitRule(KdSplitRule rule);
+  KdSplitRule
+  getSplitRule() const { return split_rule_; }
+
+  void
+  setMissingLabelPolicy(MissingLabelPolicy policy) { policy_ = policy; }
+  MissingLabelPolicy
+  getMissingLabelPolicy() const { return policy_; }
+
+  /// Labels whose points go into no tree (any values).  Rebuilds if they change and a cloud
+  /// is set.
+  void
+  setExcludedLabels(const std::vector<std::uint32_t>& labels);
+  const std::vector<std::uint32_t>&
+  getExcludedLabels() const { return excluded_labels_; }
+  bool
+  isExcluded(std::uint32_t label) const;
+
+  /// The tree of exactly this label, or nullptr (no point has it, excluded, or not 0..4).
+  const Tree*
+  getLabelTree(std::uint32_t label) const;
+  bool
+  hasLabelTree(std::uint32_t label) const { return getLabelTree(label) != nullptr; }
+  /// The tree a query of this label searches: its label tree, else per the policy nullptr
+  /// (Skip) or the all-points tree (FallBackToAll, built here on first need).  nullptr before
+  /// setInputCloud.
+  const Tree*
+  getTree(std::uint32_t label) const;
+  /// The tree of all non-excluded finite points, built on the first call after setInputCloud
+  /// (thread-safe).  nullptr before setInputCloud.
+  const Tree*
+  getAllPointsTree() const;
+  /// Builds the all-points tree now (e.g. before a parallel loop, to keep its cost out of it).
+  void
+  buildAllPointsTree() const { getAllPointsTree(); }
+
+  /// Points in the tree of a label (0 if none).
+  std::size_t
+  getNumPoints(std::uint32_t label) const;
+  /// Finite, non-excluded points whose label is not a SemanticLabel value.
+  std::size_t
+  getNumInvalidLabelPoints() const { return num_invalid_label_points_; }
+
+  // ---- queries: the label is the query's own unless given; results as in ApproximateKdTree.
+
+  bool
+  nearest(const PointT& query, int& index, float& sq_dist) const
+  {
+    return nearest(query.label, query, index, sq_dist);
+  }
+  bool
+  nearest(std::uint32_t label, const PointT& query, int& index, float& sq_dist) const;
+
+  /// ApproximateKdTree::nearestApproximateCached on the query's label tree; the hint belongs to
+  /// that tree (a query's label does not change between ICP iterations).
+  int
+  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
+                           bool& cache_hit) const;
+
+  int
+  nearestKSearch(const PointT& query, int k, pcl::Indices& k_indices,
+                 std::vector<float>& k_sqr_distances) const
+  {
+    return nearestKSearch(query.label, query, k, k_indices, k_sqr_distances);
+  }
+  int
+  nearestKSearch(std::uint32_t label, const PointT& query, int k, pcl::Indices& k_indices,
+                 std::vector<float>& k_sqr_distances) const;
+
+  int
+  radiusSearch(const PointT& query, double radius, pcl::Indices& k_indices,
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const
+  {
+    return radiusSearch(query.label, query, radius, k_indices, k_sqr_distances, max_nn);
+  }
+  int
+  radiusSearch(std::uint32_t label, const PointT& query, double radius, pcl::Indices& k_indices,
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const;
+
+private:
+  void
+  rebuild();
+  void
+  configure(typename Tree::Ptr& tree) const;
+
+  PointCloudConstPtr input_;
+  pcl::IndicesConstPtr indices_;
+  KdSearchMode mode_;
+  float max_distance_;
+  int bucket_size_ = Tree::kDefaultBucketSize;
+  KdSplitRule split_rule_ = Tree::kDefaultSplitRule;
+  MissingLabelPolicy policy_ = MissingLabelPolicy::Skip;
+  std::vector<std::uint32_t> excluded_labels_;
+
+  std::array<typename Tree::Ptr, kNumLabels> label_trees_;
+  std::array<bool, kNumLabels> label_present_{};
+  std::size_t num_invalid_label_points_ = 0;
+  pcl::IndicesPtr all_indices_; ///< finite, non-excluded points, for the all-points tree
+
+  mutable std::mutex all_tree_mutex_;
+  mutable std::atomic<bool> all_tree_built_{false};
+  mutable typename Tree::Ptr all_tree_;
+};
+
+} // namespace pcl_semantic
+
+#ifdef PCL_NO_PRECOMPILE
+#include <pcl_semantic/search/impl/kd_tree_forest.hpp>
+#else
+extern template class pcl_semantic::KdTreeForest<pcl_semantic::PointXYZSemantic>;
+extern template class pcl_semantic::KdTreeForest<pcl::PointXYZL>;
+extern template class pcl_semantic::KdTreeForest<pcl::PointXYZRGBL>;
+#endif

@@ -1,0 +1,286 @@
+#include <pcl_semantic/io/uos_reader.h>
+#include <pcl_semantic/common/errors.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace pcl_semantic
+{
+namespace
+{
+constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kCentimetre = 0.01;
+
+/// C of the header: 3DTK axes (x right, y up, z forward) -> project axes (x forward, y left, z up).
+Eigen::Matrix3d
+uosToProjectAxes()
+{
+  Eigen::Matrix3d c;
+  c << 0, 0, 1,
+      -1, 0, 0,
+       0, 1, 0;
+  return c;
+}
+
+void
+requireRegularFile(const std::string& path)
+{
+  std::error_code ec;
+  if (!fs::exists(path, ec))
+    throw IoError(path + ": no such file");
+  if (fs::is_directory(path, ec))
+    throw IoError(path + ": is a directory, expected a file");
+  if (!fs::is_regular_file(path, ec))
+    throw IoError(path + ": not a regular file");
+}
+
+std::string
+readWholeFile(const std::string& path)
+{
+  requireRegularFile(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw IoError(path + ": cannot open");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad())
+    throw IoError(path + ": read error");
+  return buffer.str();
+}
+
+bool
+isBlank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+/// Parses "x y z" from [begin, end); false if the line is not exactly three finite numbers.
+bool
+parseXyz(const char* begin, const char* end, double xyz[3])
+{
+  const char* p = begin;
+  for (int k = 0; k < 3; ++k) {
+    while (p < end && isBlank(*p))
+      ++p;
+    if (p < end && *p == '+')  // from_chars rejects a leading '+', text writers may emit it
+      ++p;
+    const auto [next, ec] = std::from_chars(p, end, xyz[k]);
+    if (ec != std::errc() || !std::isfinite(xyz[k]))
+      return false;
+    p = next;
+    if (p < end && !isBlank(*p))
+      return false;  // "1.5x" or "1,5"
+  }
+  while (p < end && isBlank(*p))
+    ++p;
+  return p == end;
+}
+
+/// Robust typical step: median of the values (which must be non-empty).
+double
+median(std::vector<double> values)
+{
+  const auto mid = values.begin() + values.size() / 2;
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+} // namespace
+
+UosScan
+readUosScan(const std::string& path, const UosReadOptions& options)
+{
+  const std::string text = readWholeFile(path);
+
+  // 1. Parse all points (3DTK units and frame).
+  std::vector<Eigen::Vector3d> raw;
+  raw.reserve(text.size() / 24);
+  std::size_t line_no = 0;
+  for (std::size_t pos = 0; pos < text.size();) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos)
+      eol = text.size();
+    ++line_no;
+    const char* begin = text.data() + pos;
+    const char* end = text.data() + eol;
+    pos = eol + 1;
+    if (std::all_of(begin, end, isBlank))
+      continue;
+    double xyz[3];
+    if (!parseXyz(begin, end, xyz))
+      throw InputError(path + ":" + std::to_string(line_no) + ": expected 'x y z' (three numbers), got '" +
+                       std::string(begin, std::min<std::size_t>(end - begin, 60)) + "'");
+    raw.emplace_back(xyz[0], xyz[1], xyz[2]);
+  }
+  if (raw.empty())
+    throw InputError(path + ": holds no points (empty .3d file)");
+
+  // 2. Fan angle (from 3DTK +x, in the fan plane) and pitch of the fan plane (about 3DTK x).
+  const std::size_t n = raw.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> fan_deg(n, nan), pitch_deg(n, nan);
+  std::vector<double> increments;
+  increments.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d& p = raw[k];
+    const double off_axis = std::hypot(p.y(), p.z());
+    const double range = p.norm();
+    if (range <= 0.0)
+      continue;  // (0,0,0): no direction, cannot be placed
+    fan_deg[k] = std::atan2(off_axis, p.x()) * kRadToDeg;
+    if (off_axis > 0.2 * range)  // pitch is ill-defined close to the pitch axis
+      pitch_deg[k] = std::atan2(p.y(), p.z()) * kRadToDeg;
+    if (k > 0 && fan_deg[k] > fan_deg[k - 1])
+      increments.push_back(fan_deg[k] - fan_deg[k - 1]);
+  }
+  if (increments.empty())
+    throw InputError(path + ": no two consecutive points along a fan, cannot recover the scan lines");
+  // Within a line the fan angle advances by one step; line breaks fall back and are not counted.
+  const double coarse_step = median(increments);
+  std::vector<double> step_estimates;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double index = std::round(fan_deg[k] / coarse_step);
+    if (index >= 10)  // far from 0 so the rounding error of the angle does not matter
+      step_estimates.push_back(fan_deg[k] / index);
+  }
+  const double step = step_estimates.empty() ? coarse_step : median(step_estimates);
+
+  // 3. Split into raw lines and assign fan indices.
+  std::vector<std::size_t> line_of(n);
+  std::vector<long> index_of(n, -1);
+  std::size_t line = 0;
+  std::size_t line_start = 0;
+  long max_index = -1;
+  UosScan result;
+  double last_fan = nan, last_pitch = nan;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (std::isnan(fan_deg[k])) {
+      line_of[k] = line;
+      continue;
+    }
+    const bool fan_fell_back = !std::isnan(last_fan) && fan_deg[k] <= last_fan - 0.5 * step;
+    const bool pitch_jumped = !std::isnan(last_pitch) && !std::isnan(pitch_deg[k]) &&
+                              std::abs(pitch_deg[k] - last_pitch) > options.pitch_break_deg;
+    if (fan_fell_back || pitch_jumped) {
+      result.line_lengths.push_back(k - line_start);
+      line_start = k;
+      ++line;
+      last_pitch = nan;
+    }
+    line_of[k] = line;
+    index_of[k] = std::lround(fan_deg[k] / step);
+    max_index = std::max(max_index, index_of[k]);
+    last_fan = fan_deg[k];
+    if (!std::isnan(pitch_deg[k]))
+      last_pitch = pitch_deg[k];
+  }
+  result.line_lengths.push_back(n - line_start);
+  const std::size_t width = line + 1;
+  const std::size_t height =
+      options.points_per_line > 0 ? static_cast<std::size_t>(options.points_per_line)
+                                  : static_cast<std::size_t>(max_index + 1);
+
+  // A grid far larger than the points it holds means the fan step came out wrong (corrupt or
+  // unusual file); refuse it before allocating (PCL also counts width·height in 32 bits).
+  if (width * height > 64 * n + 4096 || width * height > std::numeric_limits<std::uint32_t>::max())
+    throw InputError(path + ": cannot recover the scan layout (" + std::to_string(width) + " lines x " +
+                     std::to_string(height) + " points per line for " + std::to_string(n) +
+                     " points; fan step " + std::to_string(step) + " deg)");
+
+  // 4. Fill the organized cloud: column = raw line, row = fan index; NaN where nothing landed.
+  pcl::PointXYZ nan_point;
+  nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(width, height, nan_point);
+  std::vector<bool> occupied(width * height, false);
+  for (std::size_t k = 0; k < n; ++k) {
+    const bool max_range = raw[k].norm() >= options.max_range_cm;
+    if (max_range)
+      ++result.max_range_points;
+    if (index_of[k] < 0 || static_cast<std::size_t>(index_of[k]) >= height) {
+      ++result.unplaced_points;
+      continue;
+    }
+    const std::size_t cell = static_cast<std::size_t>(index_of[k]) * width + line_of[k];
+    if (occupied[cell]) {
+      ++result.unplaced_points;
+      continue;
+    }
+    occupied[cell] = true;
+    if (max_range)
+      continue;  // no return: the cell stays NaN
+    const Eigen::Vector3d q = uosPointToProjectFrame(raw[k]);
+    cloud->points[cell].x = static_cast<float>(q.x());
+    cloud->points[cell].y = static_cast<float>(q.y());
+    cloud->points[cell].z = static_cast<float>(q.z());
+  }
+  cloud->is_dense = std::all_of(cloud->points.begin(), cloud->points.end(),
+                                [](const pcl::PointXYZ& p) { return std::isfinite(p.x); });
+  result.cloud = cloud;
+  result.raw_points = n;
+  result.fan_step_deg = step;
+  return result;
+}
+
+Eigen::Isometry3d
+uosEulerToMatrix(const Eigen::Vector3d& position_cm, const Eigen::Vector3d& angles_rad)
+{
+  // globals.icc EulerToMatrix4 writes the column-major matrix of R = Rx(θx) Ry(θy) Rz(θz):
+  //   col 0 = ( cy cz,  sx sy cz + cx sz, -cx sy cz + sx sz)
+  //   col 1 = (-cy sz, -sx sy sz + cx cz,  cx sy sz + sx cz)
+  //   col 2 = ( sy,    -sx cy,             cx cy)
+  const double sx = std::sin(angles_rad.x()), cx = std::cos(angles_rad.x());
+  const double sy = std::sin(angles_rad.y()), cy = std::cos(angles_rad.y());
+  const double sz = std::sin(angles_rad.z()), cz = std::cos(angles_rad.z());
+  Eigen::Matrix3d r;
+  r.col(0) << cy * cz, sx * sy * cz + cx * sz, -cx * sy * cz + sx * sz;
+  r.col(1) << -cy * sz, -sx * sy * sz + cx * cz, cx * sy * sz + sx * cz;
+  r.col(2) << sy, -sx * cy, cx * cy;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = r;
+  pose.translation() = position_cm;  // p_world = R p_local + t (transform3)
+  return pose;
+}
+
+Eigen::Vector3d
+uosPointToProjectFrame(const Eigen::Vector3d& point_cm)
+{
+  return kCentimetre * (uosToProjectAxes() * point_cm);
+}
+
+Eigen::Isometry3d
+uosPoseToProjectFrame(const Eigen::Isometry3d& pose_uos)
+{
+  // p_ours = s C p, so p_world_ours = s C (R p + t) = (C R C^T) p_ours + s C t.
+  const Eigen::Matrix3d c = uosToProjectAxes();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = c * pose_uos.linear() * c.transpose();
+  pose.translation() = kCentimetre * (c * pose_uos.translation());
+  return pose;
+}
+
+Eigen::Isometry3d
+readUosPose(const std::string& path)
+{
+  std::istringstream in(readWholeFile(path));
+  double values[6];
+  for (double& v : values) {
+    std::string token;
+    if (!(in >> token))
+      throw InputError(path + ": expected 6 numbers (x y z in cm, then θx θy θz in degrees)");
+    const char* begin = token.data() + (token[0] == '+' ? 1 : 0);
+    const auto [end, ec] = std::from_chars(begin, token.data() + token.size(), v);
+    if (ec != std::errc() || end != token.data() + token.size() || !std::isfinite(v))
+      throw InputError(path + ": '" + token + "' is not a finite number");
+  }
+  std::string extra;
+  if (in >> extra)
+    throw InputError(path + ": more than 6 numbers (x y z, θx θy θz expected)");
+  const Eigen::Vector3d position_cm(values[0], values[1], values[2]);
+  const Eigen::Vector3d angles_rad =
+      Eigen::Vector3d(values[3], values[4], values[5]) * (M_PI / 180.0);  // helper.cc: rad(deg)
+  return uosPoseToProjectFrame(uosEulerToMatrix(position_cm, angles_rad));
+}
+} // namespace pcl_semantic

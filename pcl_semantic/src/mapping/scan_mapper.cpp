@@ -1,0 +1,249 @@
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/mapping/scan_mapper.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
+#include <pcl/registration/lum.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace pcl_semantic
+{
+namespace
+{
+double
+msSince(std::chrono::steady_clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string
+fixed(double v, int digits)
+{
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+} // namespace
+
+ScanMapper::ScanMapper() { setOptions(Options()); }
+
+void
+ScanMapper::setOptions(const Options& options)
+{
+  if (options.voxel_size < 0 || !std::isfinite(options.voxel_size))
+    throw InputError("ScanMapper: the reduction voxel size must be >= 0");
+  if (options.max_iterations < 1)
+    throw InputError("ScanMapper: max_iterations must be >= 1");
+  options_ = options;
+  icp_.setSemantic(options.semantic);
+  icp_.setSearchMode(options.search_mode);
+  icp_.setExactRefinement(options.exact_refinement);
+  icp_.setMaximumIterations(options.max_iterations);
+  icp_.setMaxDistanceSchedule(options.schedule);
+  reduction_.setVoxelSize(options.voxel_size);
+  // Without a voxel size the paper's "all points" rows: no median either, just usable points.
+  reduction_.setMedianFilter(options.voxel_size > 0);
+}
+
+const ScanMapper::ScanRecord&
+ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
+                    const Eigen::Isometry3d& initial_pose, const std::string& name)
+{
+  ScanRecord record;
+  record.index = static_cast<int>(records_.size());
+  record.name = name.empty() ? "scan " + std::to_string(record.index) : name;
+  record.initial_pose = initial_pose;
+  if (!scan || scan->empty())
+    throw InputError(record.name + ": the scan is empty");
+
+  auto t0 = std::chrono::steady_clock::now();
+  LabelledCloud labelled;
+  classifier_.setInputCloud(scan);
+  try {
+    classifier_.filter(labelled);
+  }
+  catch (const InputError& e) {
+    throw InputError(record.name + ": " + e.what());
+  }
+  record.classify_ms = msSince(t0);
+  record.label_counts = classifier_.getLabelCounts();
+  for (const auto& p : labelled)
+    record.points += std::isfinite(p.x) ? 1 : 0;
+  if (record.points == 0)
+    throw InputError(record.name + ": the scan has no valid (finite) points");
+
+  t0 = std::chrono::steady_clock::now();
+  LabelledCloud::Ptr reduced(new LabelledCloud);
+  reduction_.reduce(labelled, *reduced);
+  record.reduce_ms = msSince(t0);
+  record.reduced_points = reduced->size();
+
+  if (records_.empty()) {
+    record.pose = initial_pose; // scan 0 anchors the map frame
+  }
+  else {
+    const ScanRecord& previous = records_.back();
+    // Odometry increment applied to the registered previous pose.
+    const Eigen::Isometry3d guess_pose =
+        previous.pose * (previous.initial_pose.inverse() * initial_pose);
+    icp_.setInputSource(reduced);
+    Eigen::Matrix4f guess;
+    if (options_.metascan) {
+      icp_.setInputTarget(metascan_);
+      guess = guess_pose.matrix().cast<float>();
+    }
+    else {
+      icp_.setInputTarget(reduced_.back());
+      guess = (previous.pose.inverse() * guess_pose).matrix().cast<float>();
+    }
+    LabelledCloud aligned;
+    try {
+      icp_.align(aligned, guess);
+    }
+    catch (const InputError& e) {
+      throw InputError(record.name + ": " + e.what());
+    }
+    record.registration = icp_.getResult();
+    Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
+    // Re-orthonormalise: float round-off must not accumulate along the sequence.
+    result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
+    record.pose = options_.metascan ? result : previous.pose * result;
+
+    const RegistrationResult& r = record.registration;
+    const double overlap = r.source_points ? double(r.pairs) / r.source_points : 0.0;
+    if (!r.converged)
+      record.warnings.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
+    if (r.pairs < options_.min_pairs)
+      record.warnings.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
+    if (r.rms > options_.max_rms)
+      record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.rms * 100, 1) + " cm");
+    if (overlap < options_.min_overlap)
+      record.warnings.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) +
+                                " % of the points paired)");
+  }
+
+  if (options_.metascan) {
+    if (!metascan_)
+      metascan_.reset(new LabelledCloud);
+    LabelledCloud in_map;
+    pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
+    *metascan_ += in_map;
+  }
+  labelled_.push_back(std::move(labelled));
+  reduced_.push_back(reduced);
+  records_.push_back(record);
+  return records_.back();
+}
+
+double
+ScanMapper::finish()
+{
+  if (!options_.global_relaxation || records_.size() < 3)
+    return 0.0;
+  using Lum = pcl::registration::LUM<pcl::PointXYZ>;
+  // LUM warns that vertex 0's pose is taken as the reference: we rely on exactly that.
+  const auto verbosity = pcl::console::getVerbosityLevel();
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+  Lum lum;
+  lum.setMaxIterations(options_.relaxation_iterations);
+  lum.setConvergenceThreshold(1e-6f);
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> clouds;
+  std::vector<ApproximateKdTree<PointXYZSemantic>> trees(records_.size());
+  std::vector<LabelledCloud::Ptr> in_map(records_.size());
+  const Eigen::Isometry3d anchor = records_.front().pose;
+  const Eigen::Isometry3d anchor_inverse = anchor.inverse();
+  for (std::size_t i = 0; i < records_.size(); ++i) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+    pcl::copyPointCloud(*reduced_[i], *xyz);
+    // LUM fixes vertex 0 at the origin: work relative to scan 0, map back afterwards.
+    const Eigen::Affine3f pose((anchor_inverse * records_[i].pose).matrix().cast<float>());
+    float x, y, z, roll, pitch, yaw;
+    pcl::getTranslationAndEulerAngles(pose, x, y, z, roll, pitch, yaw);
+    Eigen::Vector6f vertex_pose;
+    vertex_pose << x, y, z, roll, pitch, yaw;
+    lum.addPointCloud(xyz, vertex_pose);
+    in_map[i].reset(new LabelledCloud);
+    pcl::transformPointCloud(*reduced_[i], *in_map[i], pose.matrix());
+    trees[i].setSearchMode(KdSearchMode::Exact);
+    trees[i].setMaxDistance(static_cast<float>(options_.relaxation_pair_distance));
+    trees[i].setInputCloud(in_map[i]);
+  }
+  // Edges between every pair of scans that overlap (same-label pairs, like the matching).
+  for (std::size_t i = 1; i < records_.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      pcl::CorrespondencesPtr pairs(new pcl::Correspondences);
+      for (std::size_t k = 0; k < in_map[i]->size(); ++k) {
+        const PointXYZSemantic& q = (*in_map[i])[k];
+        int index;
+        float sq_dist;
+        if (trees[j].nearest(q, index, sq_dist) && (*in_map[j])[index].label == q.label)
+          pairs->emplace_back(static_cast<int>(k), index, sq_dist);
+      }
+      if (pairs->size() >= options_.min_pairs)
+        lum.setCorrespondences(static_cast<Lum::Vertex>(i), static_cast<Lum::Vertex>(j), pairs);
+    }
+  lum.compute();
+  pcl::console::setVerbosityLevel(verbosity);
+  double moved = 0.0;
+  for (std::size_t i = 1; i < records_.size(); ++i) {
+    Eigen::Isometry3d pose(lum.getTransformation(static_cast<Lum::Vertex>(i)).matrix().cast<double>());
+    pose = anchor * pose;
+    pose.linear() = Eigen::Quaterniond(pose.rotation()).normalized().toRotationMatrix();
+    moved += (pose.translation() - records_[i].pose.translation()).norm();
+    records_[i].pose = pose;
+  }
+  return moved / (records_.size() - 1);
+}
+
+std::vector<Eigen::Isometry3d>
+ScanMapper::getPoses() const
+{
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& r : records_)
+    poses.push_back(r.pose);
+  return poses;
+}
+
+ScanMapper::LabelledCloud::Ptr
+ScanMapper::buildMap() const
+{
+  LabelledCloud::Ptr map(new LabelledCloud);
+  for (std::size_t i = 0; i < labelled_.size(); ++i) {
+    LabelledCloud valid;
+    valid.reserve(labelled_[i].size());
+    for (const auto& p : labelled_[i])
+      if (std::isfinite(p.x) && p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
+        valid.push_back(p); // the robot's own body is not part of the map
+    LabelledCloud moved;
+    pcl::transformPointCloud(valid, moved, records_[i].pose.matrix().cast<float>());
+    *map += moved;
+  }
+  map->width = static_cast<std::uint32_t>(map->size());
+  map->height = 1;
+  map->is_dense = true;
+  return map;
+}
+
+double
+ScanMapper::getTotalRegistrationMs() const
+{
+  double total = 0;
+  for (const auto& r : records_)
+    total += r.registration.time_ms;
+  return total;
+}
+
+int
+ScanMapper::getTotalIterations() const
+{
+  int total = 0;
+  for (const auto& r : records_)
+    total += r.registration.iterations;
+  return total;
+}
+} // namespace pcl_semantic
