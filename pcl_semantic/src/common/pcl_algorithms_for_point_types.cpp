@@ -13,7 +13,6 @@
 #include <pcl/filters/impl/voxel_grid.hpp>
 #include <pcl/search/impl/search.hpp>
 
-#define PCL_INSTANTIATE_Search(T) template class pcl::search::Search<T>;
 #define PCL_INSTANTIATE_Filter(T) template class pcl::Filter<T>;
 
 PCL_INSTANTIATE(PCLBase, PCL_SEMANTIC_OWN_POINT_TYPES)
