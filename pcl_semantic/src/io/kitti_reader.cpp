@@ -1,5 +1,6 @@
 #include <pcl_semantic/io/kitti_reader.h>
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/median.h>
 
 #include <algorithm>
 #include <cmath>
@@ -41,13 +42,6 @@ wrap360(double deg)
   return d >= 360.0 ? 0.0 : d;
 }
 
-double
-median(std::vector<double> values)
-{
-  const auto mid = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
-}
 } // namespace
 
 pcl::PointCloud<pcl::PointXYZI>::Ptr

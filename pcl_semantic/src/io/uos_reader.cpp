@@ -1,5 +1,6 @@
 #include <pcl_semantic/io/uos_reader.h>
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/median.h>
 
 #include <algorithm>
 #include <charconv>
@@ -80,14 +81,6 @@ parseXyz(const char* begin, const char* end, double xyz[3])
   return p == end;
 }
 
-/// Robust typical step: median of the values (which must be non-empty).
-double
-median(std::vector<double> values)
-{
-  const auto mid = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
-}
 } // namespace
 
 UosScan
