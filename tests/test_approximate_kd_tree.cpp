@@ -18,6 +18,7 @@
 
 using pcl_semantic::ApproximateKdTree;
 using pcl_semantic::KdSearchMode;
+using pcl_semantic::KdSearchParams;
 using pcl_semantic::KdSplitRule;
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Tree = ApproximateKdTree<pcl::PointXYZ>;
@@ -517,6 +518,82 @@ TEST(ApproximateKdTree, CachedEqualsApproximate)
   }
   EXPECT_GT(hits, misses); // small moves mostly stay in the leaf
   EXPECT_GT(misses, 0u);
+}
+
+TEST(ApproximateKdTree, PerCallParamsEqualAConfiguredTree)
+{
+  // One unconfigured tree answers every (mode, max distance) like a tree configured with
+  // setSearchMode / setMaxDistance, and the queries leave its defaults alone.
+  const Cloud::Ptr cloud = randomCloud(3000, 121);
+  const auto queries = randomQueries(300, 122, 12.0f);
+  Tree shared;
+  shared.setInputCloud(cloud);
+  pcl::Indices idx, ref_idx;
+  std::vector<float> d, ref_d;
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact})
+    for (const float max_distance : {kInf, 0.8f, 0.3f}) {
+      Tree configured(mode);
+      configured.setMaxDistance(max_distance);
+      configured.setInputCloud(cloud);
+      const KdSearchParams params{mode, max_distance};
+      std::vector<int> hints(queries.size(), -1), ref_hints(queries.size(), -1);
+      for (std::size_t qi = 0; qi < queries.size(); ++qi) {
+        const auto& q = queries[qi];
+        int index = -2, ref_index = -2;
+        float sq = -1.0f, ref_sq = -1.0f;
+        ASSERT_EQ(shared.nearest(q, params, index, sq), configured.nearest(q, ref_index, ref_sq));
+        ASSERT_EQ(index, ref_index);
+        ASSERT_EQ(sq, ref_sq);
+        bool hit, ref_hit;
+        ASSERT_EQ(shared.nearestCached(q, params, hints[qi], sq, hit),
+                  configured.nearestApproximateCached(q, ref_hints[qi], ref_sq, ref_hit));
+        ASSERT_EQ(hints[qi], ref_hints[qi]);
+        for (const int k : {1, 5}) {
+          ASSERT_EQ(shared.nearestKSearch(q, k, params, idx, d),
+                    configured.nearestKSearch(q, k, ref_idx, ref_d));
+          ASSERT_EQ(idx, ref_idx);
+          ASSERT_EQ(d, ref_d);
+        }
+        for (const unsigned max_nn : {0u, 3u}) {
+          ASSERT_EQ(shared.radiusSearch(q, 1.0, params, idx, d, max_nn),
+                    configured.radiusSearch(q, 1.0, ref_idx, ref_d, max_nn));
+          ASSERT_EQ(idx, ref_idx);
+          ASSERT_EQ(d, ref_d);
+        }
+      }
+    }
+  EXPECT_EQ(shared.getSearchMode(), KdSearchMode::Approximate);
+  EXPECT_EQ(shared.getMaxDistance(), kInf);
+}
+
+TEST(ApproximateKdTree, ParamsMaxDistanceEdgeCases)
+{
+  const Cloud::Ptr cloud = randomCloud(500, 131);
+  Tree tree;
+  tree.setInputCloud(cloud);
+  pcl::Indices idx;
+  std::vector<float> d;
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    int index;
+    float sq;
+    // 0: only a coinciding point (a point at exactly the max distance is included).
+    ASSERT_TRUE(tree.nearest((*cloud)[7], {mode, 0.0f}, index, sq));
+    EXPECT_EQ(index, 7);
+    EXPECT_EQ(sq, 0.0f);
+    EXPECT_FALSE(tree.nearest(pcl::PointXYZ(100, 0, 0), {mode, 0.0f}, index, sq));
+    // Negative or NaN: nothing, no exception.
+    for (const float bad : {-1.0f, kNaN}) {
+      const KdSearchParams params{mode, bad};
+      EXPECT_FALSE(tree.nearest((*cloud)[7], params, index, sq));
+      EXPECT_EQ(index, -1);
+      int hint = -1;
+      bool hit;
+      EXPECT_EQ(tree.nearestCached((*cloud)[7], params, hint, sq, hit), -1);
+      EXPECT_EQ(tree.nearestKSearch((*cloud)[7], 3, params, idx, d), 0);
+      EXPECT_EQ(tree.radiusSearch((*cloud)[7], 5.0, params, idx, d), 0);
+      EXPECT_EQ(tree.radiusSearch((*cloud)[7], 5.0, params, idx, d, 2), 0);
+    }
+  }
 }
 
 TEST(ApproximateKdTree, KSearchAndRadiusSearchContract)

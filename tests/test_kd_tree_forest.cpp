@@ -12,6 +12,7 @@
 #include <vector>
 
 using pcl_semantic::KdSearchMode;
+using pcl_semantic::KdSearchParams;
 using pcl_semantic::KdTreeForest;
 using pcl_semantic::MissingLabelPolicy;
 using pcl_semantic::PointXYZSemantic;
@@ -111,6 +112,49 @@ TEST(KdTreeForest, ExactQueriesEqualBruteForcePerLabel)
     forest.radiusSearch(q, 1.0, idx, d);
     for (const int i : idx)
       ASSERT_EQ((*cloud)[i].label, q.label);
+  }
+}
+
+TEST(KdTreeForest, PerCallParamsEqualBruteForcePerLabel)
+{
+  // One forest, built once, answers exact queries of any max distance: the brute-force nearest
+  // of the query's (or the given) label within it.
+  auto cloud = labelledCloud<PointXYZSemantic>(4000, 21, {0, 1, 2, 3, 4});
+  KdTreeForest<PointXYZSemantic> forest;
+  forest.setInputCloud(cloud);
+  pcl::Indices idx;
+  std::vector<float> d;
+  for (const float max_distance : {std::numeric_limits<float>::infinity(), 0.6f, 0.25f}) {
+    const KdSearchParams exact{KdSearchMode::Exact, max_distance};
+    const float max_sq = max_distance * max_distance;
+    for (const auto& q : queriesWithLabels<PointXYZSemantic>(300, 22, {0, 1, 2, 3, 4})) {
+      const std::uint32_t other = (q.label + 2) % 5;
+      for (const std::uint32_t label : {static_cast<std::uint32_t>(q.label), other}) {
+        const auto truth =
+            bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) { return c.label == label; });
+        const bool in_range = truth.first <= max_sq;
+        int index = -2;
+        float dist;
+        ASSERT_EQ(forest.nearest(label, q, exact, index, dist), in_range);
+        ASSERT_EQ(index, in_range ? truth.second : -1);
+        ASSERT_EQ(forest.nearestKSearch(label, q, 1, exact, idx, d), in_range ? 1 : 0);
+        if (in_range) {
+          ASSERT_EQ(dist, truth.first);
+          ASSERT_EQ(idx[0], truth.second);
+        }
+        forest.radiusSearch(label, q, 1.0, exact, idx, d);
+        for (std::size_t j = 0; j < idx.size(); ++j) {
+          ASSERT_EQ((*cloud)[idx[j]].label, label);
+          ASSERT_LE(d[j], std::min(1.0f, max_sq));
+        }
+      }
+      // Without a label: the query's own.
+      int index, own_index;
+      float dist, own_dist;
+      ASSERT_EQ(forest.nearest(q, exact, index, dist),
+                forest.nearest(q.label, q, exact, own_index, own_dist));
+      ASSERT_EQ(index, own_index);
+    }
   }
 }
 

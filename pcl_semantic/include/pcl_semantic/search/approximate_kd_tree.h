@@ -12,19 +12,10 @@
 #include <pcl/search/kdtree.h>
 
 #include <pcl_semantic/common/point_types.h>
+#include <pcl_semantic/search/kd_search_params.h>
 
 namespace pcl_semantic
 {
-/// How the tree answers nearest-neighbour queries.
-enum class KdSearchMode
-{
-  /// Paper, section 3.2: descend to the leaf bucket the query lies in and return the closest
-  /// point of that bucket; no ball-within-bounds tests, no backtracking.
-  Approximate,
-  /// Same tree with backtracking: the true nearest neighbours (equals brute force).
-  Exact
-};
-
 /// Where an inner node splits its points (always perpendicular to the longest side of the
 /// node's bounding box, as in the paper).
 enum class KdSplitRule
@@ -49,7 +40,8 @@ enum class KdSplitRule
 ///
 /// Conventions of all queries:
 /// - Returned indices are into the cloud given to setInputCloud (not into its indices).
-/// - Squared distances; a point at exactly the max distance / radius is included.
+/// - Squared distances; a point at exactly the max distance / radius is included; nothing
+///   farther than the max distance is returned.
 /// - Ties (equal squared distance) go to the smaller index, so answers do not depend on the
 ///   tree layout.
 /// - Non-finite cloud points (and indices pointing at them) are left out of the tree; a
@@ -60,6 +52,11 @@ enum class KdSplitRule
 ///   smaller than k) and radiusSearch the bucket's points within the radius.  Exact mode
 ///   searches the whole tree.
 /// - All const query methods are safe to call from several threads at once.
+///
+/// Immutable after setInputCloud: every query of this library takes its mode and max distance
+/// as a KdSearchParams argument, so one tree serves threads and ICP iterations with different
+/// parameters.  Only PCL's parameter-less nearestKSearch / radiusSearch overrides read the
+/// defaults set by setSearchMode / setMaxDistance.
 ///
 /// setPointRepresentation and setEpsilon of the base class do not affect this tree (it always
 /// uses x, y, z).
@@ -107,67 +104,114 @@ public:
   setInputCloud(const PointCloudConstPtr& cloud,
                 const IndicesConstPtr& indices = IndicesConstPtr()) override;
 
-  /// The k nearest neighbours (mode-dependent, see the class comment), sorted by distance.
-  /// Returns the number found; k_indices / k_sqr_distances are resized to it.  k <= 0 finds 0.
-  /// When used inside pcl::Registration keep the max distance infinite: PCL's
-  /// CorrespondenceEstimation reads the first result without checking the count.
+  // ---- queries: per-call parameters (mode, max distance); the tree is not changed ----
+
+  /// The single nearest neighbour in params.mode within params.max_distance, without
+  /// allocating.  Returns false (index = -1, sq_dist untouched) when nothing is found.
+  bool
+  nearest(const PointT& query, const KdSearchParams& params, int& index, float& sq_dist) const;
+
+  /// The paper's approximate nearest neighbour with a per-query leaf cache for ICP ("cached
+  /// kd-tree"): the caller keeps one `leaf_hint` per query point between iterations (start
+  /// with -1).  If the moved query still lies in the hint leaf's cell that bucket is scanned
+  /// directly (cache_hit = true), else the tree is descended from the root and the hint
+  /// updated.  Always the same answer as nearest() in Approximate mode: params.mode is ignored
+  /// (the cache exists only for the approximate answer; ask nearest() for exact ones),
+  /// params.max_distance applies.  An out-of-range or stale hint is just a miss.  Returns the
+  /// index into the cloud, or -1 (nothing within the max distance, empty tree or non-finite
+  /// query; the hint is still updated when the query is finite).
+  int
+  nearestCached(const PointT& query, const KdSearchParams& params, int& leaf_hint,
+                float& sq_dist, bool& cache_hit) const;
+
+  /// The k nearest neighbours (mode-dependent, see the class comment) within
+  /// params.max_distance, sorted by distance.  Returns the number found; k_indices /
+  /// k_sqr_distances are resized to it.  k <= 0 finds 0.
+  int
+  nearestKSearch(const PointT& query, int k, const KdSearchParams& params,
+                 pcl::Indices& k_indices, std::vector<float>& k_sqr_distances) const;
+
+  /// All neighbours within `radius` and within params.max_distance, whichever is smaller;
+  /// mode-dependent, see the class comment.  max_nn > 0 keeps only the max_nn closest.
+  /// Sorted by distance unless setSortedResults(false) (a build setting of the tree).
+  /// Returns the number found.
+  int
+  radiusSearch(const PointT& query, double radius, const KdSearchParams& params,
+               pcl::Indices& k_indices, std::vector<float>& k_sqr_distances,
+               unsigned int max_nn = 0) const;
+
+  // ---- pcl::search::KdTree interface: the queries above with the tree's default params ----
+
+  /// nearestKSearch with getDefaultParams().  When used inside pcl::Registration keep the
+  /// default max distance infinite: PCL's CorrespondenceEstimation reads the first result
+  /// without checking the count.
   int
   nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices,
-                 std::vector<float>& k_sqr_distances) const override;
+                 std::vector<float>& k_sqr_distances) const override
+  {
+    return nearestKSearch(point, k, default_params_, k_indices, k_sqr_distances);
+  }
 
-  /// All neighbours within `radius` (and within the max distance, whichever is smaller);
-  /// mode-dependent, see the class comment.  max_nn > 0 keeps only the max_nn closest.
-  /// Sorted by distance unless setSortedResults(false).  Returns the number found.
+  /// radiusSearch with getDefaultParams().
   int
   radiusSearch(const PointT& point, double radius, pcl::Indices& k_indices,
-               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override;
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override
+  {
+    return radiusSearch(point, radius, default_params_, k_indices, k_sqr_distances, max_nn);
+  }
 
-  /// The single nearest neighbour in the current mode, without allocating.  Returns false
-  /// (index = -1) when nothing is found within the max distance.
+  /// Defaults of the PCL interface ONLY: the mode and max distance of the two overrides above,
+  /// which PCL (pcl::Registration, CorrespondenceEstimation) calls without parameters.  The
+  /// queries taking a KdSearchParams ignore them.  Set them before handing the tree to PCL,
+  /// not while other threads query it.
+  void
+  setSearchMode(SearchMode mode) { default_params_.mode = mode; }
+  SearchMode
+  getSearchMode() const { return default_params_.mode; }
+  /// Default max distance of the PCL interface (metres, > 0; +infinity = no limit, the
+  /// default).  Throws InputError for <= 0 or NaN.
+  void
+  setMaxDistance(float max_distance);
+  float
+  getMaxDistance() const { return default_params_.max_distance; }
+  const KdSearchParams&
+  getDefaultParams() const { return default_params_; }
+
+  // ---- deprecated query forms (read the PCL-interface defaults above) ----
+
+  /// Deprecated: use the KdSearchParams overload.
   bool
   nearest(const PointT& query, int& index, float& sq_dist) const
   {
-    return mode_ == SearchMode::Exact ? nearestExact(query, index, sq_dist)
-                                      : nearestApproximate(query, index, sq_dist);
+    return nearest(query, default_params_, index, sq_dist);
   }
-
-  /// Exact nearest neighbour within the max distance, whatever the mode.
+  /// Deprecated: use nearest() with KdSearchParams{KdSearchMode::Exact, max_distance}.
   bool
-  nearestExact(const PointT& query, int& index, float& sq_dist) const;
-
-  /// The paper's approximate nearest neighbour (closest point of the query's bucket), whatever
-  /// the mode; false if that point is farther than the max distance.
+  nearestExact(const PointT& query, int& index, float& sq_dist) const
+  {
+    return nearest(query, {SearchMode::Exact, default_params_.max_distance}, index, sq_dist);
+  }
+  /// Deprecated: use nearest() with KdSearchParams{KdSearchMode::Approximate, max_distance}.
   bool
-  nearestApproximate(const PointT& query, int& index, float& sq_dist) const;
-
-  /// Approximate nearest neighbour with a per-query leaf cache for ICP ("cached kd-tree"):
-  /// the caller keeps one `leaf_hint` per query point between iterations (start with -1).  If
-  /// the moved query still lies in the hint leaf's cell that bucket is scanned directly
-  /// (cache_hit = true), else the tree is descended from the root and the hint updated.  Always
-  /// returns the same as nearestApproximate; an out-of-range or stale hint is just a miss.
-  /// Returns the index into the cloud, or -1 (nothing within the max distance, empty tree or
-  /// non-finite query; the hint is still updated when the query is finite).
+  nearestApproximate(const PointT& query, int& index, float& sq_dist) const
+  {
+    return nearest(query, {SearchMode::Approximate, default_params_.max_distance}, index,
+                   sq_dist);
+  }
+  /// Deprecated: use nearestCached.
   int
   nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
-                           bool& cache_hit) const;
+                           bool& cache_hit) const
+  {
+    return nearestCached(query, default_params_, leaf_hint, sq_dist, cache_hit);
+  }
+  /// Deprecated: use nearestCached.
   int
   nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist) const
   {
     bool hit;
-    return nearestApproximateCached(query, leaf_hint, sq_dist, hit);
+    return nearestCached(query, default_params_, leaf_hint, sq_dist, hit);
   }
-
-  void
-  setSearchMode(SearchMode mode) { mode_ = mode; }
-  SearchMode
-  getSearchMode() const { return mode_; }
-
-  /// Queries find nothing farther than `max_distance` (metres, > 0; +infinity = no limit, the
-  /// default).  Exact mode uses it to prune the search.  Throws InputError for <= 0 or NaN.
-  void
-  setMaxDistance(float max_distance);
-  float
-  getMaxDistance() const { return max_distance_; }
 
   /// Maximum points per leaf bucket (>= 1; more only where points coincide).  Rebuilds the
   /// tree if the value changes and a cloud is set.
@@ -261,11 +305,9 @@ private:
   exactRadius(std::uint32_t node, const float q[3], float cell_dist, float off[3],
               float sq_radius, pcl::Indices& indices, std::vector<float>& sq_dists) const;
 
-  SearchMode mode_;
+  KdSearchParams default_params_; ///< of the PCL interface only, see setSearchMode
   SplitRule split_rule_ = kDefaultSplitRule;
   int bucket_size_ = kDefaultBucketSize;
-  float max_distance_ = std::numeric_limits<float>::infinity();
-  float max_sq_distance_ = std::numeric_limits<float>::infinity();
 
   std::vector<Node> nodes_;
   std::vector<Leaf> leaves_;

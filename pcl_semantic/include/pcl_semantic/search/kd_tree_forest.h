@@ -61,13 +61,18 @@ public:
   pcl::IndicesConstPtr
   getIndices() const { return indices_; }
 
+  /// Deprecated: pass KdSearchParams to each query (the forest is immutable after
+  /// setInputCloud).  Mode of the deprecated parameter-less queries and the trees' PCL
+  /// interface defaults.
   void
   setSearchMode(KdSearchMode mode);
+  /// Deprecated: pass KdSearchParams to each query.
   KdSearchMode
   getSearchMode() const { return mode_; }
-  /// See ApproximateKdTree::setMaxDistance.
+  /// Deprecated: pass KdSearchParams to each query.  See ApproximateKdTree::setMaxDistance.
   void
   setMaxDistance(float max_distance);
+  /// Deprecated: pass KdSearchParams to each query.
   float
   getMaxDistance() const { return max_distance_; }
   /// Rebuilds the trees if the value changes and a cloud is set.
@@ -119,43 +124,108 @@ public:
   std::size_t
   getNumInvalidLabelPoints() const { return num_invalid_label_points_; }
 
-  // ---- queries: the label is the query's own unless given; results as in ApproximateKdTree.
+  // ---- queries: the label is the query's own unless given; params and results as in
+  // ApproximateKdTree.  A label without a tree follows the MissingLabelPolicy.
 
+  bool
+  nearest(const PointT& query, const KdSearchParams& params, int& index, float& sq_dist) const
+  {
+    return nearest(query.label, query, params, index, sq_dist);
+  }
+  bool
+  nearest(std::uint32_t label, const PointT& query, const KdSearchParams& params, int& index,
+          float& sq_dist) const;
+
+  /// ApproximateKdTree::nearestCached on the label's tree (params.mode is ignored: always the
+  /// approximate answer); the hint belongs to that tree (a query's label does not change
+  /// between ICP iterations).  -1 and cache_hit = false when the label has no tree.
+  int
+  nearestCached(const PointT& query, const KdSearchParams& params, int& leaf_hint,
+                float& sq_dist, bool& cache_hit) const
+  {
+    return nearestCached(query.label, query, params, leaf_hint, sq_dist, cache_hit);
+  }
+  int
+  nearestCached(std::uint32_t label, const PointT& query, const KdSearchParams& params,
+                int& leaf_hint, float& sq_dist, bool& cache_hit) const;
+
+  int
+  nearestKSearch(const PointT& query, int k, const KdSearchParams& params,
+                 pcl::Indices& k_indices, std::vector<float>& k_sqr_distances) const
+  {
+    return nearestKSearch(query.label, query, k, params, k_indices, k_sqr_distances);
+  }
+  int
+  nearestKSearch(std::uint32_t label, const PointT& query, int k, const KdSearchParams& params,
+                 pcl::Indices& k_indices, std::vector<float>& k_sqr_distances) const;
+
+  int
+  radiusSearch(const PointT& query, double radius, const KdSearchParams& params,
+               pcl::Indices& k_indices, std::vector<float>& k_sqr_distances,
+               unsigned int max_nn = 0) const
+  {
+    return radiusSearch(query.label, query, radius, params, k_indices, k_sqr_distances, max_nn);
+  }
+  int
+  radiusSearch(std::uint32_t label, const PointT& query, double radius,
+               const KdSearchParams& params, pcl::Indices& k_indices,
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const;
+
+  // ---- deprecated: the forest-wide mode and max distance of setSearchMode / setMaxDistance.
+
+  /// Deprecated: use the KdSearchParams overload.
   bool
   nearest(const PointT& query, int& index, float& sq_dist) const
   {
-    return nearest(query.label, query, index, sq_dist);
+    return nearest(query.label, query, deprecatedParams(), index, sq_dist);
   }
+  /// Deprecated: use the KdSearchParams overload.
   bool
-  nearest(std::uint32_t label, const PointT& query, int& index, float& sq_dist) const;
-
-  /// ApproximateKdTree::nearestApproximateCached on the query's label tree; the hint belongs to
-  /// that tree (a query's label does not change between ICP iterations).
+  nearest(std::uint32_t label, const PointT& query, int& index, float& sq_dist) const
+  {
+    return nearest(label, query, deprecatedParams(), index, sq_dist);
+  }
+  /// Deprecated: use nearestCached.
   int
   nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
-                           bool& cache_hit) const;
-
+                           bool& cache_hit) const
+  {
+    return nearestCached(query.label, query, deprecatedParams(), leaf_hint, sq_dist, cache_hit);
+  }
+  /// Deprecated: use the KdSearchParams overload.
   int
   nearestKSearch(const PointT& query, int k, pcl::Indices& k_indices,
                  std::vector<float>& k_sqr_distances) const
   {
-    return nearestKSearch(query.label, query, k, k_indices, k_sqr_distances);
+    return nearestKSearch(query.label, query, k, deprecatedParams(), k_indices, k_sqr_distances);
   }
+  /// Deprecated: use the KdSearchParams overload.
   int
   nearestKSearch(std::uint32_t label, const PointT& query, int k, pcl::Indices& k_indices,
-                 std::vector<float>& k_sqr_distances) const;
-
+                 std::vector<float>& k_sqr_distances) const
+  {
+    return nearestKSearch(label, query, k, deprecatedParams(), k_indices, k_sqr_distances);
+  }
+  /// Deprecated: use the KdSearchParams overload.
   int
   radiusSearch(const PointT& query, double radius, pcl::Indices& k_indices,
                std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const
   {
-    return radiusSearch(query.label, query, radius, k_indices, k_sqr_distances, max_nn);
+    return radiusSearch(query.label, query, radius, deprecatedParams(), k_indices,
+                        k_sqr_distances, max_nn);
   }
+  /// Deprecated: use the KdSearchParams overload.
   int
   radiusSearch(std::uint32_t label, const PointT& query, double radius, pcl::Indices& k_indices,
-               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const;
+               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const
+  {
+    return radiusSearch(label, query, radius, deprecatedParams(), k_indices, k_sqr_distances,
+                        max_nn);
+  }
 
 private:
+  KdSearchParams
+  deprecatedParams() const { return {mode_, max_distance_}; }
   void
   rebuild();
   void

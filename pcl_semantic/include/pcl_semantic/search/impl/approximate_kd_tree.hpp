@@ -33,6 +33,18 @@ loadFinite(const PointT& p, float q[3])
   return std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
 }
 
+/// The squared max distance as every query compares it: float, +infinity when the square
+/// overflows; -infinity (nothing passes) for a negative or NaN max distance.
+inline float
+squaredBound(float max_distance)
+{
+  if (!(max_distance >= 0.0f))
+    return -std::numeric_limits<float>::infinity();
+  const double sq = static_cast<double>(max_distance) * max_distance;
+  return sq > std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
+                                                : static_cast<float>(sq);
+}
+
 /// Tie rule of every query: smaller squared distance first, then smaller cloud index.
 inline bool
 closer(float d, int index, float other_d, int other_index)
@@ -95,8 +107,9 @@ struct ApproximateKdTree<PointT>::KnnSet
 
 template <typename PointT>
 ApproximateKdTree<PointT>::ApproximateKdTree(SearchMode mode, bool sorted)
-  : Base(sorted), mode_(mode)
+  : Base(sorted)
 {
+  default_params_.mode = mode;
   this->name_ = "ApproximateKdTree";
 }
 
@@ -107,11 +120,7 @@ ApproximateKdTree<PointT>::setMaxDistance(float max_distance)
   if (!(max_distance > 0.0f))
     throw InputError("ApproximateKdTree: max distance must be > 0 (or infinity), got " +
                      std::to_string(max_distance));
-  max_distance_ = max_distance;
-  const double sq = static_cast<double>(max_distance) * max_distance;
-  max_sq_distance_ = sq > std::numeric_limits<float>::max()
-                         ? std::numeric_limits<float>::infinity()
-                         : static_cast<float>(sq);
+  default_params_.max_distance = max_distance;
 }
 
 template <typename PointT>
@@ -342,28 +351,9 @@ ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], float& b
 }
 
 template <typename PointT>
-bool
-ApproximateKdTree<PointT>::nearestApproximate(const PointT& query, int& index,
-                                              float& sq_dist) const
-{
-  float q[3];
-  index = -1;
-  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
-    return false;
-  float best_d = max_sq_distance_;
-  int best_index = INT_MAX;
-  scanLeaf(leaves_[descend(q)], q, best_d, best_index);
-  if (best_index == INT_MAX)
-    return false;
-  index = best_index;
-  sq_dist = best_d;
-  return true;
-}
-
-template <typename PointT>
 int
-ApproximateKdTree<PointT>::nearestApproximateCached(const PointT& query, int& leaf_hint,
-                                                    float& sq_dist, bool& cache_hit) const
+ApproximateKdTree<PointT>::nearestCached(const PointT& query, const KdSearchParams& params,
+                                         int& leaf_hint, float& sq_dist, bool& cache_hit) const
 {
   float q[3];
   cache_hit = false;
@@ -381,7 +371,7 @@ ApproximateKdTree<PointT>::nearestApproximateCached(const PointT& query, int& le
     leaf = descend(q);
     leaf_hint = static_cast<int>(leaf);
   }
-  float best_d = max_sq_distance_;
+  float best_d = kd_detail::squaredBound(params.max_distance);
   int best_index = INT_MAX;
   scanLeaf(leaves_[leaf], q, best_d, best_index);
   if (best_index == INT_MAX)
@@ -417,16 +407,21 @@ ApproximateKdTree<PointT>::exactNearest(std::uint32_t node, const float q[3], fl
 
 template <typename PointT>
 bool
-ApproximateKdTree<PointT>::nearestExact(const PointT& query, int& index, float& sq_dist) const
+ApproximateKdTree<PointT>::nearest(const PointT& query, const KdSearchParams& params,
+                                   int& index, float& sq_dist) const
 {
   float q[3];
   index = -1;
   if (nodes_.empty() || !kd_detail::loadFinite(query, q))
     return false;
-  float off[3] = {0.0f, 0.0f, 0.0f};
-  float best_d = max_sq_distance_;
+  float best_d = kd_detail::squaredBound(params.max_distance);
   int best_index = INT_MAX;
-  exactNearest(0, q, 0.0f, off, best_d, best_index);
+  if (params.mode == SearchMode::Exact) {
+    float off[3] = {0.0f, 0.0f, 0.0f};
+    exactNearest(0, q, 0.0f, off, best_d, best_index);
+  }
+  else
+    scanLeaf(leaves_[descend(q)], q, best_d, best_index);
   if (best_index == INT_MAX)
     return false;
   index = best_index;
@@ -499,13 +494,14 @@ ApproximateKdTree<PointT>::exactRadius(std::uint32_t node, const float q[3], flo
 
 template <typename PointT>
 int
-ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices,
+ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k,
+                                          const KdSearchParams& params, pcl::Indices& k_indices,
                                           std::vector<float>& k_sqr_distances) const
 {
   if (k == 1) { // the ICP case: no set, no reallocation of the caller's size-1 vectors
     int index;
     float d;
-    if (nearest(point, index, d)) {
+    if (nearest(point, params, index, d)) {
       k_indices.resize(1);
       k_sqr_distances.resize(1);
       k_indices[0] = index;
@@ -522,9 +518,10 @@ ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k, pcl::Indic
     k_sqr_distances.clear();
     return 0;
   }
-  if (mode_ == SearchMode::Approximate) {
+  const float max_sq = kd_detail::squaredBound(params.max_distance);
+  if (params.mode == SearchMode::Approximate) {
     const Leaf& leaf = leaves_[descend(q)];
-    KnnSet result(std::min<std::size_t>(k, leaf.end - leaf.begin), max_sq_distance_, k_indices,
+    KnnSet result(std::min<std::size_t>(k, leaf.end - leaf.begin), max_sq, k_indices,
                   k_sqr_distances);
     const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
     for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
@@ -533,7 +530,7 @@ ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k, pcl::Indic
     }
     return result.finish();
   }
-  KnnSet result(std::min<std::size_t>(k, size()), max_sq_distance_, k_indices, k_sqr_distances);
+  KnnSet result(std::min<std::size_t>(k, size()), max_sq, k_indices, k_sqr_distances);
   float off[3] = {0.0f, 0.0f, 0.0f};
   exactKnn(0, q, 0.0f, off, result);
   return result.finish();
@@ -542,7 +539,7 @@ ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k, pcl::Indic
 template <typename PointT>
 int
 ApproximateKdTree<PointT>::radiusSearch(const PointT& point, double radius,
-                                        pcl::Indices& k_indices,
+                                        const KdSearchParams& params, pcl::Indices& k_indices,
                                         std::vector<float>& k_sqr_distances,
                                         unsigned int max_nn) const
 {
@@ -553,10 +550,10 @@ ApproximateKdTree<PointT>::radiusSearch(const PointT& point, double radius,
     return 0;
   const double sq_radius_d = radius * radius;
   const float sq_radius =
-      std::min(max_sq_distance_, sq_radius_d > std::numeric_limits<float>::max()
+      std::min(kd_detail::squaredBound(params.max_distance), sq_radius_d > std::numeric_limits<float>::max()
                                      ? std::numeric_limits<float>::infinity()
                                      : static_cast<float>(sq_radius_d));
-  if (mode_ == SearchMode::Approximate) {
+  if (params.mode == SearchMode::Approximate) {
     const Leaf& leaf = leaves_[descend(q)];
     std::size_t k = leaf.end - leaf.begin;
     if (max_nn > 0)

@@ -224,34 +224,35 @@ KdTreeForest<PointT>::getNumPoints(std::uint32_t label) const
 
 template <typename PointT>
 bool
-KdTreeForest<PointT>::nearest(std::uint32_t label, const PointT& query, int& index,
-                              float& sq_dist) const
+KdTreeForest<PointT>::nearest(std::uint32_t label, const PointT& query,
+                              const KdSearchParams& params, int& index, float& sq_dist) const
 {
   const Tree* tree = getTree(label);
   if (!tree) {
     index = -1;
     return false;
   }
-  return tree->nearest(query, index, sq_dist);
+  return tree->nearest(query, params, index, sq_dist);
 }
 
 template <typename PointT>
 int
-KdTreeForest<PointT>::nearestApproximateCached(const PointT& query, int& leaf_hint,
-                                               float& sq_dist, bool& cache_hit) const
+KdTreeForest<PointT>::nearestCached(std::uint32_t label, const PointT& query,
+                                    const KdSearchParams& params, int& leaf_hint,
+                                    float& sq_dist, bool& cache_hit) const
 {
-  const Tree* tree = getTree(query.label);
+  const Tree* tree = getTree(label);
   if (!tree) {
     cache_hit = false;
     return -1;
   }
-  return tree->nearestApproximateCached(query, leaf_hint, sq_dist, cache_hit);
+  return tree->nearestCached(query, params, leaf_hint, sq_dist, cache_hit);
 }
 
 template <typename PointT>
 int
 KdTreeForest<PointT>::nearestKSearch(std::uint32_t label, const PointT& query, int k,
-                                     pcl::Indices& k_indices,
+                                     const KdSearchParams& params, pcl::Indices& k_indices,
                                      std::vector<float>& k_sqr_distances) const
 {
   const Tree* tree = getTree(label);
@@ -260,14 +261,14 @@ KdTreeForest<PointT>::nearestKSearch(std::uint32_t label, const PointT& query, i
     k_sqr_distances.clear();
     return 0;
   }
-  return tree->nearestKSearch(query, k, k_indices, k_sqr_distances);
+  return tree->nearestKSearch(query, k, params, k_indices, k_sqr_distances);
 }
 
 template <typename PointT>
 int
 KdTreeForest<PointT>::radiusSearch(std::uint32_t label, const PointT& query, double radius,
-                                   pcl::Indices& k_indices, std::vector<float>& k_sqr_distances,
-                                   unsigned int max_nn) const
+                                   const KdSearchParams& params, pcl::Indices& k_indices,
+                                   std::vector<float>& k_sqr_distances, unsigned int max_nn) const
 {
   const Tree* tree = getTree(label);
   if (!tree) {
@@ -275,7 +276,7 @@ KdTreeForest<PointT>::radiusSearch(std::uint32_t label, const PointT& query, dou
     k_sqr_distances.clear();
     return 0;
   }
-  return tree->radiusSearch(query, radius, k_indices, k_sqr_distances, max_nn);
+  return tree->radiusSearch(query, radius, params, k_indices, k_sqr_distances, max_nn);
 }
 
 } // namespace pcl_semantic
