@@ -168,6 +168,8 @@ TEST(FuzzRegressions, PcdHeadersThatWouldMisleadPclAreRefusedWithTheReason)
       {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "repeated POINTS"},
       {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\n1 2 3\n", "unknown header line '1' before DATA"},
       {kXyz + "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA text\n1 2 3\n", "DATA must be"},
+      // Without TYPE PCL reads every field as a 4-byte float: SIZE 8 1 1 overran its buffer.
+      {"FIELDS x y z\nSIZE 8 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "no TYPE line"},
   };
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const std::string path = dir.write("case" + std::to_string(i) + ".pcd", cases[i].first);

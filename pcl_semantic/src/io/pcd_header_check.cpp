@@ -171,6 +171,14 @@ checkPcdHeader(const std::string& path)
     fail("no FIELDS line");
   if (!seen.count("POINTS"))
     fail("no POINTS line");
+  // Without TYPE, PCL keeps its FIELDS default (FLOAT32) for every field and writes 4 bytes per
+  // value whatever SIZE says: a smaller SIZE overruns its buffer (fuzz find), a larger one
+  // misreads.
+  if (seen.count("SIZE") && !seen.count("TYPE"))
+    for (std::size_t i = 0; i < fields; ++i)
+      if (sizes[i] != 4)
+        fail("SIZE of field " + std::to_string(i + 1) + " is " + std::to_string(sizes[i]) +
+             " but there is no TYPE line (PCL then reads 4-byte floats)");
   // PCL's defaults for older files: no WIDTH and HEIGHT = unorganized, no HEIGHT = 1 row.
   if (!seen.count("WIDTH") && !seen.count("HEIGHT")) {
     width = points;
