@@ -6,9 +6,11 @@
 ///      profiles a .pcd file or a directory of .pcd files, unorganized in raw profile order
 ///      kitti    a KITTI Velodyne .bin file or a directory of them
 /// OUT: a directory that receives scan000.pcd, scan001.pcd, ... (organized pcl::PointXYZ, metres,
-///      sensor frame) and odometry.txt (TUM). Scans are numbered from 0 in the sorted input order.
+///      sensor frame) and odometry.txt (TUM). Scans are numbered from 0 in the sorted input order
+///      (natural order of the names: scan2 before scan10).
 /// Poses: --poses FILE gives one pose per scan (pose of the scan's sensor frame in the map frame),
-///      either TUM lines "index tx ty tz qx qy qz qw" (index = output scan number) or KITTI lines of
+///      either TUM lines "index tx ty tz qx qy qz qw" (index = output scan number; when the first
+///      column is a timestamp, not an index, line k = scan k, and a note says so) or KITTI lines of
 ///      12 numbers (row-major 3x4 [R|t], line k = scan k; Velodyne frame, so convert KITTI's camera
 ///      ground truth with the calibration first). Without it: the converted .pose files for 3dtk,
 ///      identity poses otherwise.
@@ -21,6 +23,7 @@
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/io/uos_reader.h>
+#include <tool_support/natural_order.h>
 
 #include <algorithm>
 #include <cmath>
@@ -30,6 +33,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <numeric>
 #include <optional>
 #include <regex>
 #include <sstream>
@@ -46,8 +50,9 @@ const char* const kUsage =
     "  IN   3dtk: directory of scanNNN.3d + scanNNN.pose; profiles: .pcd file or directory of\n"
     "       raw profile-ordered .pcd scans; kitti: Velodyne .bin file or directory of them\n"
     "  OUT  sequence directory to create (scanNNN.pcd + odometry.txt); must not hold a sequence\n"
-    "  --poses FILE  TUM ('index tx ty tz qx qy qz qw') or KITTI (12 numbers, 3x4 [R|t], line k =\n"
-    "       scan k) poses of the sensor frame in the map frame; default: 3dtk .pose files, else identity\n";
+    "  --poses FILE  TUM ('index tx ty tz qx qy qz qw', or 'timestamp ...': line k = scan k) or KITTI\n"
+    "       (12 numbers, 3x4 [R|t], line k = scan k) poses of the sensor frame in the map frame;\n"
+    "       default: 3dtk .pose files, else identity. Inputs are taken in natural order (scan2 < scan10)\n";
 
 /// Bad command line: main prints the message and the usage, exits 2.
 struct UsageError : std::runtime_error
@@ -93,7 +98,8 @@ parseArguments(int argc, char** argv)
   return options;
 }
 
-/// The input files in sorted order: scanNNN.3d by NNN, else files with the extension by name.
+/// The input files in sorted order: scanNNN.3d by NNN, else files with the extension in natural
+/// order of their names.
 std::vector<std::string>
 listInputs(const std::string& format, const std::string& input)
 {
@@ -125,7 +131,10 @@ listInputs(const std::string& format, const std::string& input)
   for (const auto& entry : fs::directory_iterator(input))
     if (entry.is_regular_file() && entry.path().extension() == extension)
       files.push_back(entry.path().string());
-  std::sort(files.begin(), files.end());
+  // Natural order, as a person numbers files: scan2 before scan10.
+  std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
+    return naturalLess(fs::path(a).filename().string(), fs::path(b).filename().string());
+  });
   if (files.empty())
     throw InputError(input + ": no " + extension + " files");
   return files;
@@ -151,14 +160,19 @@ readPoseFile(const std::string& path, std::size_t count)
       ++fields;
     break;
   }
-  PoseList poses;
-  if (fields == 8)
-    poses = readTumPoses(path);
-  else if (fields == 12)
-    poses = readKittiPoses(path);
-  else
+  if (fields == 8) {
+    const TumPoseFile tum = readTumPoseFile(path);
+    std::vector<int> scans(count);
+    std::iota(scans.begin(), scans.end(), 0);
+    auto poses = matchPosesToScans(tum, path, scans);
+    if (tum.by_order) // timestamps, not scan numbers: say how they are used
+      std::cerr << "pcl_semantic_convert: note: " << byOrderNote(path) << std::endl;
+    return poses;
+  }
+  if (fields != 12)
     throw InputError(path + ": first pose line has " + std::to_string(fields) +
                      " numbers; expected 8 (TUM) or 12 (KITTI 3x4)");
+  const PoseList poses = readKittiPoses(path);
   std::map<int, Eigen::Isometry3d> by_index(poses.begin(), poses.end());
   std::vector<Eigen::Isometry3d> result;
   for (std::size_t i = 0; i < count; ++i) {

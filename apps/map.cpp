@@ -2,17 +2,22 @@
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/json_writer.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/visualization/projection_image.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <iterator>
+#include <memory>
 #include <sstream>
 
 using namespace pcl_semantic;
@@ -23,7 +28,9 @@ namespace
 const char* kUsage =
     "usage: pcl_semantic_map SEQDIR --out OUTDIR [options]\n"
     "  SEQDIR: scan000.pcd ... (organized PointXYZ) + odometry.txt [+ groundtruth.txt]\n"
-    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, report.json go\n"
+    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, report.json go;\n"
+    "                        written together: an older set there is replaced as a whole, and\n"
+    "                        a directory holding other files is refused\n"
     "  --metascan            register each scan against all registered scans (default: previous)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
@@ -41,16 +48,42 @@ const char* kUsage =
 std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
 
-std::string
-jsonString(const std::string& s)
+/// The files of one output set (and so the only ones an older OUTDIR may hold to be replaced).
+const char* const kOutputs[] = {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "report.json"};
+
+bool
+isMapOutput(const std::string& name)
 {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\')
-      out += '\\';
-    out += c;
-  }
-  return out + "\"";
+  return std::find(std::begin(kOutputs), std::end(kOutputs), name) != std::end(kOutputs);
+}
+
+/// One scan's entry of report.json, on one line.
+void
+writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, const std::string& file, bool first)
+{
+  int exact_iterations = 0; // --exact, or the --refine tail
+  for (const auto& it : r.registration.per_iteration)
+    exact_iterations += it.exact_search ? 1 : 0;
+  json.beginObject(true)
+      .member("index", index)
+      .member("file", file)
+      .member("points", r.points)
+      .member("matched_points", r.reduced_points)
+      .member("iterations", r.registration.iterations)
+      .member("exact_search_iterations", exact_iterations)
+      .member("converged", first || r.registration.converged)
+      .member("pairs", r.registration.pairs)
+      .member("rms_m", r.registration.rms)
+      .member("registration_ms", r.registration.time_ms)
+      .member("search_ms", r.registration.search_ms)
+      .member("estimation_ms", r.registration.estimation_ms)
+      .member("tree_build_ms", r.registration.build_ms)
+      .member("classify_ms", r.classify_ms)
+      .member("reduce_ms", r.reduce_ms);
+  json.key("warnings").beginArray(true);
+  for (const auto& w : r.warnings)
+    json.value(w);
+  json.endArray().endObject();
 }
 
 void
@@ -59,39 +92,38 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
 {
   writeFileAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp);
-    out << std::setprecision(6) << "{\n  \"sequence\": " << jsonString(seq.directory) << ",\n  \"scans\": [\n";
+    JsonWriter json(out);
+    json.beginObject().member("sequence", seq.directory).key("scans").beginArray();
     const auto& records = mapper.getRecords();
-    for (std::size_t i = 0; i < records.size(); ++i) {
-      const auto& r = records[i];
-      int exact_iterations = 0; // --exact, or the --refine tail
-      for (const auto& it : r.registration.per_iteration)
-        exact_iterations += it.exact_search ? 1 : 0;
-      out << "    {\"index\": " << seq.indices[i] << ", \"file\": " << jsonString(seq.scan_files[i])
-          << ", \"points\": " << r.points << ", \"matched_points\": " << r.reduced_points
-          << ", \"iterations\": " << r.registration.iterations << ", \"exact_search_iterations\": " << exact_iterations
-          << ", \"converged\": " << (i == 0 || r.registration.converged ? "true" : "false")
-          << ", \"pairs\": " << r.registration.pairs << ", \"rms_m\": " << r.registration.rms
-          << ", \"registration_ms\": " << r.registration.time_ms << ", \"search_ms\": " << r.registration.search_ms
-          << ", \"estimation_ms\": " << r.registration.estimation_ms << ", \"tree_build_ms\": " << r.registration.build_ms
-          << ", \"classify_ms\": " << r.classify_ms << ", \"reduce_ms\": " << r.reduce_ms
-          << ", \"warnings\": [";
-      for (std::size_t w = 0; w < r.warnings.size(); ++w)
-        out << (w ? ", " : "") << jsonString(r.warnings[w]);
-      out << "]}" << (i + 1 < records.size() ? "," : "") << "\n";
-    }
-    out << "  ],\n  \"total_ms\": " << total_ms << ",\n  \"registration_ms\": " << mapper.getTotalRegistrationMs()
-        << ",\n  \"iterations\": " << mapper.getTotalIterations();
+    for (std::size_t i = 0; i < records.size(); ++i)
+      writeScanRecord(json, records[i], seq.indices[i], seq.scan_files[i], i == 0);
+    json.endArray()
+        .member("total_ms", total_ms)
+        .member("registration_ms", mapper.getTotalRegistrationMs())
+        .member("iterations", mapper.getTotalIterations());
     if (error)
-      out << ",\n  \"ate_m\": " << error->translation_rmse << ",\n  \"rotation_error_deg\": " << error->rotation_rmse_deg
-          << ",\n  \"odometry_ate_m\": " << odometry_error->translation_rmse
-          << ",\n  \"odometry_rotation_error_deg\": " << odometry_error->rotation_rmse_deg;
-    out << "\n}\n";
+      json.member("ate_m", error->translation_rmse)
+          .member("rotation_error_deg", error->rotation_rmse_deg)
+          .member("odometry_ate_m", odometry_error->translation_rmse)
+          .member("odometry_rotation_error_deg", odometry_error->rotation_rmse_deg);
+    json.endObject();
+    out << "\n";
     return static_cast<bool>(out.flush());
   });
 }
 
-int
-run(const CommandLine& cl)
+/// What the flags ask for.
+struct MapSettings
+{
+  std::string out_dir;
+  ScanMapper::Options options;
+  double floor_height = 1.25, band = 0.15;
+  std::string axis;
+  bool quiet = false;
+};
+
+MapSettings
+parseSettings(const CommandLine& cl)
 {
   cl.requirePositional(1, 1);
   const std::string out_dir = cl.get("--out", "");
@@ -120,42 +152,17 @@ run(const CommandLine& cl)
   const std::string axis = cl.get("--profile-axis", "columns");
   if (axis != "columns" && axis != "rows")
     throw UsageError("--profile-axis must be rows or columns, got '" + axis + "'");
-  const bool quiet = cl.has("--quiet");
+  return {out_dir, options, floor_height, band, axis, cl.has("--quiet")};
+}
 
-  const ScanSequence seq = readSequenceDirectory(cl.positional()[0]);
-  std::error_code ec;
-  if (fs::exists(out_dir, ec) && !fs::is_directory(out_dir, ec))
-    throw IoError(out_dir + ": exists and is not a directory");
-  fs::create_directories(out_dir, ec);
-  if (ec)
-    throw IoError(out_dir + ": cannot create the output directory: " + ec.message());
-  {
-    const fs::path probe = fs::path(out_dir) / ".pcl_semantic_write_test";
-    std::ofstream test(probe);
-    if (!test)
-      throw IoError(out_dir + ": output directory is not writable");
-    test.close();
-    fs::remove(probe, ec);
-  }
-
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
-  ScanMapper mapper;
-  try {
-    mapper.setOptions(options);
-  }
-  catch (const InputError& e) {
-    throw UsageError(e.what());
-  }
-  if (axis == "rows")
-    mapper.classifier().setProfileAxis(GradientClassifier<pcl::PointXYZ>::ProfileAxis::Rows);
-  const auto start = std::chrono::steady_clock::now();
+/// Registers every scan of the sequence, with a progress bar; false if interrupted.
+bool
+addScans(ScanMapper& mapper, const ScanSequence& seq, bool quiet)
+{
   const std::size_t n = seq.scan_files.size();
   for (std::size_t i = 0; i < n; ++i) {
-    if (g_interrupted) {
-      std::cerr << "\npcl_semantic_map: interrupted; no output written\n";
-      return 130;
-    }
+    if (g_interrupted)
+      return false;
     const auto scan = loadScan(seq.scan_files[i]);
     const auto& record = mapper.addScan(scan, seq.odometry[i], fs::path(seq.scan_files[i]).filename().string());
     if (!quiet) {
@@ -169,55 +176,111 @@ run(const CommandLine& cl)
   }
   if (!quiet)
     std::cerr << "\n";
+  return true;
+}
+
+/// Error of the estimated and of the odometry trajectory against ground truth, where known.
+struct Accuracy
+{
+  std::unique_ptr<TrajectoryError> estimated, odometry;
+};
+
+/// Writes the whole output set into `dir` (the temporary directory of the run); returns the
+/// number of map points.
+std::size_t
+writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSequence& seq,
+             const MapSettings& settings, double total_ms, const Accuracy& accuracy)
+{
+  PoseList poses;
+  const auto estimated = mapper.getPoses();
+  for (std::size_t i = 0; i < estimated.size(); ++i)
+    poses.emplace_back(seq.indices[i], estimated[i]);
+  const auto map = mapper.buildMap();
+  ProjectionImage top(*map);
+  top.drawLabelled(*map);
+  ProjectionImage plan(*map);
+  plan.drawFloorPlan(*map, ProjectionImage::floorHeight(*map), settings.floor_height, settings.band);
+  std::vector<std::pair<double, double>> stops;
+  for (const auto& p : estimated)
+    stops.emplace_back(p.translation().x(), p.translation().y());
+  plan.drawMarkers(stops, {255, 0, 0});
+
+  writeTumPoses(dir.file("poses.txt"), poses);
+  saveLabelledScan(dir.file("map.pcd"), *map);
+  plan.save(dir.file("floorplan.png"));
+  top.save(dir.file("map_top.png"));
+  writeReport(dir.file("report.json"), mapper, seq, total_ms, accuracy.estimated.get(), accuracy.odometry.get());
+  return map->size();
+}
+
+void
+printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t map_points, double total_ms,
+             double moved, const Accuracy& accuracy)
+{
+  std::size_t warnings = 0;
+  for (const auto& r : mapper.getRecords())
+    warnings += r.warnings.size();
+  std::cout << std::fixed << std::setprecision(1) << "mapped " << mapper.size() << " scans (" << map_points
+            << " points) in " << total_ms << " ms; registration " << mapper.getTotalRegistrationMs() << " ms, "
+            << mapper.getTotalIterations() << " iterations; " << warnings << " warning(s)\n";
+  if (settings.options.global_relaxation)
+    std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100 << " cm on average\n";
+  if (const TrajectoryError* error = accuracy.estimated.get())
+    std::cout << std::setprecision(2) << "error vs ground truth: " << error->translation_rmse * 100 << " cm, "
+              << std::setprecision(3) << error->rotation_rmse_deg << " deg (odometry alone: " << std::setprecision(2)
+              << accuracy.odometry->translation_rmse * 100 << " cm, " << std::setprecision(3)
+              << accuracy.odometry->rotation_rmse_deg << " deg)\n";
+  const fs::path out(settings.out_dir);
+  std::cout << "wrote " << (out / "poses.txt").string() << ", map.pcd (pcl_viewer " << (out / "map.pcd").string()
+            << "), floorplan.png, map_top.png, report.json\n";
+}
+
+int
+run(const CommandLine& cl)
+{
+  const MapSettings settings = parseSettings(cl);
+  const ScanMapper::Options& options = settings.options;
+  const std::string& axis = settings.axis;
+  const ScanSequence seq = readSequenceDirectory(cl.positional()[0]);
+  ScanMapper mapper;
+  try {
+    mapper.setOptions(options);
+  }
+  catch (const InputError& e) {
+    throw UsageError(e.what());
+  }
+  if (axis == "rows")
+    mapper.classifier().setProfileAxis(GradientClassifier<pcl::PointXYZ>::ProfileAxis::Rows);
+  // All outputs go into a temporary directory beside OUTDIR and replace it together at the
+  // end: a failed or interrupted run leaves an older output set as it was.
+  AtomicDirectory out(settings.out_dir, isMapOutput);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  const auto start = std::chrono::steady_clock::now();
+  if (!addScans(mapper, seq, settings.quiet)) {
+    std::cerr << "\npcl_semantic_map: interrupted; no output written\n";
+    return 130;
+  }
   const double moved = mapper.finish();
   const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (g_interrupted) {
     std::cerr << "pcl_semantic_map: interrupted; no output written\n";
     return 130;
   }
-
-  // Outputs: each written atomically, so each is complete or absent.
-  PoseList poses;
-  const auto estimated = mapper.getPoses();
-  for (std::size_t i = 0; i < n; ++i)
-    poses.emplace_back(seq.indices[i], estimated[i]);
-  const auto map = mapper.buildMap();
-  ProjectionImage top(*map);
-  top.drawLabelled(*map);
-  ProjectionImage plan(*map);
-  plan.drawFloorPlan(*map, ProjectionImage::floorHeight(*map), floor_height, band);
-  std::vector<std::pair<double, double>> stops;
-  for (const auto& p : estimated)
-    stops.emplace_back(p.translation().x(), p.translation().y());
-  plan.drawMarkers(stops, {255, 0, 0});
-
-  std::unique_ptr<TrajectoryError> error, odometry_error;
-  if (!seq.groundtruth.empty() && n >= 2) {
-    error.reset(new TrajectoryError(compareTrajectories(estimated, seq.groundtruth)));
-    odometry_error.reset(new TrajectoryError(compareTrajectories(seq.odometry, seq.groundtruth)));
+  Accuracy accuracy;
+  if (!seq.groundtruth.empty() && seq.scan_files.size() >= 2) {
+    accuracy.estimated.reset(new TrajectoryError(compareTrajectories(mapper.getPoses(), seq.groundtruth)));
+    accuracy.odometry.reset(new TrajectoryError(compareTrajectories(seq.odometry, seq.groundtruth)));
   }
-  const fs::path out(out_dir);
-  writeTumPoses((out / "poses.txt").string(), poses);
-  saveLabelledScan((out / "map.pcd").string(), *map);
-  plan.save((out / "floorplan.png").string());
-  top.save((out / "map_top.png").string());
-  writeReport((out / "report.json").string(), mapper, seq, total_ms, error.get(), odometry_error.get());
-
-  std::size_t warnings = 0;
-  for (const auto& r : mapper.getRecords())
-    warnings += r.warnings.size();
-  std::cout << std::fixed << std::setprecision(1) << "mapped " << n << " scans (" << map->size()
-            << " points) in " << total_ms << " ms; registration " << mapper.getTotalRegistrationMs() << " ms, "
-            << mapper.getTotalIterations() << " iterations; " << warnings << " warning(s)\n";
-  if (options.global_relaxation)
-    std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100 << " cm on average\n";
-  if (error)
-    std::cout << std::setprecision(2) << "error vs ground truth: " << error->translation_rmse * 100 << " cm, "
-              << std::setprecision(3) << error->rotation_rmse_deg << " deg (odometry alone: " << std::setprecision(2)
-              << odometry_error->translation_rmse * 100 << " cm, " << std::setprecision(3)
-              << odometry_error->rotation_rmse_deg << " deg)\n";
-  std::cout << "wrote " << (out / "poses.txt").string() << ", map.pcd (pcl_viewer " << (out / "map.pcd").string()
-            << "), floorplan.png, map_top.png, report.json\n";
+  std::size_t map_points = 0;
+  try {
+    map_points = writeOutputs(out, mapper, seq, settings, total_ms, accuracy);
+  }
+  catch (const IoError& e) {
+    throw IoError(out.inTargetTerms(e.what())); // name OUTDIR/map.pcd, not the temporary
+  }
+  out.commit();
+  printSummary(mapper, settings, map_points, total_ms, moved, accuracy);
   return 0;
 }
 } // namespace

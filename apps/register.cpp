@@ -8,6 +8,7 @@
 
 #include <pcl/common/transforms.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -23,7 +24,7 @@ namespace
 const char* kUsage =
     "usage: pcl_semantic_register SOURCE.pcd TARGET.pcd [options]\n"
     "  Scans with a 'label' field are used as they are; others must be organized and are classified.\n"
-    "  --guess FILE           initial transform: 16 numbers (4x4, row-major) or one TUM line\n"
+    "  --guess FILE           initial transform: 16 numbers (4x4 rigid, row-major) or one TUM line\n"
     "  --out FILE             aligned source (default aligned.pcd)\n"
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
@@ -66,6 +67,29 @@ loadLabelledOrClassify(const std::string& path, bool rows)
   return labelled;
 }
 
+/// A guess must be a rigid motion: ICP estimates rotations and translations only, so a scale,
+/// shear or mirror in the guess would stay in the result unnoticed.
+void
+checkRigid(const std::string& path, const Eigen::Matrix4d& m)
+{
+  const auto show = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.3g", x);
+    return std::string(buf);
+  };
+  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-6)
+    throw InputError(path + ": not a rigid transform: the last row must be 0 0 0 1, got " + show(m(3, 0)) +
+                     " " + show(m(3, 1)) + " " + show(m(3, 2)) + " " + show(m(3, 3)));
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const double off = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off > 1e-4)
+    throw InputError(path + ": not a rigid transform: the 3x3 rotation is not orthonormal (R^T R differs "
+                            "from the identity by " + show(off) + ", more than 1e-4)");
+  if (r.determinant() < 0)
+    throw InputError(path + ": not a rigid transform: the rotation is a reflection (determinant " +
+                     show(r.determinant()) + ")");
+}
+
 Eigen::Matrix4f
 readGuess(const std::string& path)
 {
@@ -89,24 +113,26 @@ readGuess(const std::string& path)
       throw InputError(path + ": '" + token + "' is not a number");
     }
   }
-  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  for (double x : v)
+    if (!std::isfinite(x))
+      throw InputError(path + ": non-finite value");
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   if (v.size() == 16) {
     for (int i = 0; i < 16; ++i)
-      m(i / 4, i % 4) = static_cast<float>(v[i]);
+      m(i / 4, i % 4) = v[i];
+    checkRigid(path, m);
   }
   else if (v.size() == 8) { // index tx ty tz qx qy qz qw
     Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     if (q.norm() < 1e-6)
       throw InputError(path + ": zero quaternion");
-    m.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix().cast<float>();
-    m.topRightCorner<3, 1>() = Eigen::Vector3f(v[1], v[2], v[3]);
+    m.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
+    m.topRightCorner<3, 1>() = Eigen::Vector3d(v[1], v[2], v[3]);
   }
   else
     throw InputError(path + ": expected 16 numbers (4x4 matrix) or one TUM line (8 numbers), got " +
                      std::to_string(v.size()));
-  if (!m.allFinite())
-    throw InputError(path + ": non-finite value");
-  return m;
+  return m.cast<float>();
 }
 
 int

@@ -3,13 +3,16 @@
 
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -33,7 +36,8 @@ const char* const kUsage =
     "OUTDIR/scanNNN.pcd (organized PointXYZ, sensor frame, NaN = no return, binary),\n"
     "OUTDIR/scanNNN_labels.pcd (PointXYZSemantic ground-truth labels, same points),\n"
     "OUTDIR/odometry.txt and OUTDIR/groundtruth.txt (TUM, index = scan number).\n"
-    "OUTDIR is created if missing.\n"
+    "OUTDIR is created if missing; an older sequence there is replaced as a whole once the\n"
+    "new one is complete (a directory holding other files is refused).\n"
     "\n"
     "  --scene NAME    corridor (default) or arena\n"
     "  --scans N       number of scans, >= 1 (default 32)\n"
@@ -57,6 +61,17 @@ struct Options
   int points = -1;
   bool multibeam = false;
 };
+
+std::atomic<bool> g_interrupted{false};
+void onSignal(int) { g_interrupted = true; }
+
+/// The files of a simulated sequence: the only ones an older OUTDIR may hold to be replaced.
+bool
+isSequenceFile(const std::string& name)
+{
+  static const std::regex sequence_file("scan[0-9]+(_labels)?\\.pcd|odometry\\.txt|groundtruth\\.txt");
+  return std::regex_match(name, sequence_file);
+}
 
 Options
 parseOptions(const CommandLine& cl)
@@ -85,6 +100,39 @@ parseOptions(const CommandLine& cl)
   return o;
 }
 
+/// What the simulation produced, for the summary.
+struct SimulationStats
+{
+  double simulate_ms = 0.0;
+  std::size_t returns = 0;
+};
+
+/// Simulates every scan into `out`: scans, label clouds, odometry and ground truth. False if
+/// interrupted.
+bool
+writeSequence(const AtomicDirectory& out, const ScanSimulator& simulator, const Options& o,
+              const std::vector<Eigen::Isometry3d>& groundtruth, const std::vector<Eigen::Isometry3d>& odometry,
+              SimulationStats& stats)
+{
+  PoseList odometry_poses, groundtruth_poses;
+  for (int k = 0; k < o.scans; ++k) {
+    if (g_interrupted)
+      return false;
+    const auto start = std::chrono::steady_clock::now();
+    const SimulatedScan scan = simulator.simulate(groundtruth[k], ScanSimulator::scanSeed(o.seed, k));
+    stats.simulate_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    for (const auto& p : scan.cloud->points)
+      stats.returns += std::isfinite(p.x) ? 1 : 0;
+    saveScan(out.file(scanFileName(k)), *scan.cloud);
+    saveLabelledScan(out.file(labelFileName(k)), *scan.labels);
+    odometry_poses.emplace_back(k, odometry[k]);
+    groundtruth_poses.emplace_back(k, groundtruth[k]);
+  }
+  writeTumPoses(out.file("odometry.txt"), odometry_poses);
+  writeTumPoses(out.file("groundtruth.txt"), groundtruth_poses);
+  return true;
+}
+
 int
 run(const Options& o)
 {
@@ -98,26 +146,9 @@ run(const Options& o)
 
   ScanSimulator simulator(Scene::byName(o.scene), scanner);
 
-  std::error_code ec;
-  if (fs::exists(o.out_dir, ec) && !fs::is_directory(o.out_dir, ec))
-    throw IoError(o.out_dir + ": exists and is not a directory");
-  fs::create_directories(o.out_dir, ec);
-  if (ec)
-    throw IoError(o.out_dir + ": cannot create directory (" + ec.message() + ")");
-
-  // Scans from an earlier, longer run would be mixed into this sequence: say so.
-  const std::regex scan_name("scan([0-9]+)\\.pcd");
-  int stale = 0;
-  for (const auto& entry : fs::directory_iterator(o.out_dir, ec)) {
-    std::smatch m;
-    const std::string name = entry.path().filename().string();
-    if (std::regex_match(name, m, scan_name) && std::stoll(m[1]) >= o.scans)
-      ++stale;
-  }
-  if (stale > 0)
-    std::cerr << kName << ": warning: " << o.out_dir << " already holds " << stale
-              << " scanNNN.pcd file(s) with NNN >= " << o.scans
-              << " from an earlier run; remove them before reading the sequence\n";
+  // Every file goes into a temporary directory that replaces OUTDIR as a whole at the end:
+  // no scans of an earlier, longer run survive, and a failed run leaves the old set intact.
+  AtomicDirectory out(o.out_dir, isSequenceFile);
 
   const std::vector<Eigen::Isometry3d> groundtruth = simulator.groundTruthPath(o.scans, o.seed);
   const std::vector<Eigen::Isometry3d> odometry = simulator.odometryFromPath(groundtruth, o.seed);
@@ -128,24 +159,21 @@ run(const Options& o)
               scanner.getPointsPerProfile(), scanner.getRangeNoiseSigma(), scanner.getMaxRange(),
               o.scans, o.seed);
 
-  double simulate_ms = 0.0;
-  std::size_t returns = 0;
-  PoseList odometry_poses, groundtruth_poses;
-  for (int k = 0; k < o.scans; ++k) {
-    const auto start = std::chrono::steady_clock::now();
-    const SimulatedScan scan = simulator.simulate(groundtruth[k], ScanSimulator::scanSeed(o.seed, k));
-    simulate_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    for (const auto& p : scan.cloud->points)
-      returns += std::isfinite(p.x) ? 1 : 0;
-    saveScan((fs::path(o.out_dir) / scanFileName(k)).string(), *scan.cloud);
-    saveLabelledScan((fs::path(o.out_dir) / labelFileName(k)).string(), *scan.labels);
-    odometry_poses.emplace_back(k, odometry[k]);
-    groundtruth_poses.emplace_back(k, groundtruth[k]);
+  std::signal(SIGINT, onSignal); // so that the temporary directory is removed on Ctrl-C
+  std::signal(SIGTERM, onSignal);
+  SimulationStats stats;
+  try {
+    if (!writeSequence(out, simulator, o, groundtruth, odometry, stats)) {
+      std::fprintf(stderr, "%s: interrupted; no output written\n", kName);
+      return 130;
+    }
   }
+  catch (const IoError& e) {
+    throw IoError(out.inTargetTerms(e.what())); // name OUTDIR/scanNNN.pcd, not the temporary
+  }
+  out.commit();
   const std::string odometry_file = (fs::path(o.out_dir) / "odometry.txt").string();
   const std::string groundtruth_file = (fs::path(o.out_dir) / "groundtruth.txt").string();
-  writeTumPoses(odometry_file, odometry_poses);
-  writeTumPoses(groundtruth_file, groundtruth_poses);
 
   double path_length = 0.0;
   for (int k = 1; k < o.scans; ++k)
@@ -158,7 +186,7 @@ run(const Options& o)
   std::printf("wrote %s, %s (TUM, index = scan number)\n", odometry_file.c_str(),
               groundtruth_file.c_str());
   std::printf("returns %.1f %% of %zu rays, path %.2f m, simulation %.1f ms per scan\n",
-              100.0 * returns / rays, rays, path_length, simulate_ms / o.scans);
+              100.0 * stats.returns / rays, rays, path_length, stats.simulate_ms / o.scans);
   return 0;
 }
 

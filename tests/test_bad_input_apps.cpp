@@ -3,6 +3,8 @@
 // cloud, an unorganized cloud where an organized one is needed, wrong or missing flags, and an
 // output path that cannot be written (under a regular file). Each must exit non-zero (1 = error,
 // 2 = bad usage), say so in one line that names the input (or the flag), and leave no output.
+// Output directories are written as a whole: a failed run leaves an older set untouched, a
+// successful one replaces it completely.
 #include <pcl_semantic/io/sequence_io.h>
 
 #include <pcl/io/pcd_io.h>
@@ -12,10 +14,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -52,9 +57,11 @@ quote(const std::string& arg)
   return q + "'";
 }
 
-/// Runs bin/pcl_semantic_<tool> with args (from `cwd`, so a default output lands there).
+/// Runs bin/pcl_semantic_<tool> with args (from `cwd`, so a default output lands there),
+/// after the shell commands of `prefix` (e.g. a file size limit).
 RunResult
-runTool(const std::string& tool, const std::vector<std::string>& args, const std::string& cwd)
+runTool(const std::string& tool, const std::vector<std::string>& args, const std::string& cwd,
+        const std::string& prefix = "")
 {
   TempDir logs;
   std::string command = "timeout " + std::to_string(kTimeoutSeconds) + " " + quote(kBinDir + "/pcl_semantic_" + tool);
@@ -62,7 +69,8 @@ runTool(const std::string& tool, const std::vector<std::string>& args, const std
     command += " " + quote(a);
   RunResult result;
   result.command = command;
-  const std::string shell = "cd " + quote(cwd) + " && " + command + " >" + (logs / "out") + " 2>" + (logs / "err");
+  const std::string shell =
+      "cd " + quote(cwd) + " && " + prefix + command + " >" + (logs / "out") + " 2>" + (logs / "err");
   const int status = std::system(shell.c_str());
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   result.err = slurp(logs / "err");
@@ -419,6 +427,236 @@ TEST_F(BadInputApps, SimulateRejectsUnwritableOutputAndBadFlags)
   expectUsageError("simulate", runTool("simulate", {out, "--bogus"}, cwd), "--bogus");
   expectUsageError("simulate", runTool("simulate", {out, "extra_argument"}, cwd), "extra_argument");
   expectNoOutput(out);
+}
+
+// ---- output sets: complete or untouched ----------------------------------------------------
+
+const std::vector<std::string> kMapOutputs = {"floorplan.png", "map.pcd", "map_top.png", "poses.txt", "report.json"};
+
+/// A stand-in for an older run's output set: each file holds "old <name>".
+void
+writeOldSet(const std::string& dir, const std::vector<std::string>& names)
+{
+  fs::create_directories(dir);
+  for (const auto& name : names)
+    writeText((fs::path(dir) / name).string(), "old " + name);
+}
+
+/// Every entry of `dir` with its content.
+std::map<std::string, std::string>
+contentsOf(const std::string& dir)
+{
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::directory_iterator(dir))
+    files[entry.path().filename().string()] = slurp(entry.path().string());
+  return files;
+}
+
+std::vector<std::string>
+namesIn(const std::string& dir)
+{
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+/// Hidden entries beside `dir` whose names start with "." + its name (a run's temporaries).
+std::vector<std::string>
+temporariesBeside(const std::string& dir)
+{
+  std::vector<std::string> found;
+  const std::string stem = "." + fs::path(dir).filename().string();
+  for (const auto& entry : fs::directory_iterator(fs::path(dir).parent_path()))
+    if (entry.path().filename().string().rfind(stem, 0) == 0)
+      found.push_back(entry.path().filename().string());
+  return found;
+}
+
+/// Shell commands that make every file the tool writes fail beyond `bytes` (as a full disk
+/// would), with an error rather than SIGXFSZ.
+std::string
+fileSizeLimit(std::size_t bytes)
+{
+  return "trap '' XFSZ && prlimit --fsize=" + std::to_string(bytes) + " -- ";
+}
+
+/// A small simulated sequence (corridor, 60 x 45 points per scan): unlike the sphere scans it
+/// has a floor, so pcl_semantic_map gets as far as writing every output.
+void
+makeSimulatedSequence(const std::string& dir, int scans)
+{
+  const RunResult r = runTool("simulate", {dir, "--scans", std::to_string(scans), "--profiles", "60", "--points", "45"},
+                              fs::path(dir).parent_path().string());
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+}
+
+/// Exit 1 after mapping began: warnings about earlier scans may come first, the error line
+/// (naming `names`) is the last.
+void
+expectLateError(const std::string& tool, const RunResult& r, const std::string& names)
+{
+  EXPECT_EQ(r.exit_code, 1) << describe(r);
+  const auto lines = nonEmptyLines(r.err);
+  ASSERT_FALSE(lines.empty()) << describe(r);
+  EXPECT_EQ(lines.back().rfind("pcl_semantic_" + tool + ": error: ", 0), 0u) << describe(r);
+  EXPECT_NE(lines.back().find(names), std::string::npos) << "the message should name '" << names << "'\n"
+                                                         << describe(r);
+  for (std::size_t i = 0; i + 1 < lines.size(); ++i)
+    EXPECT_NE(lines[i].find(": warning: "), std::string::npos) << describe(r);
+}
+
+bool
+havePrlimit()
+{
+  return std::system("prlimit --version >/dev/null 2>&1") == 0;
+}
+
+TEST_F(BadInputApps, MapFailureLeavesTheOlderOutputSetUntouched)
+{
+  const std::string cwd = dir_.path.string(), out = dir_ / "map_out";
+  writeOldSet(out, kMapOutputs);
+  const auto old = contentsOf(out);
+
+  // An unreadable scan found late, after two scans were registered.
+  const std::string late = dir_ / "seq_late";
+  makeSimulatedSequence(late, 3);
+  fs::remove(late + "/scan002.pcd");
+  makeBadPcd(BadInput::Truncated, late + "/scan002.pcd");
+  expectLateError("map", runTool("map", {late, "--out", out, "--quiet"}, cwd), "scan002.pcd");
+  EXPECT_EQ(contentsOf(out), old);
+  EXPECT_EQ(temporariesBeside(out), std::vector<std::string>{});
+
+  // Writing fails half way through the outputs (poses.txt fits, map.pcd does not).
+  if (!havePrlimit())
+    GTEST_SKIP() << "prlimit not found";
+  const std::string seq = dir_ / "seq";
+  makeSimulatedSequence(seq, 2);
+  expectLateError("map", runTool("map", {seq, "--out", out, "--quiet"}, cwd, fileSizeLimit(4096)),
+                  out + "/map.pcd: could not be written");
+  EXPECT_EQ(contentsOf(out), old) << "an older set is kept whole, never mixed with new files";
+  EXPECT_EQ(temporariesBeside(out), std::vector<std::string>{});
+}
+
+TEST_F(BadInputApps, MapReplacesAnOlderOutputSetCompletely)
+{
+  const std::string cwd = dir_.path.string(), seq = dir_ / "seq", out = dir_ / "map_out";
+  makeSimulatedSequence(seq, 2);
+  writeOldSet(out, kMapOutputs);
+  writeText(out + "/.map.pcd.tmp4711", "what a killed run left"); // writeFileAtomically's temporary
+  const RunResult r = runTool("map", {seq, "--out", out, "--quiet"}, cwd);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(namesIn(out), kMapOutputs) << "exactly the new set, nothing stale";
+  for (const auto& [name, text] : contentsOf(out))
+    EXPECT_NE(text, "old " + name) << name << " was not replaced";
+  EXPECT_GT(pcl_semantic::loadLabelledScan(out + "/map.pcd")->size(), 0u);
+  EXPECT_EQ(temporariesBeside(out), std::vector<std::string>{});
+
+  // A directory that holds anything else is the user's: refused before the work, untouched.
+  writeText(out + "/my_notes.txt", "keep me");
+  const auto before = contentsOf(out);
+  expectError("map", runTool("map", {seq, "--out", out, "--quiet"}, cwd), "my_notes.txt");
+  EXPECT_EQ(contentsOf(out), before);
+  expectError("map", runTool("map", {seq, "--out", seq, "--quiet"}, cwd), seq + ": holds '");
+}
+
+TEST_F(BadInputApps, MapReportIsStrictJsonWhateverTheFileNames)
+{
+  if (std::system("python3 -c 'import json' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3 not found";
+  const std::string cwd = dir_.path.string(), out = dir_ / "map_out";
+  // Quotes, a backslash, a tab, a newline and a byte that is not UTF-8 in the sequence's path.
+  const std::string seq = dir_ / "seq \"quoted\" back\\slash\ttab\nline \xe9";
+  makeSimulatedSequence(seq, 2);
+  const RunResult r = runTool("map", {seq, "--out", out, "--quiet"}, cwd);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const std::string check = dir_ / "check.py";
+  writeText(check, "import json, sys\n"
+                   "def refuse(c): raise ValueError('non-standard constant ' + c)\n"
+                   "d = json.load(open(sys.argv[1], encoding='utf-8'), parse_constant=refuse)\n"
+                   "open(sys.argv[2], 'wb').write(d['sequence'].encode('utf-8'))\n"
+                   "assert len(d['scans']) == 2 and d['scans'][1]['file'].endswith('scan001.pcd'), d\n");
+  const std::string command = "python3 " + quote(check) + " " + quote(out + "/report.json") + " " +
+                              quote(dir_ / "sequence.txt") + " 2>" + quote(dir_ / "python.err");
+  ASSERT_EQ(std::system(command.c_str()), 0) << slurp(dir_ / "python.err") << "\n" << slurp(out + "/report.json");
+  std::string expected = seq;
+  expected.replace(expected.size() - 1, 1, "\xef\xbf\xbd"); // the stray byte, as U+FFFD
+  EXPECT_EQ(slurp(dir_ / "sequence.txt"), expected);
+}
+
+TEST_F(BadInputApps, SimulateReplacesAnOlderSequenceCompletely)
+{
+  const std::string cwd = dir_.path.string(), out = dir_ / "sequence";
+  // An earlier, longer run: five scans. The new one has two; none of the old may survive.
+  std::vector<std::string> old_set = {"odometry.txt", "groundtruth.txt"};
+  for (int k = 0; k < 5; ++k)
+    for (const auto& name : {pcl_semantic::scanFileName(k), pcl_semantic::labelFileName(k)})
+      old_set.push_back(name);
+  writeOldSet(out, old_set);
+  const RunResult r = runTool("simulate", {out, "--scans", "2", "--profiles", "20", "--points", "10"}, cwd);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(namesIn(out), (std::vector<std::string>{"groundtruth.txt", "odometry.txt", "scan000.pcd",
+                                                    "scan000_labels.pcd", "scan001.pcd", "scan001_labels.pcd"}));
+  EXPECT_EQ(pcl_semantic::readSequenceDirectory(out).scan_files.size(), 2u);
+  EXPECT_EQ(temporariesBeside(out), std::vector<std::string>{});
+  EXPECT_EQ(nonEmptyLines(r.err), std::vector<std::string>{}) << "no warning about stale scans needed";
+}
+
+TEST_F(BadInputApps, SimulateFailureLeavesTheOlderSequenceUntouched)
+{
+  const std::string cwd = dir_.path.string(), out = dir_ / "sequence";
+  writeOldSet(out, {"scan000.pcd", "scan000_labels.pcd", "odometry.txt", "groundtruth.txt"});
+  const auto old = contentsOf(out);
+  const std::vector<std::string> args = {out, "--scans", "2", "--profiles", "20", "--points", "10"};
+  writeText(out + "/README", "not a sequence file");
+  expectError("simulate", runTool("simulate", args, cwd), "README");
+  fs::remove(out + "/README");
+  EXPECT_EQ(contentsOf(out), old);
+
+  if (!havePrlimit())
+    GTEST_SKIP() << "prlimit not found";
+  // A 20 x 10 scan takes about 2.6 kB, its labels about 4.2 kB: the labels fail to be written.
+  expectError("simulate", runTool("simulate", args, cwd, fileSizeLimit(3000)),
+              out + "/scan000_labels.pcd: could not be written");
+  EXPECT_EQ(contentsOf(out), old);
+  EXPECT_EQ(temporariesBeside(out), std::vector<std::string>{});
+}
+
+TEST_F(BadInputApps, RegisterRejectsAGuessThatIsNotRigid)
+{
+  const std::string cwd = dir_.path.string(), out_dir = dir_ / "out", out = out_dir + "/aligned.pcd";
+  fs::create_directories(out_dir);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"scaled", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n"},
+      {"sheared", "1 0.5 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"},
+      {"mirrored", "1 0 0 0\n0 1 0 0\n0 0 -1 0\n0 0 0 1\n"},
+      {"projective", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0.1 0 0 1\n"},
+      {"homogeneous_scale", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 2\n"},
+      {"zero", "0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 0\n"},
+      {"nan", "1 0 0 nan\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"},
+      {"inf", "1 0 0 0\n0 1 0 inf\n0 0 1 0\n0 0 0 1\n"}};
+  for (const auto& [name, text] : bad) {
+    SCOPED_TRACE(name);
+    const std::string guess = dir_ / ("guess_" + name + ".txt");
+    writeText(guess, text);
+    const RunResult r = runTool("register", {good_, good_, "--guess", guess, "--out", out}, cwd);
+    expectError("register", r, guess);
+    if (name != "nan" && name != "inf")
+      EXPECT_NE(r.err.find("not a rigid transform"), std::string::npos) << describe(r);
+    expectNoOutput(out, out_dir);
+  }
+  // A rotation printed with six decimals is rigid enough; so is a TUM line.
+  const double c = std::cos(0.2), s = std::sin(0.2);
+  char rotation[256];
+  std::snprintf(rotation, sizeof(rotation), "%.6f %.6f 0 0.1\n%.6f %.6f 0 0\n0 0 1 0\n0 0 0 1\n", c, -s, s, c);
+  for (const std::string text : {std::string(rotation), std::string("0 0.1 0 0 0 0 0.0998334 0.9950042\n")}) {
+    const std::string guess = dir_ / "guess_rigid.txt";
+    writeText(guess, text);
+    const RunResult r = runTool("register", {good_, good_, "--guess", guess, "--out", out}, cwd);
+    EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 3) << text << describe(r); // 3: did not converge
+    fs::remove(out);
+  }
 }
 
 TEST_F(BadInputApps, ConvertRejectsEveryBadProfileScan)

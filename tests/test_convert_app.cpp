@@ -1,7 +1,10 @@
 // End-to-end tests of pcl_semantic_convert: real 3DTK and room scans, a synthetic KITTI sweep,
-// pose files, errors leaving nothing behind, and bad flags.
+// pose files (with scan indices or timestamps), natural input order, errors leaving nothing
+// behind, and bad flags.
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/uos_reader.h>
+
+#include "../apps/tool_support/natural_order.h"
 
 #include "test_support.h"
 
@@ -13,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <random>
 #include <sys/wait.h>
 
@@ -68,6 +72,28 @@ countLines(const std::string& text, const std::string& needle)
   for (std::size_t pos = text.find(needle); pos != std::string::npos; pos = text.find(needle, pos + 1))
     ++n;
   return n;
+}
+
+/// A synthetic HDL-64E sweep: 64 rings (+2° .. -24.33°) of 2000 firings, clockwise from the
+/// rear, every 37th return dropped.
+void
+writeKittiSweep(const std::string& path, std::mt19937& rng)
+{
+  std::uniform_real_distribution<double> range(5.0, 40.0);
+  std::vector<float> values;
+  for (int ring = 0; ring < 64; ++ring) {
+    const double elevation = (ring < 32 ? 2.0 - ring / 3.0 : -8.83 - 0.5 * (ring - 32)) * M_PI / 180.0;
+    for (int k = 0; k < 2000; ++k) {
+      if (k % 37 == 5)
+        continue;  // some dropped returns
+      const double azimuth = (179.9 - 0.18 * k) * M_PI / 180.0, d = range(rng);
+      values.insert(values.end(), {float(d * std::cos(elevation) * std::cos(azimuth)),
+                                   float(d * std::cos(elevation) * std::sin(azimuth)),
+                                   float(d * std::sin(elevation)), 0.5f});
+    }
+  }
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
 }
 
 #define REQUIRE_APP() \
@@ -162,25 +188,9 @@ TEST(ConvertApp, KittiSweepBecomesA64RowRangeImage)
   REQUIRE_APP();
   TempDir tmp;
   fs::create_directory(tmp / "velodyne");
-  // Two synthetic HDL-64E sweeps: 64 rings (+2° .. -24.33°) of 2000 firings, clockwise from the rear.
   std::mt19937 rng(1);
-  std::uniform_real_distribution<double> range(5.0, 40.0);
-  for (const std::string name : {"000001.bin", "000000.bin"}) {
-    std::vector<float> values;
-    for (int ring = 0; ring < 64; ++ring) {
-      const double elevation = (ring < 32 ? 2.0 - ring / 3.0 : -8.83 - 0.5 * (ring - 32)) * M_PI / 180.0;
-      for (int k = 0; k < 2000; ++k) {
-        if (k % 37 == 5)
-          continue;  // some dropped returns
-        const double azimuth = (179.9 - 0.18 * k) * M_PI / 180.0, d = range(rng);
-        values.insert(values.end(), {float(d * std::cos(elevation) * std::cos(azimuth)),
-                                     float(d * std::cos(elevation) * std::sin(azimuth)),
-                                     float(d * std::sin(elevation)), 0.5f});
-      }
-    }
-    std::ofstream out(tmp / ("velodyne/" + name), std::ios::binary);
-    out.write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
-  }
+  for (const std::string name : {"000001.bin", "000000.bin"})
+    writeKittiSweep(tmp / ("velodyne/" + name), rng);
   const RunResult run = runApp("--format kitti '" + (tmp / "velodyne") + "' '" + (tmp / "seq") + "'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   // Sorted input order: 000000.bin becomes scan000.
@@ -271,4 +281,88 @@ TEST(ConvertApp, BadFlagsExitWithUsage)
   const RunResult missing = runApp("--format kitti '" + (tmp / "nothing") + "' '" + (tmp / "out") + "'");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find(tmp / "nothing"), std::string::npos) << missing.err;
+}
+
+TEST(NaturalOrder, ComparesDigitRunsAsNumbers)
+{
+  EXPECT_TRUE(naturalLess("scan2", "scan10"));
+  EXPECT_FALSE(naturalLess("scan10", "scan2"));
+  EXPECT_TRUE(naturalLess("scan9.pcd", "scan10.pcd"));
+  EXPECT_TRUE(naturalLess("a1b2", "a1b10"));
+  EXPECT_TRUE(naturalLess("a2b1", "a10b1"));
+  EXPECT_TRUE(naturalLess("scan", "scan0")) << "a prefix first";
+  EXPECT_TRUE(naturalLess("room_scan1.pcd", "room_scan1_b.pcd")) << "'.' (0x2e) < '_' (0x5f)";
+  EXPECT_TRUE(naturalLess("000009.bin", "000010.bin")) << "zero-padded names keep their order";
+  EXPECT_TRUE(naturalLess("99999999999999999999", "100000000000000000000")) << "no overflow";
+  // One number, two spellings: ordered, and consistently.
+  EXPECT_TRUE(naturalLess("scan02", "scan2"));
+  EXPECT_FALSE(naturalLess("scan2", "scan02"));
+  EXPECT_FALSE(naturalLess("scan2", "scan2"));
+  std::vector<std::string> names = {"scan10.pcd", "scan2.pcd", "scan1.pcd", "scan02.pcd", "scan100.pcd",
+                                    "scan0.pcd", "notes", "scan20.pcd"};
+  std::sort(names.begin(), names.end(), naturalLess);
+  EXPECT_EQ(names, (std::vector<std::string>{"notes", "scan0.pcd", "scan1.pcd", "scan02.pcd", "scan2.pcd",
+                                             "scan10.pcd", "scan20.pcd", "scan100.pcd"}));
+}
+
+TEST(ConvertApp, InputsAreTakenInNaturalOrder)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  fs::create_directory(tmp / "in");
+  std::mt19937 rng(3);
+  for (const std::string name : {"sweep10.bin", "sweep2.bin", "sweep1.bin"})
+    writeKittiSweep(tmp / ("in/" + name), rng);
+  const RunResult run = runApp("--format kitti '" + (tmp / "in") + "' '" + (tmp / "seq") + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::size_t first = run.out.find("scan000.pcd <- " + (tmp / "in/sweep1.bin"));
+  const std::size_t second = run.out.find("scan001.pcd <- " + (tmp / "in/sweep2.bin"));
+  const std::size_t third = run.out.find("scan002.pcd <- " + (tmp / "in/sweep10.bin"));
+  EXPECT_NE(first, std::string::npos) << run.out;
+  EXPECT_NE(second, std::string::npos) << run.out;
+  EXPECT_NE(third, std::string::npos) << run.out;
+}
+
+TEST(ConvertApp, TumPosesWithTimestampsAreMatchedByOrderAndSaySo)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  fs::create_directory(tmp / "in");
+  std::mt19937 rng(4);
+  for (const std::string name : {"000000.bin", "000001.bin"})
+    writeKittiSweep(tmp / ("in/" + name), rng);
+  // A trajectory from elsewhere: TUM lines with timestamps in front, not scan numbers.
+  const std::string stamped = tmp / "stamped.txt";
+  std::ofstream(stamped) << "# timestamp tx ty tz qx qy qz qw\n1305031102.175304 1 0 0 0 0 0 1\n"
+                            "1305031102.211214 2 0 0 0 0 0 1\n";
+  const RunResult run = runApp("--format kitti '" + (tmp / "in") + "' '" + (tmp / "seq") + "' --poses '" + stamped + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(countLines(run.err, "\n"), 1u) << "one note line:\n" << run.err;
+  EXPECT_EQ(run.err.rfind("pcl_semantic_convert: note: " + stamped + ": first column is not a scan index", 0), 0u)
+      << run.err;
+  EXPECT_NE(run.err.find("k-th scan"), std::string::npos) << run.err;
+  const ScanSequence seq = readSequenceDirectory(tmp / "seq");
+  ASSERT_EQ(seq.odometry.size(), 2u);
+  EXPECT_DOUBLE_EQ(seq.odometry[0].translation().x(), 1.0);
+  EXPECT_DOUBLE_EQ(seq.odometry[1].translation().x(), 2.0);
+
+  // A file with scan indices keeps matching by index (lines in any order), without a note.
+  const std::string indexed = tmp / "indexed.txt";
+  std::ofstream(indexed) << "1 5 0 0 0 0 0 1\n0 3 0 0 0 0 0 1\n";
+  const RunResult by_index = runApp("--format kitti '" + (tmp / "in") + "' '" + (tmp / "seq_index") + "' --poses '" +
+                                    indexed + "'");
+  ASSERT_EQ(by_index.exit_code, 0) << by_index.err;
+  EXPECT_EQ(by_index.err, "");
+  const ScanSequence index_seq = readSequenceDirectory(tmp / "seq_index");
+  EXPECT_DOUBLE_EQ(index_seq.odometry[0].translation().x(), 3.0);
+  EXPECT_DOUBLE_EQ(index_seq.odometry[1].translation().x(), 5.0);
+
+  // By order, one pose per scan is required: a 30 Hz trajectory for two scans would be a guess.
+  std::ofstream(stamped, std::ios::app) << "1305031102.243211 3 0 0 0 0 0 1\n";
+  const RunResult extra = runApp("--format kitti '" + (tmp / "in") + "' '" + (tmp / "seq_extra") + "' --poses '" +
+                                 stamped + "'");
+  EXPECT_EQ(extra.exit_code, 1);
+  EXPECT_EQ(countLines(extra.err, "\n"), 1u) << extra.err;
+  EXPECT_NE(extra.err.find(stamped + ": 3 poses without scan indices"), std::string::npos) << extra.err;
+  EXPECT_FALSE(fs::exists(tmp / "seq_extra"));
 }
