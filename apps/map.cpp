@@ -242,6 +242,8 @@ run(const CommandLine& cl)
   const ScanMapper::Options& options = settings.options;
   const std::string& axis = settings.axis;
   const ScanSequence seq = readSequenceDirectory(cl.positional()[0]);
+  if (seq.poses_by_order)
+    std::cerr << "pcl_semantic_map: note: " << byOrderNote(seq.directory + "/odometry.txt or groundtruth.txt") << "\n";
   ScanMapper mapper;
   try {
     mapper.setOptions(options);

@@ -309,3 +309,23 @@ TEST(AtomicOutput, ALinkToTheOutputDirectoryStaysALink)
   EXPECT_TRUE(fs::is_symlink(dir / "link"));
   EXPECT_EQ(contentsOf(dir / "link"), (std::map<std::string, std::string>{{"b.txt", "new b"}}));
 }
+
+TEST(SequenceDirectory, OdometryWithTimestampsIsMatchedByOrderAndSaysSo)
+{
+  TempDir dir("pcl_semantic_seq");
+  writeSequence(dir, {0, 1, 2});
+  // Real timestamps in the first column: pose line k belongs to the k-th scan.
+  std::ofstream(dir / "odometry.txt") << "1700000000.10 0 0 0 0 0 0 1\n"
+                                         "1700000000.20 1 0 0 0 0 0 1\n"
+                                         "1700000000.30 2 0 0 0 0 0 1\n";
+  const ScanSequence seq = readSequenceDirectory(dir.path.string());
+  EXPECT_TRUE(seq.poses_by_order);
+  ASSERT_EQ(seq.odometry.size(), 3u);
+  EXPECT_DOUBLE_EQ(seq.odometry[2].translation().x(), 2.0);
+  // One pose too few cannot be matched by order.
+  std::ofstream(dir / "odometry.txt") << "1700000000.10 0 0 0 0 0 0 1\n1700000000.20 1 0 0 0 0 0 1\n";
+  EXPECT_THROW(readSequenceDirectory(dir.path.string()), InputError);
+  // An index file is not "by order".
+  writeSequence(dir, {0, 1, 2});
+  EXPECT_FALSE(readSequenceDirectory(dir.path.string()).poses_by_order);
+}

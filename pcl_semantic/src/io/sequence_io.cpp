@@ -29,20 +29,14 @@ indexedName(const char* pattern, int index)
   return buf;
 }
 
+/// One pose per scan from a TUM file: by index, or by order for a file with timestamps
+/// (`by_order` is then set).
 std::vector<Eigen::Isometry3d>
-posesForScans(const std::string& path, const std::vector<int>& indices)
+posesForScans(const std::string& path, const std::vector<int>& indices, bool& by_order)
 {
-  std::map<int, Eigen::Isometry3d> by_index;
-  for (const auto& [index, pose] : readTumPoses(path))
-    by_index[index] = pose;
-  std::vector<Eigen::Isometry3d> poses;
-  for (int index : indices) {
-    const auto it = by_index.find(index);
-    if (it == by_index.end())
-      throw InputError(path + ": no pose for scan " + std::to_string(index));
-    poses.push_back(it->second);
-  }
-  return poses;
+  const TumPoseFile file = readTumPoseFile(path);
+  by_order = by_order || file.by_order;
+  return matchPosesToScans(file, path, indices);
 }
 
 /// Reads `path` into PCL's untyped cloud, after our own header check (PCL's readHeader trusts
@@ -192,10 +186,10 @@ readSequenceDirectory(const std::string& directory)
   const std::string odometry = (fs::path(directory) / "odometry.txt").string();
   if (!fs::exists(odometry, ec))
     throw IoError(odometry + ": missing (a sequence needs initial pose guesses)");
-  seq.odometry = posesForScans(odometry, seq.indices);
+  seq.odometry = posesForScans(odometry, seq.indices, seq.poses_by_order);
   const std::string groundtruth = (fs::path(directory) / "groundtruth.txt").string();
   if (fs::exists(groundtruth, ec))
-    seq.groundtruth = posesForScans(groundtruth, seq.indices);
+    seq.groundtruth = posesForScans(groundtruth, seq.indices, seq.poses_by_order);
   return seq;
 }
 

@@ -3,7 +3,8 @@
 /// .pcd scan files and sequence directories.
 ///
 /// A sequence directory holds `scan000.pcd, scan001.pcd, ...` (organized pcl::PointXYZ,
-/// sensor frame, NaN = no return), `odometry.txt` (TUM, initial pose guesses, required) and,
+/// sensor frame, NaN = no return), `odometry.txt` (TUM, initial pose guesses, required; scan indices or timestamps in the first
+/// column, timestamps matched by order) and,
 /// where known, `groundtruth.txt` (TUM) and `scanNNN_labels.pcd` (PointXYZSemantic ground truth).
 
 #include <pcl_semantic/common/point_types.h>
@@ -22,6 +23,9 @@ struct ScanSequence
   std::vector<std::string> scan_files;  ///< full paths, same order as indices
   std::vector<Eigen::Isometry3d> odometry;     ///< one per scan
   std::vector<Eigen::Isometry3d> groundtruth;  ///< one per scan, or empty if not known
+  /// A pose file has timestamps, not scan indices, in its first column: its poses were matched
+  /// to the scans by order (tools say so; see byOrderNote in tum_pose_file.h).
+  bool poses_by_order = false;
 };
 
 /// File name of scan `index` in a sequence directory: "scan%03d.pcd".
