@@ -31,6 +31,12 @@ using Tree = ApproximateKdTree<pcl::PointXYZ>;
 
 namespace
 {
+const KdSearchParams kApproximate{KdSearchMode::Approximate};
+const KdSearchParams kExact{KdSearchMode::Exact};
+} // namespace
+
+namespace
+{
 const char* kUsage =
     "usage: bench_kdtree [TARGET.pcd QUERY.pcd] [--query-transform tx,ty,tz,yaw] [--bucket N] "
     "[--repeat R] [--no-sweep]\n"
@@ -132,7 +138,7 @@ approximationQuality(const Tree& tree, const Cloud& queries)
   for (const auto& p : queries) {
     int ia, ie;
     float da, de;
-    if (!tree.nearestApproximate(p, ia, da) || !tree.nearestExact(p, ie, de))
+    if (!tree.nearest(p, kApproximate, ia, da) || !tree.nearest(p, kExact, ie, de))
       continue;
     ++n;
     equal += ia == ie ? 1 : 0;
@@ -193,8 +199,9 @@ cachedRun(const Tree& tree, const Cloud& queries, const Cloud& moved, int repeat
   // Round 1 fills one leaf hint per query; round 2, on the moved queries, is timed.
   std::vector<int> round1(queries.size(), -1);
   float d;
+  bool hit;
   for (std::size_t i = 0; i < queries.size(); ++i)
-    checksum += tree.nearestApproximateCached(queries[i], round1[i], d);
+    checksum += tree.nearestCached(queries[i], kApproximate, round1[i], d, hit);
   std::vector<int> hints;
   std::size_t hits = 0;
   double best_ms = 1e300;
@@ -202,10 +209,9 @@ cachedRun(const Tree& tree, const Cloud& queries, const Cloud& moved, int repeat
     hints = round1;
     hits = 0;
     long sum = 0;
-    bool hit;
     const auto t0 = Clock::now();
     for (std::size_t i = 0; i < moved.size(); ++i) {
-      sum += tree.nearestApproximateCached(moved[i], hints[i], d, hit);
+      sum += tree.nearestCached(moved[i], kApproximate, hints[i], d, hit);
       hits += hit ? 1 : 0;
     }
     best_ms = std::min(best_ms, msSince(t0));
@@ -271,11 +277,13 @@ run(const CommandLine& cl)
     return idx[0];
   }, checksum);
 
+  // nearest() takes its parameters per call; the nearestKSearch rows go through PCL's
+  // interface, which reads the tree's defaults (setSearchMode).
   tree.setSearchMode(KdSearchMode::Approximate);
   const double approx_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
     int i;
     float d;
-    tree.nearest(p, i, d);
+    tree.nearest(p, kApproximate, i, d);
     return i;
   }, checksum);
   const double approx_pcl_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
@@ -288,7 +296,7 @@ run(const CommandLine& cl)
   const double exact_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
     int i;
     float d;
-    tree.nearest(p, i, d);
+    tree.nearest(p, kExact, i, d);
     return i;
   }, checksum);
   const double exact_pcl_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
@@ -334,7 +342,6 @@ run(const CommandLine& cl)
   std::printf("| brute force (%zu queries) | | %.0f | %.3fx |\n", sub.size(), brute_qps,
               brute_qps / flann_qps);
 
-  tree.setSearchMode(KdSearchMode::Approximate);
   const Quality quality = approximationQuality(tree, queries);
   std::printf("\nbucket %d, split %s, %d leaves, depth %d.  Approximate answers: %.1f %% are the "
               "exact nearest neighbour; mean extra distance %.3f mm, max %.1f mm.  Over the "
@@ -360,13 +367,13 @@ run(const CommandLine& cl)
         const double aq = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
           int i;
           float d;
-          t.nearestApproximate(p, i, d);
+          t.nearest(p, kApproximate, i, d);
           return i;
         }, checksum);
         const double eq = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
           int i;
           float d;
-          t.nearestExact(p, i, d);
+          t.nearest(p, kExact, i, d);
           return i;
         }, checksum);
         const CachedResult c = cachedRun(t, queries, moved, repeat, checksum);

@@ -91,19 +91,24 @@ allIndices(const Cloud& cloud)
   return idx;
 }
 
-/// Checks exact nearest / kNN of `tree` against brute force over `candidates`.
+const KdSearchParams kApproximate{KdSearchMode::Approximate, kInf};
+const KdSearchParams kExact{KdSearchMode::Exact, kInf};
+
+/// Checks exact nearest / kNN of `tree` (within `max_distance`) against brute force over
+/// `candidates`.
 void
 expectExactEqualsBruteForce(const Tree& tree, const Cloud& cloud,
                             const std::vector<int>& candidates,
-                            const std::vector<pcl::PointXYZ>& queries, float max_sq = kInf)
+                            const std::vector<pcl::PointXYZ>& queries, float max_distance = kInf)
 {
+  const KdSearchParams exact{KdSearchMode::Exact, max_distance};
   pcl::Indices k_idx;
   std::vector<float> k_d;
   for (const auto& q : queries) {
-    const auto truth = bruteAll(cloud, candidates, q, max_sq);
+    const auto truth = bruteAll(cloud, candidates, q, max_distance * max_distance);
     int index = -2;
     float d = -1.0f;
-    const bool found = tree.nearestExact(q, index, d);
+    const bool found = tree.nearest(q, exact, index, d);
     ASSERT_EQ(found, !truth.empty());
     if (found) {
       ASSERT_EQ(index, truth[0].second) << "query " << q;
@@ -112,7 +117,7 @@ expectExactEqualsBruteForce(const Tree& tree, const Cloud& cloud,
     else
       ASSERT_EQ(index, -1);
     for (const int k : {1, 3, 17}) {
-      const int n = tree.nearestKSearch(q, k, k_idx, k_d);
+      const int n = tree.nearestKSearch(q, k, exact, k_idx, k_d);
       const int expected = std::min<int>(k, static_cast<int>(truth.size()));
       ASSERT_EQ(n, expected);
       ASSERT_EQ(k_idx.size(), static_cast<std::size_t>(n));
@@ -154,7 +159,7 @@ TEST(ApproximateKdTree, ExactEqualsBruteForceOnRandomClouds)
   const auto queries = randomQueries(300, 8, 12.0f); // inside and outside the cloud's box
   for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
     for (const int bucket : {1, 4, 10, 33}) {
-      Tree tree(KdSearchMode::Exact);
+      Tree tree;
       tree.setSplitRule(rule);
       tree.setBucketSize(bucket);
       tree.setInputCloud(cloud);
@@ -179,7 +184,7 @@ TEST(ApproximateKdTree, ExactHandlesDuplicatesAndTies)
   queries.emplace_back(0.5f, 0.5f, 0.5f);
   for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
   for (const int bucket : {1, 8}) {
-    Tree tree(KdSearchMode::Exact);
+    Tree tree;
     tree.setSplitRule(rule);
     tree.setBucketSize(bucket);
     tree.setInputCloud(cloud);
@@ -208,7 +213,7 @@ TEST(ApproximateKdTree, ExactOnCollinearAndPlanarSets)
   for (int i = 0; i < 499; i += 7) // midpoints: two tied neighbours
     line_queries.emplace_back(0.25f * (i + 0.5f), 0.5f * (i + 0.5f), -0.1f * (i + 0.5f));
   for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre}) {
-    Tree tree(KdSearchMode::Exact);
+    Tree tree;
     tree.setSplitRule(rule);
     tree.setInputCloud(plane);
     expectExactEqualsBruteForce(tree, *plane, allIndices(*plane), queries);
@@ -221,21 +226,21 @@ TEST(ApproximateKdTree, OnePoint)
 {
   Cloud::Ptr cloud(new Cloud);
   cloud->push_back(pcl::PointXYZ(1, 2, 3));
-  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
-    Tree tree(mode);
-    tree.setInputCloud(cloud);
-    EXPECT_EQ(tree.getNumLeaves(), 1);
-    EXPECT_EQ(tree.getDepth(), 1);
+  Tree tree;
+  tree.setInputCloud(cloud);
+  EXPECT_EQ(tree.getNumLeaves(), 1);
+  EXPECT_EQ(tree.getDepth(), 1);
+  for (const KdSearchParams& params : {kApproximate, kExact}) {
     int index;
     float d;
-    ASSERT_TRUE(tree.nearest(pcl::PointXYZ(-5, 0, 0), index, d));
+    ASSERT_TRUE(tree.nearest(pcl::PointXYZ(-5, 0, 0), params, index, d));
     EXPECT_EQ(index, 0);
     EXPECT_FLOAT_EQ(d, 36.0f + 4.0f + 9.0f);
     pcl::Indices idx;
     std::vector<float> dists;
-    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 5, idx, dists), 1);
-    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.5, idx, dists), 1);
-    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.49, idx, dists), 0);
+    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 5, params, idx, dists), 1);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.5, params, idx, dists), 1);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(1, 2, 3.5f), 0.49, params, idx, dists), 0);
   }
 }
 
@@ -246,24 +251,26 @@ TEST(ApproximateKdTree, EmptyAndAllNanCloudsFindNothing)
   for (int i = 0; i < 10; ++i)
     all_nan->push_back(pcl::PointXYZ(kNaN, kNaN, kNaN));
   for (const Cloud::Ptr& cloud : {empty, all_nan})
-    for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
-      Tree tree(mode);
+    for (const KdSearchParams& params : {kApproximate, kExact}) {
+      Tree tree;
       tree.setInputCloud(cloud);
       EXPECT_TRUE(tree.empty());
       EXPECT_EQ(tree.getNumLeaves(), 0);
       int index = 5, hint = -1;
       float d;
-      EXPECT_FALSE(tree.nearest(pcl::PointXYZ(0, 0, 0), index, d));
+      bool hit = true;
+      EXPECT_FALSE(tree.nearest(pcl::PointXYZ(0, 0, 0), params, index, d));
       EXPECT_EQ(index, -1);
-      EXPECT_EQ(tree.nearestApproximateCached(pcl::PointXYZ(0, 0, 0), hint, d), -1);
+      EXPECT_EQ(tree.nearestCached(pcl::PointXYZ(0, 0, 0), params, hint, d, hit), -1);
+      EXPECT_FALSE(hit);
       EXPECT_EQ(tree.getLeafOf(pcl::PointXYZ(0, 0, 0)), -1);
       pcl::Indices idx{1, 2};
       std::vector<float> dists{1.f, 2.f};
-      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 1, idx, dists), 0);
+      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 1, params, idx, dists), 0);
       EXPECT_TRUE(idx.empty());
       EXPECT_TRUE(dists.empty());
-      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 4, idx, dists), 0);
-      EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, 0), 100.0, idx, dists), 0);
+      EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, 0, 0), 4, params, idx, dists), 0);
+      EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, 0), 100.0, params, idx, dists), 0);
       EXPECT_THROW(tree.getLeafIndices(0), pcl_semantic::InputError);
     }
 }
@@ -293,9 +300,9 @@ TEST(ApproximateKdTree, NanPointsAreSkippedAndNanQueriesFindNothing)
   std::size_t finite_count = 0;
   for (const auto& p : *cloud)
     finite_count += finite(p) ? 1 : 0;
-  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
-    Tree tree(mode);
-    tree.setInputCloud(cloud);
+  Tree tree;
+  tree.setInputCloud(cloud);
+  for (const KdSearchParams& params : {kApproximate, kExact}) {
     EXPECT_EQ(tree.size(), finite_count);
     for (int leaf = 0; leaf < tree.getNumLeaves(); ++leaf)
       for (const int i : tree.getLeafIndices(leaf))
@@ -303,20 +310,21 @@ TEST(ApproximateKdTree, NanPointsAreSkippedAndNanQueriesFindNothing)
     for (const auto& q : randomQueries(200, 22, 10.0f)) {
       int index;
       float d;
-      ASSERT_TRUE(tree.nearest(q, index, d));
+      ASSERT_TRUE(tree.nearest(q, params, index, d));
       ASSERT_TRUE(finite((*cloud)[index]));
     }
-    int index;
+    int index, hint = -1;
     float d;
-    EXPECT_FALSE(tree.nearest(pcl::PointXYZ(kNaN, 0, 0), index, d));
+    bool hit;
+    EXPECT_FALSE(tree.nearest(pcl::PointXYZ(kNaN, 0, 0), params, index, d));
+    EXPECT_EQ(tree.nearestCached(pcl::PointXYZ(kNaN, 0, 0), params, hint, d, hit), -1);
+    EXPECT_EQ(hint, -1);
     pcl::Indices idx;
     std::vector<float> dists;
-    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, kInf, 0), 3, idx, dists), 0);
-    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, kNaN), 3.0, idx, dists), 0);
+    EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, kInf, 0), 3, params, idx, dists), 0);
+    EXPECT_EQ(tree.radiusSearch(pcl::PointXYZ(0, 0, kNaN), 3.0, params, idx, dists), 0);
   }
-  Tree exact(KdSearchMode::Exact);
-  exact.setInputCloud(cloud);
-  expectExactEqualsBruteForce(exact, *cloud, allIndices(*cloud), randomQueries(200, 23, 11.0f));
+  expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), randomQueries(200, 23, 11.0f));
 }
 
 TEST(ApproximateKdTree, IndicesAreHonouredAndResultsIndexTheCloud)
@@ -328,17 +336,16 @@ TEST(ApproximateKdTree, IndicesAreHonouredAndResultsIndexTheCloud)
     subset->push_back(i);
     candidates.push_back(i);
   }
-  Tree tree(KdSearchMode::Exact);
+  Tree tree;
   tree.setInputCloud(cloud, subset);
   EXPECT_EQ(tree.getIndices(), subset);
   EXPECT_EQ(tree.size(), subset->size());
   expectExactEqualsBruteForce(tree, *cloud, candidates, randomQueries(200, 32, 10.0f));
   // Approximate answers are members of the subset too.
-  tree.setSearchMode(KdSearchMode::Approximate);
   for (const auto& q : randomQueries(200, 33, 10.0f)) {
     int index;
     float d;
-    ASSERT_TRUE(tree.nearest(q, index, d));
+    ASSERT_TRUE(tree.nearest(q, kApproximate, index, d));
     ASSERT_EQ(index % 3, 0);
   }
 }
@@ -347,20 +354,16 @@ TEST(ApproximateKdTree, MaxDistance)
 {
   const Cloud::Ptr cloud = randomCloud(2000, 41);
   const auto queries = randomQueries(300, 42, 14.0f);
-  Tree tree(KdSearchMode::Exact);
+  Tree tree;
   tree.setInputCloud(cloud);
-  tree.setMaxDistance(0.8f);
-  EXPECT_FLOAT_EQ(tree.getMaxDistance(), 0.8f);
   const float max_sq = 0.8f * 0.8f;
-  expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), queries, max_sq);
+  expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud), queries, 0.8f);
   int found = 0, not_found = 0;
-  Tree approx(KdSearchMode::Approximate);
-  approx.setInputCloud(cloud);
-  approx.setMaxDistance(0.8f);
+  const Tree& approx = tree;
   for (const auto& q : queries) {
     int index;
     float d;
-    const bool ok = approx.nearest(q, index, d);
+    const bool ok = approx.nearest(q, {KdSearchMode::Approximate, 0.8f}, index, d);
     // Without the limit: the bucket's closest point; with it: that point if near enough.
     const auto bucket = approx.getLeafIndices(approx.getLeafOf(q));
     std::vector<std::pair<float, int>> in_bucket;
@@ -378,21 +381,20 @@ TEST(ApproximateKdTree, MaxDistance)
   EXPECT_GT(found, 10);
   EXPECT_GT(not_found, 10);
   // radiusSearch's radius bounds too, whichever is smaller.
-  tree.setMaxDistance(kInf);
   pcl::Indices idx;
   std::vector<float> dists;
   for (const auto& q : queries) {
     const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 1.5f * 1.5f);
-    ASSERT_EQ(tree.radiusSearch(q, 1.5, idx, dists), static_cast<int>(truth.size()));
+    ASSERT_EQ(tree.radiusSearch(q, 1.5, kExact, idx, dists), static_cast<int>(truth.size()));
     for (std::size_t j = 0; j < truth.size(); ++j) {
       ASSERT_EQ(idx[j], truth[j].second);
       ASSERT_EQ(dists[j], truth[j].first);
     }
   }
-  tree.setMaxDistance(1.0f);
   for (const auto& q : queries) {
     const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 1.0f);
-    ASSERT_EQ(tree.radiusSearch(q, 1.5, idx, dists), static_cast<int>(truth.size()));
+    ASSERT_EQ(tree.radiusSearch(q, 1.5, {KdSearchMode::Exact, 1.0f}, idx, dists),
+              static_cast<int>(truth.size()));
   }
 }
 
@@ -409,7 +411,7 @@ TEST(ApproximateKdTree, ApproximateReturnsClosestPointOfTheQueryBucket)
   }
   for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
     for (const int bucket : {1, 3, 10, 32}) {
-      Tree tree(KdSearchMode::Approximate);
+      Tree tree;
       tree.setSplitRule(rule);
       tree.setBucketSize(bucket);
       tree.setInputCloud(cloud);
@@ -438,19 +440,19 @@ TEST(ApproximateKdTree, ApproximateReturnsClosestPointOfTheQueryBucket)
         const auto bucket_truth = bruteAll(*cloud, members, q);
         int index;
         float d;
-        ASSERT_TRUE(tree.nearest(q, index, d));
+        ASSERT_TRUE(tree.nearest(q, kApproximate, index, d));
         ASSERT_EQ(index, bucket_truth[0].second);
         ASSERT_EQ(d, bucket_truth[0].first);
         int exact_index;
         float exact_d;
-        ASSERT_TRUE(tree.nearestExact(q, exact_index, exact_d));
+        ASSERT_TRUE(tree.nearest(q, kExact, exact_index, exact_d));
         ASSERT_GE(d, exact_d); // never closer than the true nearest neighbour
         exact_equal += index == exact_index ? 1 : 0;
         exact_equal_near += index == exact_index && qi >= 1000 ? 1 : 0;
         // k > 1: the k closest of the bucket.
         pcl::Indices idx;
         std::vector<float> dists;
-        const int n = tree.nearestKSearch(q, 3, idx, dists);
+        const int n = tree.nearestKSearch(q, 3, kApproximate, idx, dists);
         ASSERT_EQ(n, std::min<int>(3, static_cast<int>(members.size())));
         for (int j = 0; j < n; ++j)
           ASSERT_EQ(idx[j], bucket_truth[j].second);
@@ -476,7 +478,7 @@ TEST(ApproximateKdTree, ApproximateFindsACloudPointItself)
     for (std::size_t i = 0; i < cloud->size(); ++i) {
       int index;
       float d;
-      ASSERT_TRUE(tree.nearest((*cloud)[i], index, d));
+      ASSERT_TRUE(tree.nearest((*cloud)[i], kApproximate, index, d));
       ASSERT_EQ(index, static_cast<int>(i));
       ASSERT_EQ(d, 0.0f);
     }
@@ -487,8 +489,10 @@ TEST(ApproximateKdTree, CachedEqualsApproximate)
 {
   const Cloud::Ptr cloud = randomCloud(5000, 71);
   Tree tree;
-  tree.setMaxDistance(2.0f);
   tree.setInputCloud(cloud);
+  // Mode Exact is ignored by nearestCached: always the approximate answer.
+  const KdSearchParams approximate{KdSearchMode::Approximate, 2.0f};
+  const KdSearchParams exact{KdSearchMode::Exact, 2.0f};
   std::vector<pcl::PointXYZ> queries = randomQueries(3000, 72, 10.0f);
   std::vector<int> hints(queries.size(), -1);
   hints[0] = 1 << 30; // out of range: just a miss
@@ -500,9 +504,10 @@ TEST(ApproximateKdTree, CachedEqualsApproximate)
     for (std::size_t i = 0; i < queries.size(); ++i) {
       int index;
       float d = -1.0f, cached_d = -1.0f;
-      const bool ok = tree.nearestApproximate(queries[i], index, d);
+      const bool ok = tree.nearest(queries[i], approximate, index, d);
       bool hit;
-      const int cached = tree.nearestApproximateCached(queries[i], hints[i], cached_d, hit);
+      const int cached =
+          tree.nearestCached(queries[i], i % 2 ? approximate : exact, hints[i], cached_d, hit);
       ASSERT_EQ(cached, ok ? index : -1);
       if (ok)
         ASSERT_EQ(cached_d, d);
@@ -520,10 +525,10 @@ TEST(ApproximateKdTree, CachedEqualsApproximate)
   EXPECT_GT(misses, 0u);
 }
 
-TEST(ApproximateKdTree, PerCallParamsEqualAConfiguredTree)
+TEST(ApproximateKdTree, PerCallParamsEqualThePclInterfaceDefaults)
 {
-  // One unconfigured tree answers every (mode, max distance) like a tree configured with
-  // setSearchMode / setMaxDistance, and the queries leave its defaults alone.
+  // One tree answers every (mode, max distance) passed per call as a tree whose PCL-interface
+  // defaults (setSearchMode / setMaxDistance) are those, and the calls leave its defaults alone.
   const Cloud::Ptr cloud = randomCloud(3000, 121);
   const auto queries = randomQueries(300, 122, 12.0f);
   Tree shared;
@@ -536,18 +541,25 @@ TEST(ApproximateKdTree, PerCallParamsEqualAConfiguredTree)
       configured.setMaxDistance(max_distance);
       configured.setInputCloud(cloud);
       const KdSearchParams params{mode, max_distance};
-      std::vector<int> hints(queries.size(), -1), ref_hints(queries.size(), -1);
+      const KdSearchParams approximate{KdSearchMode::Approximate, max_distance};
+      std::vector<int> hints(queries.size(), -1);
       for (std::size_t qi = 0; qi < queries.size(); ++qi) {
         const auto& q = queries[qi];
-        int index = -2, ref_index = -2;
-        float sq = -1.0f, ref_sq = -1.0f;
-        ASSERT_EQ(shared.nearest(q, params, index, sq), configured.nearest(q, ref_index, ref_sq));
-        ASSERT_EQ(index, ref_index);
-        ASSERT_EQ(sq, ref_sq);
-        bool hit, ref_hit;
+        int index = -2, approx_index;
+        float sq = -1.0f, approx_sq;
+        // nearest is the k = 1 search.
+        const bool found = shared.nearest(q, params, index, sq);
+        ASSERT_EQ(found ? 1 : 0, configured.nearestKSearch(q, 1, ref_idx, ref_d));
+        if (found) {
+          ASSERT_EQ(index, ref_idx[0]);
+          ASSERT_EQ(sq, ref_d[0]);
+        }
+        // The cached search is the approximate one, in any mode.
+        bool hit;
+        const bool approx_found = shared.nearest(q, approximate, approx_index, approx_sq);
         ASSERT_EQ(shared.nearestCached(q, params, hints[qi], sq, hit),
-                  configured.nearestApproximateCached(q, ref_hints[qi], ref_sq, ref_hit));
-        ASSERT_EQ(hints[qi], ref_hints[qi]);
+                  approx_found ? approx_index : -1);
+        ASSERT_EQ(hints[qi], shared.getLeafOf(q));
         for (const int k : {1, 5}) {
           ASSERT_EQ(shared.nearestKSearch(q, k, params, idx, d),
                     configured.nearestKSearch(q, k, ref_idx, ref_d));
@@ -564,6 +576,25 @@ TEST(ApproximateKdTree, PerCallParamsEqualAConfiguredTree)
     }
   EXPECT_EQ(shared.getSearchMode(), KdSearchMode::Approximate);
   EXPECT_EQ(shared.getMaxDistance(), kInf);
+}
+
+TEST(ApproximateKdTree, DeprecatedNearestUsesThePclInterfaceDefaults)
+{
+  // Until its last caller passes KdSearchParams: the parameter-less nearest reads the defaults.
+  const Cloud::Ptr cloud = randomCloud(2000, 141);
+  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
+    Tree tree(mode);
+    tree.setMaxDistance(0.5f);
+    tree.setInputCloud(cloud);
+    const KdSearchParams params{mode, 0.5f};
+    for (const auto& q : randomQueries(300, 142, 11.0f)) {
+      int index, ref_index;
+      float sq = -1.0f, ref_sq = -1.0f;
+      ASSERT_EQ(tree.nearest(q, index, sq), tree.nearest(q, params, ref_index, ref_sq));
+      ASSERT_EQ(index, ref_index);
+      ASSERT_EQ(sq, ref_sq);
+    }
+  }
 }
 
 TEST(ApproximateKdTree, ParamsMaxDistanceEdgeCases)
@@ -600,18 +631,19 @@ TEST(ApproximateKdTree, KSearchAndRadiusSearchContract)
 {
   const Cloud::Ptr cloud = randomCloud(1500, 81);
   const auto queries = randomQueries(100, 82, 10.0f);
-  Tree tree(KdSearchMode::Exact);
+  Tree tree;
   tree.setInputCloud(cloud);
   pcl::Indices idx;
   std::vector<float> d;
-  EXPECT_EQ(tree.nearestKSearch(queries[0], 0, idx, d), 0);
-  EXPECT_EQ(tree.nearestKSearch(queries[0], -3, idx, d), 0);
-  EXPECT_EQ(tree.nearestKSearch(queries[0], 5000, idx, d), 1500); // k > size: all, sorted
+  EXPECT_EQ(tree.nearestKSearch(queries[0], 0, kExact, idx, d), 0);
+  EXPECT_EQ(tree.nearestKSearch(queries[0], -3, kExact, idx, d), 0);
+  EXPECT_EQ(tree.nearestKSearch(queries[0], 5000, kExact, idx, d), 1500); // k > size: all
+
   EXPECT_TRUE(std::is_sorted(d.begin(), d.end()));
   for (const auto& q : queries) {
     const auto truth = bruteAll(*cloud, allIndices(*cloud), q, 2.0f * 2.0f);
     // Unlimited: all within the radius, sorted.
-    ASSERT_EQ(tree.radiusSearch(q, 2.0, idx, d), static_cast<int>(truth.size()));
+    ASSERT_EQ(tree.radiusSearch(q, 2.0, kExact, idx, d), static_cast<int>(truth.size()));
     ASSERT_EQ(idx.size(), truth.size());
     ASSERT_EQ(d.size(), truth.size());
     for (std::size_t j = 0; j < truth.size(); ++j) {
@@ -619,32 +651,32 @@ TEST(ApproximateKdTree, KSearchAndRadiusSearchContract)
       ASSERT_EQ(d[j], truth[j].first);
     }
     // max_nn: the max_nn closest of them.
-    const int n = tree.radiusSearch(q, 2.0, idx, d, 4);
+    const int n = tree.radiusSearch(q, 2.0, kExact, idx, d, 4);
     ASSERT_EQ(n, std::min<int>(4, static_cast<int>(truth.size())));
     for (int j = 0; j < n; ++j)
       ASSERT_EQ(idx[j], truth[j].second);
     // Unsorted: the same set.
     tree.setSortedResults(false);
-    ASSERT_EQ(tree.radiusSearch(q, 2.0, idx, d), static_cast<int>(truth.size()));
+    ASSERT_EQ(tree.radiusSearch(q, 2.0, kExact, idx, d), static_cast<int>(truth.size()));
     std::vector<std::pair<float, int>> got;
     for (std::size_t j = 0; j < idx.size(); ++j)
       got.emplace_back(d[j], idx[j]);
     std::sort(got.begin(), got.end());
     ASSERT_EQ(got, truth);
     tree.setSortedResults(true);
-    ASSERT_EQ(tree.radiusSearch(q, -1.0, idx, d), 0);
+    ASSERT_EQ(tree.radiusSearch(q, -1.0, kExact, idx, d), 0);
   }
   // Approximate radius search: the bucket's points within the radius, sorted.
-  tree.setSearchMode(KdSearchMode::Approximate);
   for (const auto& q : queries) {
     std::vector<int> members;
     for (const int i : tree.getLeafIndices(tree.getLeafOf(q)))
       members.push_back(i);
     const auto truth = bruteAll(*cloud, members, q, 1.0f);
-    ASSERT_EQ(tree.radiusSearch(q, 1.0, idx, d), static_cast<int>(truth.size()));
+    ASSERT_EQ(tree.radiusSearch(q, 1.0, kApproximate, idx, d), static_cast<int>(truth.size()));
     for (std::size_t j = 0; j < truth.size(); ++j)
       ASSERT_EQ(idx[j], truth[j].second);
-    ASSERT_EQ(tree.nearestKSearch(q, 100, idx, d), static_cast<int>(members.size()));
+    ASSERT_EQ(tree.nearestKSearch(q, 100, kApproximate, idx, d),
+              static_cast<int>(members.size()));
     ASSERT_TRUE(std::is_sorted(d.begin(), d.end()));
   }
 }
@@ -668,17 +700,17 @@ TEST(ApproximateKdTree, ConcurrentQueriesEqualSequential)
 {
   const Cloud::Ptr cloud = randomCloud(20000, 101);
   const auto queries = randomQueries(20000, 102, 11.0f);
-  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
-    Tree tree(mode);
-    tree.setInputCloud(cloud);
+  Tree tree;
+  tree.setInputCloud(cloud);
+  for (const KdSearchParams& params : {kApproximate, kExact}) {
     const std::size_t n = queries.size();
     std::vector<int> seq_index(n), seq_knn(n), par_index(n, -9), par_knn(n, -9);
     std::vector<float> seq_d(n), par_d(n);
     pcl::Indices idx;
     std::vector<float> d;
     for (std::size_t i = 0; i < n; ++i) {
-      tree.nearest(queries[i], seq_index[i], seq_d[i]);
-      tree.nearestKSearch(queries[i], 4, idx, d);
+      tree.nearest(queries[i], params, seq_index[i], seq_d[i]);
+      tree.nearestKSearch(queries[i], 4, params, idx, d);
       seq_knn[i] = idx.back();
     }
     // The test binary is not built with OpenMP: plain threads make the same concurrent calls.
@@ -689,8 +721,8 @@ TEST(ApproximateKdTree, ConcurrentQueriesEqualSequential)
         pcl::Indices local_idx;
         std::vector<float> local_d;
         for (std::size_t i = t; i < n; i += num_threads) {
-          tree.nearest(queries[i], par_index[i], par_d[i]);
-          tree.nearestKSearch(queries[i], 4, local_idx, local_d);
+          tree.nearest(queries[i], params, par_index[i], par_d[i]);
+          tree.nearestKSearch(queries[i], 4, params, local_idx, local_d);
           par_knn[i] = local_idx.back();
         }
       });

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -20,6 +21,9 @@ using pcl_semantic::PointXYZSemantic;
 namespace
 {
 const float kNaN = std::numeric_limits<float>::quiet_NaN();
+const float kInf = std::numeric_limits<float>::infinity();
+const KdSearchParams kApproximate{KdSearchMode::Approximate, kInf};
+const KdSearchParams kExact{KdSearchMode::Exact, kInf};
 
 template <typename PointT>
 typename pcl::PointCloud<PointT>::Ptr
@@ -79,7 +83,7 @@ TEST(KdTreeForest, ExactQueriesEqualBruteForcePerLabel)
   auto cloud = labelledCloud<PointXYZSemantic>(4000, 1, {0, 1, 2, 3, 4});
   for (std::size_t i = 0; i < cloud->size(); i += 17)
     (*cloud)[i].y = kNaN;
-  KdTreeForest<PointXYZSemantic> forest(KdSearchMode::Exact);
+  KdTreeForest<PointXYZSemantic> forest;
   forest.setInputCloud(cloud);
   std::size_t total = 0;
   for (std::uint32_t l = 0; l < 5; ++l) {
@@ -97,21 +101,25 @@ TEST(KdTreeForest, ExactQueriesEqualBruteForcePerLabel)
         bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) { return c.label == q.label; });
     int index;
     float dist;
-    ASSERT_TRUE(forest.nearest(q, index, dist));
+    ASSERT_TRUE(forest.nearest(q, kExact, index, dist));
     ASSERT_EQ(index, truth.second);
     ASSERT_EQ(dist, truth.first);
     // Explicit label overrides the query's own.
     const std::uint32_t other = (q.label + 1) % 5;
-    ASSERT_TRUE(forest.nearest(other, q, index, dist));
+    ASSERT_TRUE(forest.nearest(other, q, kExact, index, dist));
     ASSERT_EQ((*cloud)[index].label, other);
-    const int n = forest.nearestKSearch(q, 6, idx, d);
+    const int n = forest.nearestKSearch(q, 6, kExact, idx, d);
     ASSERT_EQ(n, 6);
     ASSERT_EQ(idx[0], truth.second);
     for (const int i : idx)
       ASSERT_EQ((*cloud)[i].label, q.label);
-    forest.radiusSearch(q, 1.0, idx, d);
+    forest.radiusSearch(q, 1.0, kExact, idx, d);
     for (const int i : idx)
       ASSERT_EQ((*cloud)[i].label, q.label);
+    forest.radiusSearch(other, q, 1.0, kExact, idx, d, 3);
+    ASSERT_LE(idx.size(), 3u);
+    for (const int i : idx)
+      ASSERT_EQ((*cloud)[i].label, other);
   }
 }
 
@@ -161,7 +169,7 @@ TEST(KdTreeForest, PerCallParamsEqualBruteForcePerLabel)
 TEST(KdTreeForest, ApproximateAndCachedQueriesKeepTheLabel)
 {
   const auto cloud = labelledCloud<PointXYZSemantic>(5000, 3, {1, 2, 3});
-  KdTreeForest<PointXYZSemantic> forest; // approximate by default
+  KdTreeForest<PointXYZSemantic> forest;
   forest.setInputCloud(cloud);
   auto queries = queriesWithLabels<PointXYZSemantic>(1000, 4, {1, 2, 3});
   std::vector<int> hints(queries.size(), -1);
@@ -169,7 +177,7 @@ TEST(KdTreeForest, ApproximateAndCachedQueriesKeepTheLabel)
     for (std::size_t i = 0; i < queries.size(); ++i) {
       int index;
       float d, cached_d;
-      ASSERT_TRUE(forest.nearest(queries[i], index, d));
+      ASSERT_TRUE(forest.nearest(queries[i], kApproximate, index, d));
       ASSERT_EQ((*cloud)[index].label, queries[i].label);
       // The answer is the closest point of the query's bucket in its label's tree.
       const auto* tree = forest.getTree(queries[i].label);
@@ -177,7 +185,7 @@ TEST(KdTreeForest, ApproximateAndCachedQueriesKeepTheLabel)
       const auto bucket = tree->getLeafIndices(tree->getLeafOf(queries[i]));
       ASSERT_NE(std::find(bucket.begin(), bucket.end(), index), bucket.end());
       bool hit;
-      ASSERT_EQ(forest.nearestApproximateCached(queries[i], hints[i], cached_d, hit), index);
+      ASSERT_EQ(forest.nearestCached(queries[i], kApproximate, hints[i], cached_d, hit), index);
       ASSERT_EQ(cached_d, d);
       queries[i].x += 0.01f;
     }
@@ -187,7 +195,7 @@ TEST(KdTreeForest, MissingLabelPolicies)
 {
   // No ceiling (3) points, some points with labels outside 0..4.
   auto cloud = labelledCloud<PointXYZSemantic>(3000, 5, {0, 1, 2, 4, 7, 1000});
-  KdTreeForest<PointXYZSemantic> forest(KdSearchMode::Exact);
+  KdTreeForest<PointXYZSemantic> forest;
   forest.setInputCloud(cloud);
   EXPECT_FALSE(forest.hasLabelTree(3));
   EXPECT_FALSE(forest.hasLabelTree(7));
@@ -206,18 +214,18 @@ TEST(KdTreeForest, MissingLabelPolicies)
   // Skip (default): nothing.
   EXPECT_EQ(forest.getMissingLabelPolicy(), MissingLabelPolicy::Skip);
   EXPECT_EQ(forest.getTree(3), nullptr);
-  EXPECT_FALSE(forest.nearest(q, index, d));
+  EXPECT_FALSE(forest.nearest(q, kExact, index, d));
   EXPECT_EQ(index, -1);
-  EXPECT_EQ(forest.nearestKSearch(q, 3, idx, dists), 0);
+  EXPECT_EQ(forest.nearestKSearch(q, 3, kExact, idx, dists), 0);
   EXPECT_TRUE(idx.empty());
-  EXPECT_EQ(forest.radiusSearch(q, 10.0, idx, dists), 0);
+  EXPECT_EQ(forest.radiusSearch(q, 10.0, kExact, idx, dists), 0);
   int hint = -1;
   bool hit = true;
-  EXPECT_EQ(forest.nearestApproximateCached(q, hint, d, hit), -1);
+  EXPECT_EQ(forest.nearestCached(q, kApproximate, hint, d, hit), -1);
   EXPECT_FALSE(hit);
   // Valid-label queries never return invalid-label points.
   for (const auto& p : queriesWithLabels<PointXYZSemantic>(300, 6, {0, 1, 2, 4})) {
-    ASSERT_TRUE(forest.nearest(p, index, d));
+    ASSERT_TRUE(forest.nearest(p, kExact, index, d));
     ASSERT_EQ((*cloud)[index].label, p.label);
   }
 
@@ -231,7 +239,7 @@ TEST(KdTreeForest, MissingLabelPolicies)
     for (auto p : queriesWithLabels<PointXYZSemantic>(200, 7 + label, {0})) {
       p.label = label;
       const auto truth = bruteNearest(*cloud, p, [](const PointXYZSemantic&) { return true; });
-      ASSERT_TRUE(forest.nearest(p, index, d));
+      ASSERT_TRUE(forest.nearest(p, kExact, index, d));
       ASSERT_EQ(index, truth.second);
       ASSERT_EQ(d, truth.first);
     }
@@ -240,7 +248,7 @@ TEST(KdTreeForest, MissingLabelPolicies)
 TEST(KdTreeForest, ExcludedLabelsAreInNoTree)
 {
   const auto cloud = labelledCloud<PointXYZSemantic>(3000, 8, {1, 2, 4, 9});
-  KdTreeForest<PointXYZSemantic> forest(KdSearchMode::Exact);
+  KdTreeForest<PointXYZSemantic> forest;
   forest.setMissingLabelPolicy(MissingLabelPolicy::FallBackToAll);
   forest.setExcludedLabels({4, 9});
   EXPECT_TRUE(forest.isExcluded(4));
@@ -252,7 +260,7 @@ TEST(KdTreeForest, ExcludedLabelsAreInNoTree)
   for (auto p : queriesWithLabels<PointXYZSemantic>(300, 9, {1, 2, 4})) {
     int index;
     float d;
-    ASSERT_TRUE(forest.nearest(p, index, d)); // label 4 falls back to all non-excluded points
+    ASSERT_TRUE(forest.nearest(p, kExact, index, d)); // label 4 falls back to all non-excluded points
     ASSERT_NE((*cloud)[index].label, 4u);
     ASSERT_NE((*cloud)[index].label, 9u);
     if (p.label == 4) {
@@ -273,13 +281,13 @@ TEST(KdTreeForest, IndicesAreHonoured)
   pcl::IndicesPtr subset(new pcl::Indices);
   for (int i = 0; i < 3000; i += 4)
     subset->push_back(i);
-  KdTreeForest<PointXYZSemantic> forest(KdSearchMode::Exact);
+  KdTreeForest<PointXYZSemantic> forest;
   forest.setInputCloud(cloud, subset);
   EXPECT_EQ(forest.getIndices(), subset);
   for (const auto& q : queriesWithLabels<PointXYZSemantic>(300, 11, {1, 2, 3})) {
     int index;
     float d;
-    ASSERT_TRUE(forest.nearest(q, index, d));
+    ASSERT_TRUE(forest.nearest(q, kExact, index, d));
     const auto truth = bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) {
       const std::size_t at = static_cast<std::size_t>(&c - &(*cloud)[0]);
       return at % 4 == 0 && c.label == q.label;
@@ -291,47 +299,44 @@ TEST(KdTreeForest, IndicesAreHonoured)
   EXPECT_THROW(forest.setInputCloud(nullptr), pcl_semantic::InputError);
 }
 
-TEST(KdTreeForest, SettingsReachEveryTree)
+TEST(KdTreeForest, BuildSettingsReachEveryTree)
 {
   const auto cloud = labelledCloud<PointXYZSemantic>(4000, 12, {1, 2});
   KdTreeForest<PointXYZSemantic> forest;
   forest.setBucketSize(4);
-  forest.setMaxDistance(0.3f);
+  forest.setSplitRule(pcl_semantic::KdSplitRule::Median);
   forest.setInputCloud(cloud);
   forest.setMissingLabelPolicy(MissingLabelPolicy::FallBackToAll);
   EXPECT_EQ(forest.getLabelTree(1)->getBucketSize(), 4);
-  EXPECT_EQ(forest.getAllPointsTree()->getMaxDistance(), 0.3f);
+  EXPECT_EQ(forest.getAllPointsTree()->getSplitRule(), pcl_semantic::KdSplitRule::Median);
   const int leaves_before = forest.getLabelTree(1)->getNumLeaves();
   forest.setBucketSize(16); // rebuilds
   EXPECT_LT(forest.getLabelTree(1)->getNumLeaves(), leaves_before);
   EXPECT_EQ(forest.getTree(3)->getBucketSize(), 16); // all-points tree rebuilt with it
-  forest.setSearchMode(KdSearchMode::Exact);
-  EXPECT_EQ(forest.getLabelTree(2)->getSearchMode(), KdSearchMode::Exact);
-  EXPECT_EQ(forest.getAllPointsTree()->getSearchMode(), KdSearchMode::Exact);
-  // Max distance holds for every label.
+  // The max distance of each call holds for every label.
   for (const auto& q : queriesWithLabels<PointXYZSemantic>(300, 13, {1, 2})) {
     int index;
     float d;
     const auto truth =
         bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) { return c.label == q.label; });
-    ASSERT_EQ(forest.nearest(q, index, d), truth.first <= 0.3f * 0.3f);
+    ASSERT_EQ(forest.nearest(q, {KdSearchMode::Exact, 0.3f}, index, d),
+              truth.first <= 0.3f * 0.3f);
   }
-  EXPECT_THROW(forest.setMaxDistance(0.0f), pcl_semantic::InputError);
   EXPECT_THROW(forest.setBucketSize(0), pcl_semantic::InputError);
 }
 
 TEST(KdTreeForest, WorksForPclLabelledTypesAndEmptyInput)
 {
   const auto xyzl = labelledCloud<pcl::PointXYZL>(1000, 14, {1, 2, 3});
-  KdTreeForest<pcl::PointXYZL> forest_l(KdSearchMode::Exact);
+  KdTreeForest<pcl::PointXYZL> forest_l;
   forest_l.setInputCloud(xyzl);
   const auto rgbl = labelledCloud<pcl::PointXYZRGBL>(1000, 15, {2, 3});
-  KdTreeForest<pcl::PointXYZRGBL> forest_rgbl(KdSearchMode::Exact);
+  KdTreeForest<pcl::PointXYZRGBL> forest_rgbl;
   forest_rgbl.setInputCloud(rgbl);
   for (const auto& q : queriesWithLabels<pcl::PointXYZL>(100, 16, {1, 2, 3})) {
     int index;
     float d;
-    ASSERT_TRUE(forest_l.nearest(q, index, d));
+    ASSERT_TRUE(forest_l.nearest(q, kExact, index, d));
     ASSERT_EQ(index, bruteNearest(*xyzl, q, [&](const pcl::PointXYZL& c) {
                        return c.label == q.label;
                      }).second);
@@ -339,7 +344,7 @@ TEST(KdTreeForest, WorksForPclLabelledTypesAndEmptyInput)
   for (const auto& q : queriesWithLabels<pcl::PointXYZRGBL>(100, 17, {2, 3})) {
     int index;
     float d;
-    ASSERT_TRUE(forest_rgbl.nearest(q, index, d));
+    ASSERT_TRUE(forest_rgbl.nearest(q, kExact, index, d));
     ASSERT_EQ((*rgbl)[index].label, q.label);
   }
   // Before setInputCloud and on an empty cloud: no trees, nothing found.
@@ -351,38 +356,88 @@ TEST(KdTreeForest, WorksForPclLabelledTypesAndEmptyInput)
   int index;
   float d;
   EXPECT_EQ(empty.getTree(1), nullptr);
-  EXPECT_FALSE(empty.nearest(q, index, d));
+  EXPECT_FALSE(empty.nearest(q, kExact, index, d));
   empty.setInputCloud(pcl::PointCloud<pcl::PointXYZL>::Ptr(new pcl::PointCloud<pcl::PointXYZL>));
   EXPECT_FALSE(empty.hasLabelTree(1));
-  EXPECT_FALSE(empty.nearest(q, index, d)); // falls back to an empty all-points tree
+  EXPECT_FALSE(empty.nearest(q, kApproximate, index, d)); // falls back to an empty all-points tree
 }
 
-TEST(KdTreeForest, ConcurrentQueriesWithLazyFallbackTree)
+TEST(KdTreeForest, OneConstForestServesThreadsWithDifferentParams)
 {
-  const auto cloud = labelledCloud<PointXYZSemantic>(20000, 18, {1, 2, 3});
-  const auto queries = queriesWithLabels<PointXYZSemantic>(20000, 19, {1, 2, 3, 4});
-  for (const KdSearchMode mode : {KdSearchMode::Approximate, KdSearchMode::Exact}) {
-    KdTreeForest<PointXYZSemantic> reference(mode), forest(mode);
-    reference.setMissingLabelPolicy(MissingLabelPolicy::FallBackToAll);
-    forest.setMissingLabelPolicy(MissingLabelPolicy::FallBackToAll);
-    reference.setInputCloud(cloud);
-    forest.setInputCloud(cloud);
-    const std::size_t n = queries.size();
-    std::vector<int> seq(n), par(n, -9);
-    float d;
-    for (std::size_t i = 0; i < n; ++i)
-      reference.nearest(queries[i], seq[i], d);
-    // Label 4 has no tree: the threads race to build the all-points tree lazily.
-    const unsigned num_threads = 4;
-    std::vector<std::thread> threads;
-    for (unsigned t = 0; t < num_threads; ++t)
-      threads.emplace_back([&, t] {
-        float local_d;
-        for (std::size_t i = t; i < n; i += num_threads)
-          forest.nearest(queries[i], par[i], local_d);
-      });
-    for (auto& th : threads)
-      th.join();
-    EXPECT_EQ(seq, par);
+  // Four threads query one const forest at once, each with its own mode and max distance;
+  // label 4 has no tree, so they also race to build the all-points tree lazily.  Every answer
+  // must equal the single-threaded brute force within the thread's max distance: the nearest
+  // point of the query's label (of all points for label 4) in exact mode, the nearest point of
+  // the query's bucket in approximate mode and for the cached search.
+  const auto cloud = labelledCloud<PointXYZSemantic>(8000, 18, {1, 2, 3});
+  const auto queries = queriesWithLabels<PointXYZSemantic>(6000, 19, {1, 2, 3, 4});
+  const std::vector<KdSearchParams> params = {{KdSearchMode::Exact, kInf},
+                                              {KdSearchMode::Exact, 0.3f},
+                                              {KdSearchMode::Approximate, kInf},
+                                              {KdSearchMode::Approximate, 0.3f}};
+  KdTreeForest<PointXYZSemantic> reference, built;
+  for (auto* f : {&reference, &built}) {
+    f->setMissingLabelPolicy(MissingLabelPolicy::FallBackToAll);
+    f->setInputCloud(cloud);
+  }
+  const KdTreeForest<PointXYZSemantic>& forest = built;
+
+  const std::size_t n = queries.size();
+  std::vector<std::pair<float, int>> exact(n), approx(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const PointXYZSemantic& q = queries[i];
+    exact[i] = bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) {
+      return q.label == 4 || c.label == q.label;
+    });
+    // The reference forest has the same trees, so the same buckets.
+    const auto* tree = reference.getTree(q.label);
+    const pcl::Indices bucket = tree->getLeafIndices(tree->getLeafOf(q));
+    approx[i] = bruteNearest(*cloud, q, [&](const PointXYZSemantic& c) {
+      const int at = static_cast<int>(&c - &(*cloud)[0]);
+      return std::find(bucket.begin(), bucket.end(), at) != bucket.end();
+    });
+  }
+  auto within = [](const std::pair<float, int>& best, float max_distance) {
+    return best.first <= max_distance * max_distance ? best.second : -1;
+  };
+
+  const std::size_t num_threads = params.size();
+  std::vector<std::vector<int>> nearest(num_threads), knn(num_threads), cached(num_threads);
+  std::atomic<std::size_t> ready{0};
+  std::vector<std::thread> threads;
+  for (std::size_t t = 0; t < num_threads; ++t)
+    threads.emplace_back([&, t] {
+      ++ready;
+      while (ready.load() < num_threads) // start together: race for the all-points tree
+        std::this_thread::yield();
+      pcl::Indices idx;
+      std::vector<float> d;
+      for (std::size_t i = 0; i < n; ++i) {
+        int index, hint = -1;
+        float sq;
+        bool hit;
+        forest.nearest(queries[i], params[t], index, sq);
+        nearest[t].push_back(index);
+        knn[t].push_back(forest.nearestKSearch(queries[i], 1, params[t], idx, d) ? idx[0] : -1);
+        cached[t].push_back(forest.nearestCached(queries[i], params[t], hint, sq, hit));
+      }
+    });
+  for (auto& th : threads)
+    th.join();
+
+  for (std::size_t t = 0; t < num_threads; ++t) {
+    std::vector<int> expected(n), expected_cached(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& best = params[t].mode == KdSearchMode::Exact ? exact[i] : approx[i];
+      expected[i] = within(best, params[t].max_distance);
+      expected_cached[i] = within(approx[i], params[t].max_distance);
+    }
+    EXPECT_EQ(nearest[t], expected) << "thread " << t;
+    EXPECT_EQ(knn[t], expected) << "thread " << t;
+    EXPECT_EQ(cached[t], expected_cached) << "thread " << t;
+    std::size_t found = 0;
+    for (const int e : expected)
+      found += e >= 0 ? 1 : 0;
+    EXPECT_GT(found, n / 10) << "thread " << t; // the max distance leaves answers to compare
   }
 }

@@ -95,6 +95,8 @@ public:
     float max[3];
   };
 
+  /// `mode`: the default of the PCL interface only (setSearchMode); `sorted`: radiusSearch
+  /// results sorted (pcl::search::Search::setSortedResults).
   explicit ApproximateKdTree(SearchMode mode = SearchMode::Approximate, bool sorted = true);
   ~ApproximateKdTree() override = default;
 
@@ -177,40 +179,13 @@ public:
   const KdSearchParams&
   getDefaultParams() const { return default_params_; }
 
-  // ---- deprecated query forms (read the PCL-interface defaults above) ----
+  // ---- deprecated (remaining caller: bench/bench_real_pairs.cpp) ----
 
-  /// Deprecated: use the KdSearchParams overload.
+  /// Deprecated: use the KdSearchParams overload.  Reads the PCL-interface defaults above.
   bool
   nearest(const PointT& query, int& index, float& sq_dist) const
   {
     return nearest(query, default_params_, index, sq_dist);
-  }
-  /// Deprecated: use nearest() with KdSearchParams{KdSearchMode::Exact, max_distance}.
-  bool
-  nearestExact(const PointT& query, int& index, float& sq_dist) const
-  {
-    return nearest(query, {SearchMode::Exact, default_params_.max_distance}, index, sq_dist);
-  }
-  /// Deprecated: use nearest() with KdSearchParams{KdSearchMode::Approximate, max_distance}.
-  bool
-  nearestApproximate(const PointT& query, int& index, float& sq_dist) const
-  {
-    return nearest(query, {SearchMode::Approximate, default_params_.max_distance}, index,
-                   sq_dist);
-  }
-  /// Deprecated: use nearestCached.
-  int
-  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
-                           bool& cache_hit) const
-  {
-    return nearestCached(query, default_params_, leaf_hint, sq_dist, cache_hit);
-  }
-  /// Deprecated: use nearestCached.
-  int
-  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist) const
-  {
-    bool hit;
-    return nearestCached(query, default_params_, leaf_hint, sq_dist, hit);
   }
 
   /// Maximum points per leaf bucket (>= 1; more only where points coincide).  Rebuilds the
@@ -281,29 +256,36 @@ private:
     int index;
   };
 
-  /// (squared distance, index) candidates, kept sorted, at most `k`.
-  struct KnnSet;
-
   void
   rebuild();
   void
   buildNode(std::uint32_t begin, std::uint32_t end, const Box& bbox, const Box& cell, int depth);
+  /// Partitions [first, last) by the split rule along `axis`; returns the first right point.
+  BuildPoint*
+  splitPoints(BuildPoint* first, BuildPoint* last, const Box& bbox, int axis, int depth) const;
 
   /// Leaf number for a finite query (tree not empty).
   std::uint32_t
   descend(const float q[3]) const;
-  /// Closest point of a leaf under the tie rule; updates the best so far.
+
+  // The searches, templated on their result set (kd_detail::NearestSet, KnnSet, RadiusSet in
+  // impl/approximate_kd_tree.hpp): a result set gives the current pruning bound,
+  // worstSqDist(), and takes candidates, addPoint(sq_dist, index).
+
+  /// Offers every point of a leaf's bucket to the result set.
+  template <typename ResultSet>
   void
-  scanLeaf(const Leaf& leaf, const float q[3], float& best_d, int& best_index) const;
+  scanLeaf(const Leaf& leaf, const float q[3], ResultSet& result) const;
+  /// Approximate mode: the query's bucket; exact mode: searchExact from the root.
+  template <typename ResultSet>
   void
-  exactNearest(std::uint32_t node, const float q[3], float cell_dist, float off[3],
-               float& best_d, int& best_index) const;
+  search(const float q[3], KdSearchMode mode, ResultSet& result) const;
+  /// Exact search below `node`, whose cell is `cell_dist` (squared) from q; off[a] is q's
+  /// offset from the cell along axis a (0 inside).  Visits the nearer child first.
+  template <typename ResultSet>
   void
-  exactKnn(std::uint32_t node, const float q[3], float cell_dist, float off[3],
-           KnnSet& result) const;
-  void
-  exactRadius(std::uint32_t node, const float q[3], float cell_dist, float off[3],
-              float sq_radius, pcl::Indices& indices, std::vector<float>& sq_dists) const;
+  searchExact(std::uint32_t node, const float q[3], float cell_dist, float off[3],
+              ResultSet& result) const;
 
   KdSearchParams default_params_; ///< of the PCL interface only, see setSearchMode
   SplitRule split_rule_ = kDefaultSplitRule;

@@ -34,8 +34,14 @@ enum class MissingLabelPolicy
 /// any other label value get no label tree (they are counted, see getNumInvalidLabelPoints, and
 /// belong to the all-points tree); a query with such a label follows the MissingLabelPolicy.
 /// Points of excluded labels (setExcludedLabels, e.g. artefact) are in no tree at all.
-/// Non-finite points are skipped.  Search mode, max distance, bucket size and split rule apply
-/// to every tree of the forest.  All const queries are safe to call from several threads.
+/// Non-finite points are skipped.
+///
+/// Configured by its build settings (bucket size, split rule, excluded labels, missing-label
+/// policy; the first three apply to every tree and rebuild when changed), then immutable:
+/// every query passes its own KdSearchParams (mode, max distance), so threads and ICP
+/// iterations with different parameters share one forest.  All const queries are safe to call from several threads at
+/// once, also while the all-points tree is built on first need.  The trees' own PCL-interface
+/// defaults (ApproximateKdTree::setSearchMode) stay at approximate, no max distance.
 template <typename PointT>
 class KdTreeForest
 {
@@ -46,7 +52,7 @@ public:
   using Ptr = std::shared_ptr<KdTreeForest<PointT>>;
   using ConstPtr = std::shared_ptr<const KdTreeForest<PointT>>;
 
-  explicit KdTreeForest(KdSearchMode mode = KdSearchMode::Approximate);
+  KdTreeForest() = default;
   KdTreeForest(const KdTreeForest&) = delete;
   KdTreeForest&
   operator=(const KdTreeForest&) = delete;
@@ -61,20 +67,6 @@ public:
   pcl::IndicesConstPtr
   getIndices() const { return indices_; }
 
-  /// Deprecated: pass KdSearchParams to each query (the forest is immutable after
-  /// setInputCloud).  Mode of the deprecated parameter-less queries and the trees' PCL
-  /// interface defaults.
-  void
-  setSearchMode(KdSearchMode mode);
-  /// Deprecated: pass KdSearchParams to each query.
-  KdSearchMode
-  getSearchMode() const { return mode_; }
-  /// Deprecated: pass KdSearchParams to each query.  See ApproximateKdTree::setMaxDistance.
-  void
-  setMaxDistance(float max_distance);
-  /// Deprecated: pass KdSearchParams to each query.
-  float
-  getMaxDistance() const { return max_distance_; }
   /// Rebuilds the trees if the value changes and a cloud is set.
   void
   setBucketSize(int bucket_size);
@@ -171,61 +163,7 @@ public:
                const KdSearchParams& params, pcl::Indices& k_indices,
                std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const;
 
-  // ---- deprecated: the forest-wide mode and max distance of setSearchMode / setMaxDistance.
-
-  /// Deprecated: use the KdSearchParams overload.
-  bool
-  nearest(const PointT& query, int& index, float& sq_dist) const
-  {
-    return nearest(query.label, query, deprecatedParams(), index, sq_dist);
-  }
-  /// Deprecated: use the KdSearchParams overload.
-  bool
-  nearest(std::uint32_t label, const PointT& query, int& index, float& sq_dist) const
-  {
-    return nearest(label, query, deprecatedParams(), index, sq_dist);
-  }
-  /// Deprecated: use nearestCached.
-  int
-  nearestApproximateCached(const PointT& query, int& leaf_hint, float& sq_dist,
-                           bool& cache_hit) const
-  {
-    return nearestCached(query.label, query, deprecatedParams(), leaf_hint, sq_dist, cache_hit);
-  }
-  /// Deprecated: use the KdSearchParams overload.
-  int
-  nearestKSearch(const PointT& query, int k, pcl::Indices& k_indices,
-                 std::vector<float>& k_sqr_distances) const
-  {
-    return nearestKSearch(query.label, query, k, deprecatedParams(), k_indices, k_sqr_distances);
-  }
-  /// Deprecated: use the KdSearchParams overload.
-  int
-  nearestKSearch(std::uint32_t label, const PointT& query, int k, pcl::Indices& k_indices,
-                 std::vector<float>& k_sqr_distances) const
-  {
-    return nearestKSearch(label, query, k, deprecatedParams(), k_indices, k_sqr_distances);
-  }
-  /// Deprecated: use the KdSearchParams overload.
-  int
-  radiusSearch(const PointT& query, double radius, pcl::Indices& k_indices,
-               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const
-  {
-    return radiusSearch(query.label, query, radius, deprecatedParams(), k_indices,
-                        k_sqr_distances, max_nn);
-  }
-  /// Deprecated: use the KdSearchParams overload.
-  int
-  radiusSearch(std::uint32_t label, const PointT& query, double radius, pcl::Indices& k_indices,
-               std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const
-  {
-    return radiusSearch(label, query, radius, deprecatedParams(), k_indices, k_sqr_distances,
-                        max_nn);
-  }
-
 private:
-  KdSearchParams
-  deprecatedParams() const { return {mode_, max_distance_}; }
   void
   rebuild();
   void
@@ -233,8 +171,6 @@ private:
 
   PointCloudConstPtr input_;
   pcl::IndicesConstPtr indices_;
-  KdSearchMode mode_;
-  float max_distance_;
   int bucket_size_ = Tree::kDefaultBucketSize;
   KdSplitRule split_rule_ = Tree::kDefaultSplitRule;
   MissingLabelPolicy policy_ = MissingLabelPolicy::Skip;

@@ -51,12 +51,37 @@ closer(float d, int index, float other_d, int other_index)
 {
   return d < other_d || (d == other_d && index < other_index);
 }
-} // namespace kd_detail
 
-/// The k best (squared distance, index) pairs seen so far, sorted, stored straight in the
-/// caller's output vectors; only candidates within `bound` are accepted.
-template <typename PointT>
-struct ApproximateKdTree<PointT>::KnnSet
+// ---- result sets of the one traversal: worstSqDist() is the bound a candidate (and a cell,
+// for pruning) must not exceed; addPoint(sq_dist, index) offers a candidate, only called with
+// sq_dist <= worstSqDist() (each set rejects farther ones itself too) ----
+
+/// k = 1 without output vectors (the ICP hot path): the closest candidate within the bound.
+struct NearestSet
+{
+  explicit NearestSet(float bound) : best_d(bound) {}
+
+  float
+  worstSqDist() const { return best_d; }
+  void
+  addPoint(float d, int index)
+  {
+    // A first candidate at exactly the bound is taken: any index is < INT_MAX.
+    if (closer(d, index, best_d, best_index)) {
+      best_d = d;
+      best_index = index;
+    }
+  }
+  bool
+  found() const { return best_index != INT_MAX; }
+
+  float best_d;
+  int best_index = INT_MAX;
+};
+
+/// The k best (squared distance, index) pairs seen so far (k >= 1), sorted under the tie rule,
+/// stored straight in the caller's output vectors; only candidates within `bound` are taken.
+struct KnnSet
 {
   KnnSet(std::size_t k, float bound, pcl::Indices& indices, std::vector<float>& sq_dists)
     : k_(k), bound_(bound), indices_(indices), sq_dists_(sq_dists)
@@ -65,23 +90,20 @@ struct ApproximateKdTree<PointT>::KnnSet
     sq_dists_.resize(k);
   }
 
-  /// Largest squared distance a new candidate may have.
   float
-  worst() const { return count_ < k_ ? bound_ : sq_dists_[k_ - 1]; }
+  worstSqDist() const { return count_ < k_ ? bound_ : sq_dists_[k_ - 1]; }
 
   void
-  add(float d, int index)
+  addPoint(float d, int index)
   {
-    if (k_ == 0)
-      return;
     if (count_ < k_) {
       if (!(d <= bound_))
         return;
     }
-    else if (!kd_detail::closer(d, index, sq_dists_[k_ - 1], indices_[k_ - 1]))
+    else if (!closer(d, index, sq_dists_[k_ - 1], indices_[k_ - 1]))
       return;
     std::size_t pos = count_ < k_ ? count_++ : k_ - 1;
-    while (pos > 0 && kd_detail::closer(d, index, sq_dists_[pos - 1], indices_[pos - 1])) {
+    while (pos > 0 && closer(d, index, sq_dists_[pos - 1], indices_[pos - 1])) {
       sq_dists_[pos] = sq_dists_[pos - 1];
       indices_[pos] = indices_[pos - 1];
       --pos;
@@ -90,6 +112,7 @@ struct ApproximateKdTree<PointT>::KnnSet
     indices_[pos] = index;
   }
 
+  /// Shrinks the output to the number found and returns it.
   int
   finish()
   {
@@ -104,6 +127,40 @@ struct ApproximateKdTree<PointT>::KnnSet
   pcl::Indices& indices_;
   std::vector<float>& sq_dists_;
 };
+
+/// Every candidate within the radius, appended in visiting order (unsorted).
+struct RadiusSet
+{
+  float
+  worstSqDist() const { return sq_radius; }
+  void
+  addPoint(float d, int index)
+  {
+    if (d <= sq_radius) {
+      indices.push_back(index);
+      sq_dists.push_back(d);
+    }
+  }
+
+  float sq_radius;
+  pcl::Indices& indices;
+  std::vector<float>& sq_dists;
+};
+
+/// Sorts radius results by the tie rule (distance, then index).
+inline void
+sortByDistance(pcl::Indices& indices, std::vector<float>& sq_dists)
+{
+  std::vector<std::pair<float, int>> found(indices.size());
+  for (std::size_t i = 0; i < found.size(); ++i)
+    found[i] = {sq_dists[i], indices[i]};
+  std::sort(found.begin(), found.end());
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    sq_dists[i] = found[i].first;
+    indices[i] = found[i].second;
+  }
+}
+} // namespace kd_detail
 
 template <typename PointT>
 ApproximateKdTree<PointT>::ApproximateKdTree(SearchMode mode, bool sorted)
@@ -227,6 +284,39 @@ ApproximateKdTree<PointT>::rebuild()
 }
 
 template <typename PointT>
+typename ApproximateKdTree<PointT>::BuildPoint*
+ApproximateKdTree<PointT>::splitPoints(BuildPoint* first, BuildPoint* last, const Box& bbox,
+                                       int axis, int depth) const
+{
+  auto less_than = [axis](float s) {
+    return [axis, s](const BuildPoint& b) { return b.p[axis] < s; };
+  };
+  if (split_rule_ == SplitRule::BoxCentre && depth < kd_detail::kMaxCentreSplitDepth) {
+    float s = 0.5f * bbox.min[axis] + 0.5f * bbox.max[axis];
+    if (!(s > bbox.min[axis]))
+      s = bbox.max[axis];
+    return std::partition(first, last, less_than(s));
+  }
+  BuildPoint* middle = first + (last - first) / 2;
+  std::nth_element(first, middle, last, [axis](const BuildPoint& l, const BuildPoint& r) {
+    return l.p[axis] < r.p[axis];
+  });
+  const float median = middle->p[axis];
+  float left_max = -std::numeric_limits<float>::infinity();
+  for (const BuildPoint* b = first; b != middle; ++b)
+    left_max = std::max(left_max, b->p[axis]);
+  if (!(left_max < median)) {
+    // Points equal to the median on both sides: split them off as a group.
+    middle = std::partition(first, last, less_than(median));
+    if (middle == first)
+      middle = std::partition(first, last, [axis, median](const BuildPoint& b) {
+        return b.p[axis] <= median;
+      });
+  }
+  return middle;
+}
+
+template <typename PointT>
 void
 ApproximateKdTree<PointT>::buildNode(std::uint32_t begin, std::uint32_t end, const Box& bbox,
                                      const Box& cell, int depth)
@@ -254,34 +344,7 @@ ApproximateKdTree<PointT>::buildNode(std::uint32_t begin, std::uint32_t end, con
 
   BuildPoint* const first = build_.data() + begin;
   BuildPoint* const last = build_.data() + end;
-  auto less_than = [axis](float s) {
-    return [axis, s](const BuildPoint& b) { return b.p[axis] < s; };
-  };
-  BuildPoint* middle;
-  if (split_rule_ == SplitRule::BoxCentre && depth < kd_detail::kMaxCentreSplitDepth) {
-    float s = 0.5f * bbox.min[axis] + 0.5f * bbox.max[axis];
-    if (!(s > bbox.min[axis]))
-      s = bbox.max[axis];
-    middle = std::partition(first, last, less_than(s));
-  }
-  else {
-    middle = first + (end - begin) / 2;
-    std::nth_element(first, middle, last, [axis](const BuildPoint& l, const BuildPoint& r) {
-      return l.p[axis] < r.p[axis];
-    });
-    const float median = middle->p[axis];
-    float left_max = -std::numeric_limits<float>::infinity();
-    for (const BuildPoint* b = first; b != middle; ++b)
-      left_max = std::max(left_max, b->p[axis]);
-    if (!(left_max < median)) {
-      // Points equal to the median on both sides: split them off as a group.
-      middle = std::partition(first, last, less_than(median));
-      if (middle == first)
-        middle = std::partition(first, last, [axis, median](const BuildPoint& b) {
-          return b.p[axis] <= median;
-        });
-    }
-  }
+  BuildPoint* const middle = splitPoints(first, last, bbox, axis, depth);
 
   Box left_box, right_box;
   auto box_of = [](const BuildPoint* b, const BuildPoint* e, Box& box) {
@@ -333,9 +396,9 @@ ApproximateKdTree<PointT>::descend(const float q[3]) const
 }
 
 template <typename PointT>
+template <typename ResultSet>
 inline void
-ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], float& best_d,
-                                    int& best_index) const
+ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], ResultSet& result) const
 {
   const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
   for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
@@ -343,11 +406,69 @@ ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], float& b
     const float dy = c[1] - q[1];
     const float dz = c[2] - q[2];
     const float d = dx * dx + dy * dy + dz * dz;
-    if (d < best_d || (d == best_d && point_index_[i] < best_index)) {
-      best_d = d;
-      best_index = point_index_[i];
-    }
+    // Every set rejects d > worstSqDist(): testing it first keeps the common miss to one
+    // predictable compare, without loading the index (the hot path of ICP).
+    if (d <= result.worstSqDist())
+      result.addPoint(d, point_index_[i]);
   }
+}
+
+template <typename PointT>
+template <typename ResultSet>
+void
+ApproximateKdTree<PointT>::searchExact(std::uint32_t node, const float q[3], float cell_dist,
+                                       float off[3], ResultSet& result) const
+{
+  const Node nd = nodes_[node];
+  const std::uint32_t kind = nd.packed & 3u;
+  if (kind == kLeaf) {
+    scanLeaf(leaves_[nd.packed >> 2], q, result);
+    return;
+  }
+  const float diff = q[kind] - nd.split;
+  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
+  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
+  searchExact(near_child, q, cell_dist, off, result);
+  // Incremental distance from q to the far cell (Arya & Mount): replace this axis's offset.
+  const float old_off = off[kind];
+  const float far_dist = cell_dist - old_off * old_off + diff * diff;
+  if (far_dist * kd_detail::kPruneSlack <= result.worstSqDist()) {
+    off[kind] = diff;
+    searchExact(far_child, q, far_dist, off, result);
+    off[kind] = old_off;
+  }
+}
+
+template <typename PointT>
+template <typename ResultSet>
+inline void
+ApproximateKdTree<PointT>::search(const float q[3], KdSearchMode mode, ResultSet& result) const
+{
+  if (mode == SearchMode::Approximate) {
+    // Paper, section 3.2: the query's bucket only, no backtracking.
+    scanLeaf(leaves_[descend(q)], q, result);
+    return;
+  }
+  float off[3] = {0.0f, 0.0f, 0.0f};
+  searchExact(0, q, 0.0f, off, result);
+}
+
+template <typename PointT>
+bool
+ApproximateKdTree<PointT>::nearest(const PointT& query, const KdSearchParams& params,
+                                   int& index, float& sq_dist) const
+{
+  float q[3];
+  index = -1;
+  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+    return false;
+  kd_detail::NearestSet result(kd_detail::squaredBound(params.max_distance));
+  search(q, params.mode, result);
+  if (!result.found())
+    return false;
+  index = result.best_index;
+  sq_dist = result.best_d;
+  return true;
 }
 
 template <typename PointT>
@@ -371,125 +492,12 @@ ApproximateKdTree<PointT>::nearestCached(const PointT& query, const KdSearchPara
     leaf = descend(q);
     leaf_hint = static_cast<int>(leaf);
   }
-  float best_d = kd_detail::squaredBound(params.max_distance);
-  int best_index = INT_MAX;
-  scanLeaf(leaves_[leaf], q, best_d, best_index);
-  if (best_index == INT_MAX)
+  kd_detail::NearestSet result(kd_detail::squaredBound(params.max_distance));
+  scanLeaf(leaves_[leaf], q, result);
+  if (!result.found())
     return -1;
-  sq_dist = best_d;
-  return best_index;
-}
-
-template <typename PointT>
-void
-ApproximateKdTree<PointT>::exactNearest(std::uint32_t node, const float q[3], float cell_dist,
-                                        float off[3], float& best_d, int& best_index) const
-{
-  const Node nd = nodes_[node];
-  const std::uint32_t kind = nd.packed & 3u;
-  if (kind == kLeaf) {
-    scanLeaf(leaves_[nd.packed >> 2], q, best_d, best_index);
-    return;
-  }
-  const float diff = q[kind] - nd.split;
-  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
-  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
-  exactNearest(near_child, q, cell_dist, off, best_d, best_index);
-  // Incremental distance from q to the far cell (Arya & Mount): replace this axis's offset.
-  const float old_off = off[kind];
-  const float far_dist = cell_dist - old_off * old_off + diff * diff;
-  if (far_dist * kd_detail::kPruneSlack <= best_d) {
-    off[kind] = diff;
-    exactNearest(far_child, q, far_dist, off, best_d, best_index);
-    off[kind] = old_off;
-  }
-}
-
-template <typename PointT>
-bool
-ApproximateKdTree<PointT>::nearest(const PointT& query, const KdSearchParams& params,
-                                   int& index, float& sq_dist) const
-{
-  float q[3];
-  index = -1;
-  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
-    return false;
-  float best_d = kd_detail::squaredBound(params.max_distance);
-  int best_index = INT_MAX;
-  if (params.mode == SearchMode::Exact) {
-    float off[3] = {0.0f, 0.0f, 0.0f};
-    exactNearest(0, q, 0.0f, off, best_d, best_index);
-  }
-  else
-    scanLeaf(leaves_[descend(q)], q, best_d, best_index);
-  if (best_index == INT_MAX)
-    return false;
-  index = best_index;
-  sq_dist = best_d;
-  return true;
-}
-
-template <typename PointT>
-void
-ApproximateKdTree<PointT>::exactKnn(std::uint32_t node, const float q[3], float cell_dist,
-                                    float off[3], KnnSet& result) const
-{
-  const Node nd = nodes_[node];
-  const std::uint32_t kind = nd.packed & 3u;
-  if (kind == kLeaf) {
-    const Leaf& leaf = leaves_[nd.packed >> 2];
-    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
-    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
-      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
-      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
-    }
-    return;
-  }
-  const float diff = q[kind] - nd.split;
-  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
-  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
-  exactKnn(near_child, q, cell_dist, off, result);
-  const float old_off = off[kind];
-  const float far_dist = cell_dist - old_off * old_off + diff * diff;
-  if (far_dist * kd_detail::kPruneSlack <= result.worst()) {
-    off[kind] = diff;
-    exactKnn(far_child, q, far_dist, off, result);
-    off[kind] = old_off;
-  }
-}
-
-template <typename PointT>
-void
-ApproximateKdTree<PointT>::exactRadius(std::uint32_t node, const float q[3], float cell_dist,
-                                       float off[3], float sq_radius, pcl::Indices& indices,
-                                       std::vector<float>& sq_dists) const
-{
-  const Node nd = nodes_[node];
-  const std::uint32_t kind = nd.packed & 3u;
-  if (kind == kLeaf) {
-    const Leaf& leaf = leaves_[nd.packed >> 2];
-    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
-    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
-      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
-      const float d = dx * dx + dy * dy + dz * dz;
-      if (d <= sq_radius) {
-        indices.push_back(point_index_[i]);
-        sq_dists.push_back(d);
-      }
-    }
-    return;
-  }
-  const float diff = q[kind] - nd.split;
-  const std::uint32_t near_child = diff < 0.0f ? node + 1 : nd.packed >> 2;
-  const std::uint32_t far_child = diff < 0.0f ? nd.packed >> 2 : node + 1;
-  exactRadius(near_child, q, cell_dist, off, sq_radius, indices, sq_dists);
-  const float old_off = off[kind];
-  const float far_dist = cell_dist - old_off * old_off + diff * diff;
-  if (far_dist * kd_detail::kPruneSlack <= sq_radius) {
-    off[kind] = diff;
-    exactRadius(far_child, q, far_dist, off, sq_radius, indices, sq_dists);
-    off[kind] = old_off;
-  }
+  sq_dist = result.best_d;
+  return result.best_index;
 }
 
 template <typename PointT>
@@ -520,19 +528,16 @@ ApproximateKdTree<PointT>::nearestKSearch(const PointT& point, int k,
   }
   const float max_sq = kd_detail::squaredBound(params.max_distance);
   if (params.mode == SearchMode::Approximate) {
+    // The set is sized by the bucket: no more candidates exist.
     const Leaf& leaf = leaves_[descend(q)];
-    KnnSet result(std::min<std::size_t>(k, leaf.end - leaf.begin), max_sq, k_indices,
-                  k_sqr_distances);
-    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
-    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
-      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
-      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
-    }
+    kd_detail::KnnSet result(std::min<std::size_t>(k, leaf.end - leaf.begin), max_sq,
+                             k_indices, k_sqr_distances);
+    scanLeaf(leaf, q, result);
     return result.finish();
   }
-  KnnSet result(std::min<std::size_t>(k, size()), max_sq, k_indices, k_sqr_distances);
-  float off[3] = {0.0f, 0.0f, 0.0f};
-  exactKnn(0, q, 0.0f, off, result);
+  kd_detail::KnnSet result(std::min<std::size_t>(k, size()), max_sq, k_indices,
+                           k_sqr_distances);
+  search(q, SearchMode::Exact, result);
   return result.finish();
 }
 
@@ -550,39 +555,29 @@ ApproximateKdTree<PointT>::radiusSearch(const PointT& point, double radius,
     return 0;
   const double sq_radius_d = radius * radius;
   const float sq_radius =
-      std::min(kd_detail::squaredBound(params.max_distance), sq_radius_d > std::numeric_limits<float>::max()
-                                     ? std::numeric_limits<float>::infinity()
-                                     : static_cast<float>(sq_radius_d));
+      std::min(kd_detail::squaredBound(params.max_distance),
+               sq_radius_d > std::numeric_limits<float>::max()
+                   ? std::numeric_limits<float>::infinity()
+                   : static_cast<float>(sq_radius_d));
   if (params.mode == SearchMode::Approximate) {
+    // The bucket's points within the radius, as a bounded kNN set (always sorted).
     const Leaf& leaf = leaves_[descend(q)];
     std::size_t k = leaf.end - leaf.begin;
     if (max_nn > 0)
       k = std::min<std::size_t>(k, max_nn);
-    KnnSet result(k, sq_radius, k_indices, k_sqr_distances);
-    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
-    for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
-      const float dx = c[0] - q[0], dy = c[1] - q[1], dz = c[2] - q[2];
-      result.add(dx * dx + dy * dy + dz * dz, point_index_[i]);
-    }
+    kd_detail::KnnSet result(k, sq_radius, k_indices, k_sqr_distances);
+    scanLeaf(leaf, q, result);
     return result.finish();
   }
-  float off[3] = {0.0f, 0.0f, 0.0f};
   if (max_nn > 0 && max_nn < size()) { // only the max_nn closest: a bounded kNN search
-    KnnSet result(max_nn, sq_radius, k_indices, k_sqr_distances);
-    exactKnn(0, q, 0.0f, off, result);
+    kd_detail::KnnSet result(max_nn, sq_radius, k_indices, k_sqr_distances);
+    search(q, SearchMode::Exact, result);
     return result.finish();
   }
-  exactRadius(0, q, 0.0f, off, sq_radius, k_indices, k_sqr_distances);
-  if (sorted_results_ && k_indices.size() > 1) {
-    std::vector<std::pair<float, int>> found(k_indices.size());
-    for (std::size_t i = 0; i < found.size(); ++i)
-      found[i] = {k_sqr_distances[i], k_indices[i]};
-    std::sort(found.begin(), found.end());
-    for (std::size_t i = 0; i < found.size(); ++i) {
-      k_sqr_distances[i] = found[i].first;
-      k_indices[i] = found[i].second;
-    }
-  }
+  kd_detail::RadiusSet result{sq_radius, k_indices, k_sqr_distances};
+  search(q, SearchMode::Exact, result);
+  if (sorted_results_ && k_indices.size() > 1)
+    kd_detail::sortByDistance(k_indices, k_sqr_distances);
   return static_cast<int>(k_indices.size());
 }
 

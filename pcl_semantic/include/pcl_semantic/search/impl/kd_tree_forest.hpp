@@ -15,50 +15,16 @@
 namespace pcl_semantic
 {
 template <typename PointT>
-KdTreeForest<PointT>::KdTreeForest(KdSearchMode mode)
-  : mode_(mode), max_distance_(std::numeric_limits<float>::infinity())
-{}
-
-template <typename PointT>
 void
 KdTreeForest<PointT>::configure(typename Tree::Ptr& tree) const
 {
   // A tree with other build settings is replaced, not rebuilt twice (setBucketSize on a tree
   // with a cloud rebuilds it at once).
   if (!tree || tree->getBucketSize() != bucket_size_ || tree->getSplitRule() != split_rule_) {
-    tree.reset(new Tree(mode_));
+    tree.reset(new Tree);
     tree->setBucketSize(bucket_size_);
     tree->setSplitRule(split_rule_);
   }
-  tree->setSearchMode(mode_);
-  tree->setMaxDistance(max_distance_);
-}
-
-template <typename PointT>
-void
-KdTreeForest<PointT>::setSearchMode(KdSearchMode mode)
-{
-  mode_ = mode;
-  for (auto& tree : label_trees_)
-    if (tree)
-      tree->setSearchMode(mode);
-  if (all_tree_)
-    all_tree_->setSearchMode(mode);
-}
-
-template <typename PointT>
-void
-KdTreeForest<PointT>::setMaxDistance(float max_distance)
-{
-  if (!(max_distance > 0.0f))
-    throw InputError("KdTreeForest: max distance must be > 0 (or infinity), got " +
-                     std::to_string(max_distance));
-  max_distance_ = max_distance;
-  for (auto& tree : label_trees_)
-    if (tree)
-      tree->setMaxDistance(max_distance);
-  if (all_tree_)
-    all_tree_->setMaxDistance(max_distance);
 }
 
 template <typename PointT>
