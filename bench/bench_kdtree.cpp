@@ -1,5 +1,6 @@
 // bench_kdtree: build time and single-core query throughput of ApproximateKdTree (approximate,
-// exact, cached) against pcl::search::KdTree (FLANN) and brute force, the quality of the
+// exact, cached) against pcl::search::KdTree (FLANN), nanoflann (exact and approximate, when
+// built with it) and brute force on the same points and queries, the quality of the
 // approximate answers, and a bucket-size / split-rule sweep.
 //
 // Without file arguments it simulates two overlapping 43440-point scans (paper's yawing
@@ -7,6 +8,9 @@
 // first one's frame by the ground-truth poses, provides the queries (the correspondence search
 // of a converged ICP).  With TARGET.pcd QUERY.pcd the query cloud is used as given, or moved by
 // --query-transform tx,ty,tz,yaw (yaw in radians about z).
+#include "bench_support.h"
+#include "peers/nanoflann_kdtree.h"
+
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
@@ -17,15 +21,17 @@
 #include <pcl/search/kdtree.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 using namespace pcl_semantic;
+using namespace pcl_semantic::bench;
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Tree = ApproximateKdTree<pcl::PointXYZ>;
 
@@ -33,38 +39,15 @@ namespace
 {
 const KdSearchParams kApproximate{KdSearchMode::Approximate};
 const KdSearchParams kExact{KdSearchMode::Exact};
-} // namespace
 
-namespace
-{
 const char* kUsage =
     "usage: bench_kdtree [TARGET.pcd QUERY.pcd] [--query-transform tx,ty,tz,yaw] [--bucket N] "
-    "[--repeat R] [--no-sweep]\n"
+    "[--repeat R] [--no-sweep] [--wait-quiet LOAD] [--md FILE]\n"
     "  Without files: two simulated 43440-point corridor scans 0.5 m apart.\n"
     "  --bucket N   bucket size of the main table (default: the tree's default)\n"
-    "  --repeat R   timing repetitions, the fastest is reported (default 5)\n";
-
-using Clock = std::chrono::steady_clock;
-
-double
-msSince(Clock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-/// Fastest of `repeat` runs of f (ms): the least disturbed by the other work on the machine.
-template <typename F>
-double
-fastestMs(int repeat, F&& f)
-{
-  double best = 1e300;
-  for (int r = 0; r < repeat; ++r) {
-    const auto t0 = Clock::now();
-    f();
-    best = std::min(best, msSince(t0));
-  }
-  return best;
-}
+    "  --repeat R   timing repetitions, the fastest is reported (default 5)\n"
+    "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n"
+    "  --md FILE    also write the output to FILE\n";
 
 Cloud::Ptr
 finiteOnly(const Cloud& in)
@@ -114,9 +97,14 @@ simulatedCorridor()
   return d;
 }
 
+/// The command line, for the output's first line.
+std::string g_command;
+
 /// Pairs farther than this are dropped by ICP anyway (the paper's first d_max): the quality of
 /// the approximation is also reported over the queries whose exact partner is this close.
 constexpr double kIcpMaxDistance = 0.15;
+/// eps of the approximate FLANN and nanoflann rows: an answer within (1 + eps) of the nearest distance.
+constexpr float kApproximationEpsilon = 1.0f;
 
 struct Quality
 {
@@ -209,16 +197,132 @@ cachedRun(const Tree& tree, const Cloud& queries, const Cloud& moved, int repeat
     hints = round1;
     hits = 0;
     long sum = 0;
-    const auto t0 = Clock::now();
+    const Stopwatch watch;
     for (std::size_t i = 0; i < moved.size(); ++i) {
       sum += tree.nearestCached(moved[i], kApproximate, hints[i], d, hit);
       hits += hit ? 1 : 0;
     }
-    best_ms = std::min(best_ms, msSince(t0));
+    best_ms = std::min(best_ms, watch.elapsedMs());
     checksum += sum;
   }
   return {1e3 * static_cast<double>(moved.size()) / best_ms,
           static_cast<double>(hits) / static_cast<double>(moved.size())};
+}
+
+/// Brute force over the finite target points, on every n-th query (about 300 of them).
+double
+bruteForceQps(const Cloud& target, const Cloud& queries, int repeat, std::size_t& used, long& checksum)
+{
+  Cloud sub;
+  const std::size_t stride = std::max<std::size_t>(1, queries.size() / 300);
+  for (std::size_t i = 0; i < queries.size(); i += stride)
+    sub.push_back(queries[i]);
+  used = sub.size();
+  const Cloud::Ptr finite_target = finiteOnly(target);
+  return queriesPerSecond(sub, std::min(repeat, 2), [&](const pcl::PointXYZ& p) {
+    float best = std::numeric_limits<float>::infinity();
+    int best_i = -1;
+    for (std::size_t j = 0; j < finite_target->size(); ++j) {
+      const auto& c = (*finite_target)[j];
+      const float dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
+      const float d = dx * dx + dy * dy + dz * dz;
+      if (d < best) {
+        best = d;
+        best_i = static_cast<int>(j);
+      }
+    }
+    return best_i;
+  }, checksum);
+}
+
+/// Share of `search`'s answers that are the exact nearest neighbour, and their mean extra
+/// distance over it (mm), against our exact tree.
+std::string
+agreement(const Cloud& queries, const Tree& exact, const std::function<bool(const pcl::PointXYZ&, int&, float&)>& search)
+{
+  std::size_t n = 0, same = 0;
+  double extra = 0.0;
+  for (const auto& p : queries) {
+    int ia, ie;
+    float da, de;
+    if (!search(p, ia, da) || !exact.nearest(p, kExact, ie, de))
+      continue;
+    ++n;
+    same += ia == ie || da == de ? 1 : 0;
+    extra += std::sqrt(static_cast<double>(da)) - std::sqrt(static_cast<double>(de));
+  }
+  return n ? fmt(100.0 * same / n, 1) + " % / " + fmt(1e3 * extra / n, 3) : "—";
+}
+
+/// The main table: every search on the same target points and the same queries.
+std::string
+mainTable(const Cloud::ConstPtr& target, const Cloud& queries, int bucket, int repeat, long& checksum)
+{
+  Tree tree;
+  tree.setBucketSize(bucket);
+  const double build_ms = fastestMs(repeat, [&] { tree.setInputCloud(target); });
+  pcl::search::KdTree<pcl::PointXYZ> flann, flann_approx;
+  const double flann_build_ms = fastestMs(repeat, [&] { flann.setInputCloud(target); });
+  flann_approx.setEpsilon(kApproximationEpsilon);
+  flann_approx.setInputCloud(target);
+  NanoflannKdTree nano(bucket);
+  const double nano_build_ms = fastestMs(repeat, [&] { nano.setInputCloud(*target); });
+
+  pcl::Indices idx(1);
+  std::vector<float> dist(1);
+  auto flannSearch = [&](const pcl::search::KdTree<pcl::PointXYZ>& t) {
+    return [&](const pcl::PointXYZ& p, int& i, float& d) {
+      if (t.nearestKSearch(p, 1, idx, dist) < 1)
+        return false;
+      i = idx[0];
+      d = dist[0];
+      return true;
+    };
+  };
+  auto ourSearch = [&](KdSearchMode mode) {
+    return [&tree, mode](const pcl::PointXYZ& p, int& i, float& d) { return tree.nearest(p, {mode}, i, d); };
+  };
+  auto nanoSearch = [&](float eps) {
+    return [&nano, eps](const pcl::PointXYZ& p, int& i, float& d) { return nano.nearest(p, i, d, eps); };
+  };
+  auto qps = [&](auto&& search) {
+    return queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
+      int i = -1;
+      float d;
+      search(p, i, d);
+      return i;
+    }, checksum);
+  };
+  const double flann_qps = qps(flannSearch(flann));
+  MarkdownTable t({"method", "build (ms)", "queries/s", "vs FLANN exact", "answers: the exact nearest / mean extra distance (mm)"},
+                  "lrrrr");
+  auto row = [&](const std::string& name, double build, double q, const std::string& quality) {
+    t.addRow({name, build >= 0 ? fmt(build, 2) : "", fmt(q, 0), fmt(q / flann_qps, 2) + "×", quality});
+  };
+  row("ApproximateKdTree, approximate (paper: plain descent), nearest()", build_ms, qps(ourSearch(KdSearchMode::Approximate)),
+      agreement(queries, tree, ourSearch(KdSearchMode::Approximate)));
+  row("ApproximateKdTree, approximate, nearestKSearch k=1", -1,
+      queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
+        tree.nearestKSearch(p, 1, kApproximate, idx, dist);
+        return idx[0];
+      }, checksum), "");
+  const Cloud moved = nudged(queries);
+  const CachedResult cached = cachedRun(tree, queries, moved, repeat, checksum);
+  row("ApproximateKdTree, cached (BEST CASE: hints pre-warmed, queries then moved by 5 mm / 0.05°; hit rate " +
+          fmt(100.0 * cached.hit_rate, 1) + " %)", -1, cached.qps, "as approximate");
+  row("ApproximateKdTree, exact (backtracking), nearest()", -1, qps(ourSearch(KdSearchMode::Exact)), "100 % / 0");
+  row("pcl::search::KdTree (FLANN), exact, nearestKSearch k=1", flann_build_ms, flann_qps, "100 % / 0");
+  row("pcl::search::KdTree (FLANN), eps " + fmt(kApproximationEpsilon, 1) + ", nearestKSearch k=1", -1,
+      qps(flannSearch(flann_approx)), agreement(queries, tree, flannSearch(flann_approx)));
+  if (kNanoflannAvailable) {
+    row(nanoflannDescription() + ", exact, leaf size " + std::to_string(bucket), nano_build_ms, qps(nanoSearch(0.0f)),
+        agreement(queries, tree, nanoSearch(0.0f)));
+    row(nanoflannDescription() + ", eps " + fmt(kApproximationEpsilon, 1), -1, qps(nanoSearch(kApproximationEpsilon)),
+        agreement(queries, tree, nanoSearch(kApproximationEpsilon)));
+  }
+  else
+    t.addRow({"nanoflann", nanoflannDescription()});
+  return t.str();
 }
 
 int
@@ -259,91 +363,31 @@ run(const CommandLine& cl)
   const Cloud::ConstPtr target = data.target;
   const Cloud& queries = *data.queries;
   long checksum = 0;
+  if (cl.has("--wait-quiet"))
+    waitForQuiet(cl.getNumber("--wait-quiet", 1.0, 0.0, 1000.0), 600.0);
+  std::string out;
 
-  std::printf("## bench_kdtree\n\n%s; %zu finite queries; one core; fastest of %d runs\n\n",
-              data.description.c_str(), queries.size(), repeat);
+  appendf(out, "# bench_kdtree\n\nCommand: `%s`\n\n%s\n\n%s; %zu finite queries (the same for every search, "
+              "against the same target points); one core; fastest of %d runs\n\n",
+              g_command.c_str(), machineLine().c_str(), data.description.c_str(), queries.size(), repeat);
 
   // ---- main table ----
+  appendf(out, "%s\n", mainTable(target, queries, bucket, repeat, checksum).c_str());
+  std::size_t brute_queries = 0;
+  const double brute_qps = bruteForceQps(*target, queries, repeat, brute_queries, checksum);
+  appendf(out, "Brute force (%zu queries): %.0f queries/s. The cached row is a best case: each query's leaf "
+              "hint was filled on the same queries just before, and the timed queries are those moved by 5 mm "
+              "and 0.05° (one ICP iteration near convergence); far from convergence the hit rate and the "
+              "speed-up are lower (bench_registration: plain vs cached search per ICP iteration). Approximate "
+              "FLANN / nanoflann return a point within (1 + eps) of the nearest distance.\n\n",
+              brute_queries, brute_qps);
+
   Tree tree;
   tree.setBucketSize(bucket);
-  const double build_ms = fastestMs(repeat, [&] { tree.setInputCloud(target); });
-  pcl::search::KdTree<pcl::PointXYZ> flann;
-  const double flann_build_ms = fastestMs(repeat, [&] { flann.setInputCloud(target); });
-
-  pcl::Indices idx(1);
-  std::vector<float> dist(1);
-  const double flann_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
-    flann.nearestKSearch(p, 1, idx, dist);
-    return idx[0];
-  }, checksum);
-
-  // nearest() takes its parameters per call; the nearestKSearch rows go through PCL's
-  // interface, which reads the tree's defaults (setSearchMode).
-  tree.setSearchMode(KdSearchMode::Approximate);
-  const double approx_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
-    int i;
-    float d;
-    tree.nearest(p, kApproximate, i, d);
-    return i;
-  }, checksum);
-  const double approx_pcl_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
-    tree.nearestKSearch(p, 1, idx, dist);
-    return idx[0];
-  }, checksum);
+  tree.setInputCloud(target);
   const Cloud moved = nudged(queries);
-  const CachedResult cached = cachedRun(tree, queries, moved, repeat, checksum);
-  tree.setSearchMode(KdSearchMode::Exact);
-  const double exact_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
-    int i;
-    float d;
-    tree.nearest(p, kExact, i, d);
-    return i;
-  }, checksum);
-  const double exact_pcl_qps = queriesPerSecond(queries, repeat, [&](const pcl::PointXYZ& p) {
-    tree.nearestKSearch(p, 1, idx, dist);
-    return idx[0];
-  }, checksum);
-
-  // Brute force on a subsample of the queries.
-  Cloud sub;
-  const std::size_t stride = std::max<std::size_t>(1, queries.size() / 300);
-  for (std::size_t i = 0; i < queries.size(); i += stride)
-    sub.push_back(queries[i]);
-  Cloud::Ptr finite_target = finiteOnly(*target);
-  const double brute_qps = queriesPerSecond(sub, std::min(repeat, 2), [&](const pcl::PointXYZ& p) {
-    float best = std::numeric_limits<float>::infinity();
-    int best_i = -1;
-    for (std::size_t j = 0; j < finite_target->size(); ++j) {
-      const auto& c = (*finite_target)[j];
-      const float dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
-      const float d = dx * dx + dy * dy + dz * dz;
-      if (d < best) {
-        best = d;
-        best_i = static_cast<int>(j);
-      }
-    }
-    return best_i;
-  }, checksum);
-
-  std::printf("| method | build (ms) | queries/s | vs FLANN |\n|---|---:|---:|---:|\n");
-  auto row = [&](const char* name, double b, double qps) {
-    if (b >= 0)
-      std::printf("| %s | %.2f | %.0f | %.1fx |\n", name, b, qps, qps / flann_qps);
-    else
-      std::printf("| %s | | %.0f | %.1fx |\n", name, qps, qps / flann_qps);
-  };
-  row("ApproximateKdTree approximate, nearest()", build_ms, approx_qps);
-  row("ApproximateKdTree approximate, nearestKSearch k=1", -1, approx_pcl_qps);
-  std::printf("| ApproximateKdTree cached (moved queries, hit rate %.1f %%) | | %.0f | %.1fx |\n",
-              100.0 * cached.hit_rate, cached.qps, cached.qps / flann_qps);
-  row("ApproximateKdTree exact, nearest()", -1, exact_qps);
-  row("ApproximateKdTree exact, nearestKSearch k=1", -1, exact_pcl_qps);
-  row("pcl::search::KdTree (FLANN) nearestKSearch k=1", flann_build_ms, flann_qps);
-  std::printf("| brute force (%zu queries) | | %.0f | %.3fx |\n", sub.size(), brute_qps,
-              brute_qps / flann_qps);
-
   const Quality quality = approximationQuality(tree, queries);
-  std::printf("\nbucket %d, split %s, %d leaves, depth %d.  Approximate answers: %.1f %% are the "
+  appendf(out, "\nbucket %d, split %s, %d leaves, depth %d.  Approximate answers: %.1f %% are the "
               "exact nearest neighbour; mean extra distance %.3f mm, max %.1f mm.  Over the "
               "%.1f %% of queries with a partner within %.2f m: %.1f %% exact, mean extra %.3f mm, "
               "%.2f %% lose their partner (approximate answer beyond %.2f m).\n\n",
@@ -355,7 +399,7 @@ run(const CommandLine& cl)
 
   // ---- sweep ----
   if (!cl.has("--no-sweep")) {
-    std::printf("| split | bucket | build (ms) | approx q/s | cached q/s (hit %%) | exact q/s | "
+    appendf(out, "| split | bucket | build (ms) | approx q/s | cached q/s (hit %%) | exact q/s | "
                                "approx = exact | mean extra (mm) | near: approx = exact | near: mean extra (mm) | "
                 "near: lost |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const KdSplitRule rule : {KdSplitRule::Median, KdSplitRule::BoxCentre})
@@ -378,7 +422,7 @@ run(const CommandLine& cl)
         }, checksum);
         const CachedResult c = cachedRun(t, queries, moved, repeat, checksum);
         const Quality qu = approximationQuality(t, queries);
-        std::printf("| %s | %d | %.2f | %.0f | %.0f (%.1f) | %.0f | %.1f %% | %.3f | %.1f %% | "
+        appendf(out, "| %s | %d | %.2f | %.0f | %.0f (%.1f) | %.0f | %.1f %% | %.3f | %.1f %% | "
                     "%.3f | %.2f %% |\n",
                     rule == KdSplitRule::Median ? "median" : "box centre", b, bms, aq, c.qps,
                     100.0 * c.hit_rate, eq, 100.0 * qu.exact_fraction, qu.mean_extra_mm,
@@ -386,7 +430,10 @@ run(const CommandLine& cl)
                     100.0 * qu.near_lost_fraction);
       }
   }
-  std::printf("\n(checksum %ld)\n", checksum);
+  appendf(out, "\n(checksum %ld) Load average at the end: %s.\n", checksum, loadAverage().c_str());
+  std::fputs(out.c_str(), stdout);
+  if (cl.has("--md"))
+    writeText(cl.get("--md", ""), out);
   return 0;
 }
 } // namespace
@@ -394,6 +441,9 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
+  g_command = "bench_kdtree";
+  for (int i = 1; i < argc; ++i)
+    g_command += std::string(" ") + argv[i];
   return runTool("bench_kdtree", kUsage, run, argc, argv, {"--no-sweep"},
-                 {"--bucket", "--repeat", "--query-transform"});
+                 {"--bucket", "--repeat", "--query-transform", "--wait-quiet", "--md"});
 }
