@@ -49,9 +49,7 @@ loadLabelledOrClassify(const std::string& path, bool rows)
     labelled = loadLabelledScan(path); // validates header and points, naming the file
   else {
     const auto scan = loadScan(path);
-    if (!scan->isOrganized())
-      throw InputError(path + ": has no labels and is unorganized, so it cannot be classified "
-                              "(convert it with pcl_semantic_convert first)");
+    // Unorganized scans too: the classifier recovers the scan grid or uses local surfaces.
     GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
     if (rows)
       c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);

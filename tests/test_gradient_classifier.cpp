@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <limits>
 
@@ -222,23 +224,101 @@ TEST(GradientClassifier, BadInputGetsClearErrors)
   EXPECT_THROW(c.filter(out), InputError); // no input
   c.setInputCloud(pcl::PointCloud<pcl::PointXYZ>().makeShared());
   EXPECT_THROW(c.filter(out), InputError); // empty
-  pcl::PointCloud<pcl::PointXYZ> unorganized;
-  unorganized.push_back(pcl::PointXYZ(1, 2, 3));
-  unorganized.push_back(pcl::PointXYZ(1, 2, 4));
-  c.setInputCloud(unorganized.makeShared());
+  std::vector<SemanticLabel> truth;
+  c.setInputCloud(makeRoom(4, truth).makeShared());
+  c.setIndices(pcl::IndicesPtr(new pcl::Indices{0, 1, 100000}));
   try {
     c.filter(out);
-    FAIL() << "unorganized input accepted";
+    FAIL() << "an index outside the cloud accepted";
   }
   catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("unorganized"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("100000"), std::string::npos);
   }
+  EXPECT_THROW(c.setUpAxis(Eigen::Vector3f::Zero()), InputError);
+  EXPECT_THROW(c.setKSearch(1), InputError);
+  EXPECT_THROW(c.setRadiusSearch(-1.0), InputError);
   EXPECT_THROW(c.setTau(0.0), InputError);
   EXPECT_THROW(c.setTau(M_PI / 2), InputError);
   EXPECT_THROW(c.setSigma(-0.01), InputError);
   EXPECT_THROW(c.setMinDistance(std::nan("")), InputError);
   EXPECT_THROW(c.setArtefactRegion(0.3, 1.0, -1.0), InputError);
   EXPECT_THROW(c.setJumpEdgeThreshold(-1.0, 0.1), InputError);
+}
+
+TEST(GradientClassifier, SetIndicesLabelsOnlyTheIndexedPointsOfAnOrganizedScan)
+{
+  std::vector<SemanticLabel> truth;
+  auto room = makeRoom(8, truth);
+  // Every third column and the rows above 30 are left out; they must stay unknown and take no
+  // part, so the labels equal those of a copy in which they are NaN.
+  pcl::IndicesPtr indices(new pcl::Indices);
+  auto masked = room;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (unsigned j = 0; j < room.height; ++j)
+    for (unsigned i = 0; i < room.width; ++i) {
+      if (i % 3 != 0 && j <= 30 + i)
+        indices->push_back(static_cast<int>(j * room.width + i));
+      else
+        masked.at(i, j) = pcl::PointXYZ(nan, nan, nan);
+    }
+  Classifier c;
+  c.setInputCloud(room.makeShared());
+  c.setIndices(indices);
+  pcl::PointCloud<PointXYZSemantic> out, expected;
+  c.filter(out);
+  Classifier reference;
+  reference.setInputCloud(masked.makeShared());
+  reference.filter(expected);
+  ASSERT_EQ(out.size(), room.size());
+  EXPECT_EQ(c.getMethod(), Classifier::Method::Profiles);
+  std::size_t labelled = 0;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    ASSERT_EQ(out[k].label, expected[k].label) << k;
+    ASSERT_FLOAT_EQ(out[k].x, room[k].x); // left-out points are copied, not dropped
+    labelled += out[k].label != 0;
+  }
+  EXPECT_GT(labelled, indices->size() / 2);
+  std::size_t counted = 0;
+  for (const auto n : c.getLabelCounts())
+    counted += n;
+  EXPECT_EQ(counted, indices->size()); // counts cover the indices only
+}
+
+TEST(GradientClassifier, AnotherUpAxisAndSensorOriginGiveTheSameLabelsOnAMovedScan)
+{
+  std::vector<SemanticLabel> truth;
+  const auto room = makeRoom(8, truth);
+  Classifier reference;
+  reference.setInputCloud(room.makeShared());
+  pcl::PointCloud<PointXYZSemantic> expected;
+  reference.filter(expected);
+  // The same scan in a frame with y up (z → y), moved by t: pass the axis and the sensor.
+  const Eigen::Matrix3f rotation = Eigen::AngleAxisf(-M_PI / 2, Eigen::Vector3f::UnitX()).toRotationMatrix();
+  const Eigen::Vector3f t(2.0f, -1.0f, 0.5f);
+  auto moved = room;
+  for (auto& p : moved)
+    if (std::isfinite(p.x))
+      p.getVector3fMap() = rotation * p.getVector3fMap() + t;
+  Classifier c;
+  c.setInputCloud(moved.makeShared());
+  c.setUpAxis(rotation * Eigen::Vector3f::UnitZ());
+  c.setSensorOrigin(t);
+  pcl::PointCloud<PointXYZSemantic> out;
+  c.filter(out);
+  std::size_t same = 0;
+  for (std::size_t k = 0; k < out.size(); ++k)
+    same += out[k].label == expected[k].label;
+  EXPECT_GT(double(same) / out.size(), 0.995);
+  // The cloud's own sensor_origin_ serves as well.
+  moved.sensor_origin_ = Eigen::Vector4f(t.x(), t.y(), t.z(), 0.0f);
+  Classifier from_viewpoint;
+  from_viewpoint.setInputCloud(moved.makeShared());
+  from_viewpoint.setUpAxis(Eigen::Vector3f::UnitY());
+  from_viewpoint.filter(out);
+  same = 0;
+  for (std::size_t k = 0; k < out.size(); ++k)
+    same += out[k].label == expected[k].label;
+  EXPECT_GT(double(same) / out.size(), 0.995);
 }
 
 #include <pcl_semantic/simulation/scan_simulator.h>

@@ -1,26 +1,39 @@
 #pragma once
 /// \file gradient_classifier.h
-/// Floor / object / ceiling labels for organized scans from the gradient along each vertical
-/// profile (Nüchter et al. 2005, section 2).
+/// Floor / object / ceiling labels for any cloud: the gradient along each vertical profile of
+/// a scan (Nüchter et al. 2005, section 2) where the scan structure is there or can be
+/// recovered, the slope of the local surface where it cannot.
 
+#include <pcl_semantic/classification/local_surface_classifier.h>
 #include <pcl_semantic/common/point_types.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
 
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 namespace pcl_semantic
 {
-/// Labels every point of an organized scan, in the style of pcl::Filter:
-/// setInputCloud(), parameter setters, filter(output).  The output has the input's width,
-/// height and NaN points (label unknown), so it stays organized.
+/// Labels every point of a cloud, in the style of pcl::Filter: setInputCloud(), setIndices(),
+/// parameter setters, filter(output). The output has the input's width, height and NaN points
+/// (label unknown), so an organized scan stays organized. Which method labels a cloud is
+/// chosen here (getMethod() says which was used):
+///  - Profiles: an organized cloud, the paper's profile gradient below;
+///  - RecoveredProfiles: an unorganized cloud whose scan grid can be recovered from its point
+///    directions as seen from the sensor (recoverScanGrid: a single scan, shuffled or with
+///    its NaNs dropped); the profile gradient on that grid;
+///  - LocalSurface: any other cloud (filtered, merged, sub-sampled): the same τ rule on the
+///    slope of the local surface (LocalSurfaceClassifier, which documents its defaults).
 ///
 /// For point p_j of a vertical profile, in cylindrical coordinates about the scanner axis
-/// (r = horizontal range sqrt(x² + y²), z = height), the gradient α is
+/// through the sensor (r = distance from the axis, z = height along the up axis), the
+/// gradient α is
 ///   tan α = (z_j − z_{j−k}) / (r_j − r_{j−k}),   α ∈ [−π/2, 3π/2),
 /// with k ≥ 1 the smallest step back along the profile such that
 ///   sqrt((r_j − r_{j−k})² + (z_j − z_{j−k})²) > d_min,   d_min = 2σ,
@@ -28,7 +41,8 @@ namespace pcl_semantic
 ///
 /// Jump-edge segmentation comes first: a profile is split between consecutive valid points
 /// p, q when ‖p − q‖ > jump_abs + jump_rel · min(‖p‖, ‖q‖) · steps (steps = index distance,
-/// so NaN gaps widen the allowance). Gradients are only taken inside one segment.
+/// so NaN gaps widen the allowance; ranges from the sensor). Gradients are only taken inside
+/// one segment.
 ///
 /// Modes:
 ///  - Paper: the rule above exactly (backward difference over the first step beyond d_min).
@@ -46,17 +60,30 @@ namespace pcl_semantic
 ///    One-sided at segment ends; segments too short for 2·d_min fall back to d_min.
 /// Points of a segment in which no partner beyond d_min exists get label unknown.
 ///
-/// Artefact region: points inside a vertical cylinder about the scanner axis (robot body and
-/// scanner mount) get label artefact. Default: radius 0.40 m, −1.0 m ≤ z ≤ 0.20 m in the
-/// sensor frame: a Kurt3D (45 × 33 cm, half diagonal 0.28 m) under the scanner plus a margin
-/// of 3σ; switch off with setArtefactRegionEnabled(false).
+/// Artefact region: points inside a cylinder about the up axis through the sensor (robot
+/// body and scanner mount) get label artefact. Default: radius 0.40 m, −1.0 m ≤ z ≤ 0.20 m
+/// relative to the sensor: a Kurt3D (45 × 33 cm, half diagonal 0.28 m) under the scanner plus
+/// a margin of 3σ; switch off with setArtefactRegionEnabled(false). The local-surface method
+/// applies it only where the sensor position is known (see LocalSurfaceClassifier).
+///
+/// Sensor and up axis: the sensor is setSensorOrigin(), else the cloud's sensor_origin_ (the
+/// PCD VIEWPOINT; (0,0,0), the sensor frame, when the file does not say); the up axis is +z
+/// unless setUpAxis() says otherwise. On an organized scan they define the profiles' (r, z);
+/// setSensorOriginUnknown(true) leaves an organized scan about the cloud's own origin and
+/// makes an unorganized one skip the grid recovery and use the height rule.
 ///
 /// Profile layout (documented default of the project): profiles are the columns of the
 /// organized cloud (width = number of profiles) and the row index grows upwards (row 0 is the
 /// lowest beam), as produced by the simulator, the yawing-scan organizer and the Velodyne
 /// organizer. A 3DTK pitching scan has its profiles along the rows: setProfileAxis(Rows).
 ///
-/// Errors: InputError for no input, an empty or unorganized cloud, or a parameter out of range.
+/// setIndices(): only the indexed points are labelled, and only they take part (as profile
+/// points, grid points or neighbours), as pcl::Filter uses only its indices; the others are
+/// copied with label unknown, as with pcl::Filter::setKeepOrganized(true), so output[i]
+/// always belongs to input[i].
+///
+/// Errors: InputError for no input, an empty cloud, an index outside the cloud, or a
+/// parameter out of range.
 template <typename PointIn, typename PointOut = PointXYZSemantic>
 class GradientClassifier : public pcl::PCLBase<PointIn>
 {
@@ -68,6 +95,8 @@ public:
 
   enum class Mode { Paper, Central };
   enum class ProfileAxis { Columns, Rows };
+  /// The method that labelled the cloud of the last filter() call (see the class comment).
+  enum class Method { None, Profiles, RecoveredProfiles, LocalSurface };
 
   GradientClassifier() = default;
 
@@ -97,11 +126,30 @@ public:
   bool getProfileIndexGrowsUp() const { return index_grows_up_; }
   void setArtefactRegionEnabled(bool enabled) { artefact_enabled_ = enabled; }
   bool getArtefactRegionEnabled() const { return artefact_enabled_; }
-  /// Artefact cylinder about the scanner axis: radius > 0, z_min < z_max (sensor frame).
+  /// Artefact cylinder about the scanner axis: radius > 0, z_min < z_max (heights along the
+  /// up axis relative to the sensor).
   void setArtefactRegion(double radius, double z_min, double z_max);
   double getArtefactRadius() const { return artefact_radius_; }
   double getArtefactZMin() const { return artefact_z_min_; }
   double getArtefactZMax() const { return artefact_z_max_; }
+
+  /// Up axis in the cloud's frame (non-zero, normalized here; default +z).
+  void setUpAxis(const Eigen::Vector3f& up) { local_.setUpAxis(up); }
+  const Eigen::Vector3f& getUpAxis() const { return local_.getUpAxis(); }
+  /// Sensor position in the cloud's frame; overrides the cloud's sensor_origin_.
+  void setSensorOrigin(const Eigen::Vector3f& origin) { local_.setSensorOrigin(origin); }
+  void clearSensorOrigin() { local_.clearSensorOrigin(); }
+  /// true: no sensor position is trusted (see the class comment).
+  void setSensorOriginUnknown(bool unknown) { local_.setSensorOriginUnknown(unknown); }
+  /// Local-surface method: k nearest neighbours of the adaptive radius (≥ 3, default 20).
+  void setKSearch(int k) { local_.setKSearch(k); }
+  int getKSearch() const { return local_.getKSearch(); }
+  /// Local-surface method: fixed radius in metres, 0 (default) = adaptive.
+  void setRadiusSearch(double radius) { local_.setRadiusSearch(radius); }
+  double getRadiusSearch() const { return local_.getRadiusSearch(); }
+  /// Try to recover the scan grid of unorganized clouds (default true).
+  void setScanGridRecovery(bool enabled) { grid_recovery_ = enabled; }
+  bool getScanGridRecovery() const { return grid_recovery_; }
 
   /// Labels the input cloud into output (resized to the input's layout).
   void filter(PointCloudOut& output);
@@ -113,13 +161,40 @@ public:
   /// α = atan2(dz, dr) mapped into [−π/2, 3π/2).
   static double gradientAngle(double dz, double dr);
 
-  /// Label counts of the last filter() call, indexed by label value.
+  /// Label counts of the last filter() call over the labelled points (the indices).
   const std::array<std::size_t, kNumLabels>& getLabelCounts() const { return label_counts_; }
+  Method getMethod() const { return method_; }
+  /// "profiles", "recovered profiles" or "local surface" ("none" before filter()).
+  static const char* methodName(Method method);
+  /// The local-surface classifier as used by the last filter() call: its sensor source and
+  /// height-rule levels (LocalSurface method only).
+  const LocalSurfaceClassifier<PointIn, PointOut>& getLocalSurfaceClassifier() const { return local_; }
 
 protected:
   using pcl::PCLBase<PointIn>::input_;
+  using pcl::PCLBase<PointIn>::indices_;
 
 private:
+  /// The valid, selected, non-artefact points of one profile, bottom-up, and their segments.
+  struct Profile
+  {
+    std::vector<int> cloud_index, position, segment_start, segment_end;
+    std::vector<double> r, z, smoothed_r, smoothed_z;
+  };
+  /// The sensor the organized path measures (r, z) from.
+  Eigen::Vector3d profileOrigin() const;
+  void classifyOrganized(const std::vector<char>& selected, PointCloudOut& output) const;
+  void collectProfile(int profile, const std::vector<char>& selected, const Eigen::Vector3d& origin,
+                      Profile& work, PointCloudOut& output) const;
+  void segmentProfile(const Eigen::Vector3d& origin, Profile& work) const;
+  void smoothProfile(Profile& work) const;
+  void labelProfile(const Profile& work, PointCloudOut& output) const;
+  /// Central mode's label of profile point m; Unknown where no partner exists.
+  SemanticLabel centralLabel(const Profile& work, int m) const;
+  /// Grid recovery and the profile path on the grid; false if no grid was found.
+  bool classifyRecovered(const std::vector<char>& selected, PointCloudOut& output);
+  void classifyLocalSurface(PointCloudOut& output);
+
   double tau_ = 20.0 * M_PI / 180.0;
   double min_distance_ = 0.06;
   Mode mode_ = Mode::Central;
@@ -132,6 +207,9 @@ private:
   double artefact_radius_ = 0.40;
   double artefact_z_min_ = -1.0;
   double artefact_z_max_ = 0.20;
+  bool grid_recovery_ = true;
+  LocalSurfaceClassifier<PointIn, PointOut> local_;
+  Method method_ = Method::None;
   std::array<std::size_t, kNumLabels> label_counts_{};
 };
 } // namespace pcl_semantic
