@@ -27,7 +27,7 @@ namespace
 {
 const char* kUsage =
     "usage: pcl_semantic_map SEQDIR --out OUTDIR [options]\n"
-    "  SEQDIR: scan000.pcd ... (organized PointXYZ) + odometry.txt [+ groundtruth.txt]\n"
+    "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) + odometry.txt [+ groundtruth.txt]\n"
     "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, report.json go;\n"
     "                        written together: an older set there is replaced as a whole, and\n"
     "                        a directory holding other files is refused\n"

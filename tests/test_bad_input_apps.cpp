@@ -226,9 +226,10 @@ makeBadPcd(BadInput kind, const std::string& path)
   }
 }
 
+// Unorganized is no bad input any more: the classifier labels such clouds (issue 12); the
+// converter's profile reader still needs profile order (ConvertRejectsProfileScansThatAre...).
 const std::vector<BadInput> kAllBadInputs = {BadInput::Missing,   BadInput::Directory, BadInput::Corrupt,
-                                             BadInput::Truncated, BadInput::Empty,     BadInput::AllNan,
-                                             BadInput::Unorganized};
+                                             BadInput::Truncated, BadInput::Empty,     BadInput::AllNan};
 
 /// A two-scan sequence directory of sphere scans with identity odometry.
 void
@@ -346,8 +347,7 @@ TEST_F(BadInputApps, RegisterRejectsBadGuessUnwritableOutputAndBadFlags)
 TEST_F(BadInputApps, MapRejectsEveryBadInputScanInTheSequence)
 {
   // (A missing scan000.pcd, or a directory of that name, just makes a shorter sequence.)
-  for (BadInput kind : {BadInput::Corrupt, BadInput::Truncated, BadInput::Empty, BadInput::AllNan,
-                        BadInput::Unorganized}) {
+  for (BadInput kind : {BadInput::Corrupt, BadInput::Truncated, BadInput::Empty, BadInput::AllNan}) {
     SCOPED_TRACE(name(kind));
     const std::string seq = dir_ / (std::string("seq_") + name(kind)), out = dir_ / "map_out";
     makeSequence(seq);
@@ -657,6 +657,21 @@ TEST_F(BadInputApps, RegisterRejectsAGuessThatIsNotRigid)
     EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 3) << text << describe(r); // 3: did not converge
     fs::remove(out);
   }
+}
+
+TEST_F(BadInputApps, MapAndRegisterAcceptAnUnorganizedScan)
+{
+  // The same points stored with height 1: labelled by the classifier's unorganized path.
+  const std::string seq = dir_ / "seq_unorganized", out = dir_ / "map_out", aligned = dir_ / "aligned.pcd";
+  makeSequence(seq);
+  fs::remove(seq + "/scan000.pcd");
+  makeBadPcd(BadInput::Unorganized, seq + "/scan000.pcd");
+  const RunResult map = runTool("map", {seq, "--out", out, "--quiet"}, dir_.path.string());
+  EXPECT_EQ(map.exit_code, 0) << describe(map);
+  EXPECT_TRUE(fs::exists(out + "/map.pcd")) << describe(map);
+  const RunResult reg = runTool("register", {seq + "/scan000.pcd", good_, "--out", aligned}, dir_.path.string());
+  EXPECT_TRUE(reg.exit_code == 0 || reg.exit_code == 3) << describe(reg); // 3: did not converge
+  EXPECT_TRUE(fs::exists(aligned)) << describe(reg);
 }
 
 TEST_F(BadInputApps, ConvertRejectsEveryBadProfileScan)
