@@ -661,15 +661,20 @@ TEST_F(BadInputApps, RegisterRejectsAGuessThatIsNotRigid)
 
 TEST_F(BadInputApps, MapAndRegisterAcceptAnUnorganizedScan)
 {
-  // The same points stored with height 1: labelled by the classifier's unorganized path.
+  // A simulated corridor pair whose first scan is stored with height 1 (same points):
+  // labelled by the classifier's unorganized path, mapped and registered like the organized one.
   const std::string seq = dir_ / "seq_unorganized", out = dir_ / "map_out", aligned = dir_ / "aligned.pcd";
-  makeSequence(seq);
-  fs::remove(seq + "/scan000.pcd");
-  makeBadPcd(BadInput::Unorganized, seq + "/scan000.pcd");
+  const RunResult sim = runTool("simulate", {seq, "--scans", "2", "--profiles", "90", "--points", "60"}, dir_.path.string());
+  ASSERT_EQ(sim.exit_code, 0) << describe(sim);
+  auto scan = pcl_semantic::loadScan(seq + "/scan000.pcd");
+  scan->width = static_cast<std::uint32_t>(scan->size());
+  scan->height = 1;
+  pcl_semantic::saveScan(seq + "/scan000.pcd", *scan);
   const RunResult map = runTool("map", {seq, "--out", out, "--quiet"}, dir_.path.string());
   EXPECT_EQ(map.exit_code, 0) << describe(map);
   EXPECT_TRUE(fs::exists(out + "/map.pcd")) << describe(map);
-  const RunResult reg = runTool("register", {seq + "/scan000.pcd", good_, "--out", aligned}, dir_.path.string());
+  const RunResult reg =
+      runTool("register", {seq + "/scan000.pcd", seq + "/scan001.pcd", "--out", aligned}, dir_.path.string());
   EXPECT_TRUE(reg.exit_code == 0 || reg.exit_code == 3) << describe(reg); // 3: did not converge
   EXPECT_TRUE(fs::exists(aligned)) << describe(reg);
 }
