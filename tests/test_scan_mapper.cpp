@@ -77,6 +77,30 @@ TEST(ScanMapper, ReducedPointsStillMapWell)
   EXPECT_GT(m.odometry.translation_rmse, 2 * m.registered.translation_rmse);
 }
 
+TEST(ScanMapper, GlobalRelaxationOnSameLabelPairsKeepsTheTrajectory)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto scans = sim.simulateSequence(6, 2);
+  ScanMapper mapper;
+  ScanMapper::Options options;
+  options.global_relaxation = true;
+  mapper.setOptions(options);
+  std::vector<Eigen::Isometry3d> truth;
+  for (const auto& s : scans) {
+    mapper.addScan(s.cloud, s.odometry_pose);
+    truth.push_back(s.groundtruth_pose);
+  }
+  const TrajectoryError before = compareTrajectories(mapper.getPoses(), truth);
+  const double moved = mapper.finish();
+  const TrajectoryError after = compareTrajectories(mapper.getPoses(), truth);
+  RecordProperty("translation_rmse_before", std::to_string(before.translation_rmse));
+  RecordProperty("translation_rmse_after", std::to_string(after.translation_rmse));
+  EXPECT_GT(moved, 0.0);  // LUM had edges: same-label pairs were found
+  EXPECT_LT(moved, 0.02); // and moved the registered poses a little only
+  EXPECT_LT(after.translation_rmse, std::max(0.03, 1.5 * before.translation_rmse));
+  EXPECT_LT(after.rotation_rmse_deg, std::max(0.5, 1.5 * before.rotation_rmse_deg));
+}
+
 TEST(ScanMapper, FlagsADoubtfulMatchNamingTheScan)
 {
   ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
@@ -100,10 +124,11 @@ TEST(ScanMapper, RejectsBadScans)
   for (auto& p : *nan)
     p.x = p.y = p.z = NAN;
   EXPECT_THROW(mapper.addScan(nan, Eigen::Isometry3d::Identity()), InputError);
+  // An unorganized scan is no error: the classifier labels any cloud.
   pcl::PointCloud<pcl::PointXYZ>::Ptr flat(new pcl::PointCloud<pcl::PointXYZ>);
   flat->push_back(pcl::PointXYZ(1, 2, 3));
   flat->push_back(pcl::PointXYZ(1, 2, 4));
-  EXPECT_THROW(mapper.addScan(flat, Eigen::Isometry3d::Identity()), InputError);
+  EXPECT_NO_THROW(mapper.addScan(flat, Eigen::Isometry3d::Identity()));
   ScanMapper::Options bad;
   bad.voxel_size = -1;
   EXPECT_THROW(mapper.setOptions(bad), InputError);

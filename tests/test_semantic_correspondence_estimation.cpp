@@ -84,6 +84,67 @@ TEST(SemanticCorrespondenceEstimation, DropsIntoPclsIterativeClosestPoint)
   EXPECT_GT(dt[0], dt[1]); // without the label source every label reads 0 inside PCL's loop
 }
 
+TEST(SemanticCorrespondenceEstimation, ReciprocalPairsFollowASourceMovedInPlace)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto path = sim.groundTruthPath(2, 3);
+  const auto target = labelled(sim.simulate(path[0], 1).cloud);
+  Cloud::Ptr source(new Cloud);
+  pcl::transformPointCloud(*labelled(sim.simulate(path[1], 2).cloud), *source,
+                           (path[0].inverse() * path[1]).matrix().cast<float>());
+  Estimation ce;
+  ce.setInputSource(source);
+  ce.setInputTarget(target);
+  pcl::Correspondences first;
+  ce.determineReciprocalCorrespondences(first, 0.1);
+  ASSERT_GT(first.size(), 1000u);
+
+  // As pcl::IterativeClosestPoint does: move the same cloud in place, set it again.
+  Eigen::Affine3f shift(Eigen::AngleAxisf(0.02f, Eigen::Vector3f::UnitZ()));
+  shift.translation() << 0.04f, -0.03f, 0.f;
+  pcl::transformPointCloud(*source, *source, shift);
+  ce.setInputSource(source);
+  pcl::Correspondences moved;
+  ce.determineReciprocalCorrespondences(moved, 0.1);
+
+  Estimation fresh;
+  fresh.setInputSource(source);
+  fresh.setInputTarget(target);
+  pcl::Correspondences expected;
+  fresh.determineReciprocalCorrespondences(expected, 0.1);
+  ASSERT_EQ(moved.size(), expected.size()) << "the source forest is stale";
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    EXPECT_EQ(moved[i].index_query, expected[i].index_query);
+    EXPECT_EQ(moved[i].index_match, expected[i].index_match);
+  }
+  EXPECT_NE(moved.size(), first.size());
+}
+
+TEST(SemanticCorrespondenceEstimation, ReciprocalPairsUseTheLabelSource)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto path = sim.groundTruthPath(2, 3);
+  const auto target = labelled(sim.simulate(path[0], 1).cloud);
+  Cloud::Ptr source(new Cloud);
+  pcl::transformPointCloud(*labelled(sim.simulate(path[1], 2).cloud), *source,
+                           (path[0].inverse() * path[1]).matrix().cast<float>());
+  // PCL's moved copy: coordinates without labels.
+  Cloud::Ptr unlabelled(new Cloud(*source));
+  for (auto& p : *unlabelled)
+    p.label = 0;
+  Estimation with_labels, reference;
+  with_labels.setLabelSource(source);
+  with_labels.setInputSource(unlabelled);
+  with_labels.setInputTarget(target);
+  reference.setInputSource(source);
+  reference.setInputTarget(target);
+  pcl::Correspondences pairs, expected;
+  with_labels.determineReciprocalCorrespondences(pairs, 0.1);
+  reference.determineReciprocalCorrespondences(expected, 0.1);
+  ASSERT_GT(expected.size(), 1000u);
+  EXPECT_EQ(pairs.size(), expected.size());
+}
+
 TEST(SemanticCorrespondenceEstimation, NeedsSourceAndTarget)
 {
   Estimation ce;

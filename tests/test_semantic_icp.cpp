@@ -4,10 +4,18 @@
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
 
+#include <pcl_semantic/registration/semantic_correspondence_estimation.h>
+
 #include <pcl/common/transforms.h>
+#include <pcl/registration/correspondence_rejection_distance.h>
+#include <pcl/registration/correspondence_rejection_surface_normal.h>
+#include <pcl/registration/correspondence_rejection_trimmed.h>
 #include <pcl/registration/icp.h>
+#include <pcl/search/kdtree.h>
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <limits>
 #include <thread>
 
 using namespace pcl_semantic;
@@ -307,7 +315,7 @@ TEST(SemanticIcp, BadInputGetsClearErrors)
   EXPECT_THROW(icp.setMaxDistanceSchedule({{0, -0.1}}), InputError);
 }
 
-TEST(SemanticIcp, FitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)
+TEST(SemanticIcp, SemanticFitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)
 {
   const Pair pair = simulatePair("arena", 5);
   Icp icp;
@@ -315,7 +323,7 @@ TEST(SemanticIcp, FitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)
   icp.setInputTarget(pair.target);
   Cloud aligned;
   icp.align(aligned, perturbedGuess(pair.truth));
-  const double aligned_score = icp.getFitnessScore(0.1);
+  const double aligned_score = icp.getSemanticFitnessScore(0.1);
   EXPECT_GT(aligned_score, 0.0);
   EXPECT_LT(aligned_score, 0.05 * 0.05);
   for (bool semantic : {true, false}) {
@@ -325,6 +333,277 @@ TEST(SemanticIcp, FitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)
     off.setInputSource(pair.source);
     off.setInputTarget(pair.target);
     off.align(aligned, perturbedGuess(pair.truth));
-    EXPECT_GT(off.getFitnessScore(0.1), aligned_score) << semantic;
+    EXPECT_GT(off.getSemanticFitnessScore(0.1), aligned_score) << semantic;
   }
+}
+
+// ---- the pcl::Registration contract ----
+
+namespace
+{
+using Registration = pcl::Registration<PointXYZSemantic, PointXYZSemantic>;
+
+/// align() must throw an InputError whose message names `setting`.
+template <typename Configure>
+void
+expectAlignRefuses(const Configure& configure, const std::string& setting, const std::string& advice)
+{
+  const Pair pair = simulatePair("arena", 3);
+  Icp icp;
+  icp.setInputSource(pair.source);
+  icp.setInputTarget(pair.target);
+  configure(icp);
+  Cloud aligned;
+  try {
+    static_cast<Registration&>(icp).align(aligned, perturbedGuess(pair.truth));
+    ADD_FAILURE() << "align() accepted " << setting;
+  }
+  catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(setting), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(advice), std::string::npos) << e.what();
+  }
+}
+} // namespace
+
+TEST(SemanticIcpAsPclRegistration, RegistersASimulatedPairThroughTheBaseClassOnly)
+{
+  const Pair pair = simulatePair("corridor", 4);
+  Icp icp;
+  Registration& registration = icp; // from here on only pcl::Registration's interface
+  registration.setInputSource(pair.source);
+  registration.setInputTarget(pair.target);
+  registration.setMaxCorrespondenceDistance(0.15);
+  registration.setMaximumIterations(100);
+  registration.setTransformationEpsilon(1e-4 * 1e-4);
+  registration.setEuclideanFitnessEpsilon(1e-6);
+  Cloud aligned;
+  registration.align(aligned, perturbedGuess(pair.truth));
+  EXPECT_TRUE(registration.hasConverged());
+  const Eigen::Isometry3d diff = pair.truth.inverse() * Eigen::Isometry3d(registration.getFinalTransformation().cast<double>());
+  EXPECT_LT(diff.translation().norm(), 0.03);
+  EXPECT_LT(rotationAngleDeg(diff.rotation()), 0.3);
+  // PCL's label-blind fitness (max_range compared with the squared distance, as PCL does).
+  const double fitness = registration.getFitnessScore(0.1 * 0.1);
+  EXPECT_GT(fitness, 0.0);
+  EXPECT_LT(fitness, 0.05 * 0.05);
+  EXPECT_LT(registration.getFitnessScore(), std::numeric_limits<double>::max());
+
+  // What the base-class calls did: a one-step schedule, the iteration cap.
+  ASSERT_FALSE(icp.getResult().per_iteration.empty());
+  for (const auto& it : icp.getResult().per_iteration)
+    EXPECT_DOUBLE_EQ(it.max_distance, 0.15);
+  EXPECT_LE(icp.getResult().iterations, 100);
+
+  // No iterations: the guess itself, which fits worse.
+  registration.setMaximumIterations(0);
+  registration.align(aligned, perturbedGuess(pair.truth));
+  EXPECT_FALSE(registration.hasConverged());
+  EXPECT_GT(registration.getFitnessScore(0.1 * 0.1), 1.5 * fitness);
+}
+
+TEST(SemanticIcpAsPclRegistration, MaxCorrespondenceDistanceAndScheduleLastOneSetWins)
+{
+  Icp icp;
+  EXPECT_DOUBLE_EQ(icp.getMaxCorrespondenceDistance(), 0.05); // the paper schedule's last d_max
+  EXPECT_EQ(icp.getMaxDistanceSchedule().size(), 2u);
+  icp.setMaxCorrespondenceDistance(0.2);
+  ASSERT_EQ(icp.getMaxDistanceSchedule().size(), 1u);
+  EXPECT_DOUBLE_EQ(icp.getMaxDistanceSchedule()[0].max_distance, 0.2);
+  icp.setMaxDistanceSchedule({{0, 0.3}, {5, 0.1}});
+  EXPECT_EQ(icp.getMaxDistanceSchedule().size(), 2u);
+  EXPECT_DOUBLE_EQ(icp.getMaxCorrespondenceDistance(), 0.1);
+  icp.setMaxCorrespondenceDistance(0.12);
+
+  const Pair pair = simulatePair("arena", 5);
+  icp.setInputSource(pair.source);
+  icp.setInputTarget(pair.target);
+  Cloud aligned;
+  icp.align(aligned, pair.truth.matrix().cast<float>());
+  ASSERT_FALSE(icp.getResult().per_iteration.empty());
+  for (const auto& it : icp.getResult().per_iteration)
+    EXPECT_DOUBLE_EQ(it.max_distance, 0.12);
+  icp.setMaxDistanceSchedule({{0, 0.3}, {5, 0.1}});
+  icp.align(aligned, pair.truth.matrix().cast<float>());
+  EXPECT_DOUBLE_EQ(icp.getResult().per_iteration.front().max_distance, 0.3);
+
+  expectAlignRefuses([](Icp& i) { i.setMaxCorrespondenceDistance(-1.0); }, "setMaxCorrespondenceDistance", "> 0");
+}
+
+TEST(SemanticIcpAsPclRegistration, PclEpsilonsMapOntoTheConvergenceRuleLastOneSetWins)
+{
+  Icp icp;
+  // Ours written into PCL's members, in PCL's units.
+  EXPECT_DOUBLE_EQ(icp.getTransformationEpsilon(), 1e-4 * 1e-4);
+  EXPECT_DOUBLE_EQ(icp.getTransformationRotationEpsilon(), std::cos(1e-3));
+  EXPECT_DOUBLE_EQ(icp.getEuclideanFitnessEpsilon(), 1e-6);
+  EXPECT_EQ(icp.getConvergenceRule().translation_epsilon, 1e-4);
+  EXPECT_EQ(icp.getConvergenceRule().rotation_epsilon, 1e-3);
+  // PCL's setters, PCL's meaning: squared translation, cosine, relative MSE (as its ICP).
+  icp.setTransformationEpsilon(4e-6);
+  icp.setTransformationRotationEpsilon(std::cos(0.01));
+  icp.setEuclideanFitnessEpsilon(1e-3);
+  EXPECT_DOUBLE_EQ(icp.getConvergenceRule().translation_epsilon, 2e-3);
+  EXPECT_NEAR(icp.getConvergenceRule().rotation_epsilon, 0.01, 1e-9);
+  EXPECT_DOUBLE_EQ(icp.getConvergenceRule().relative_mse_epsilon, 1e-3);
+  // Ours again: they win, and PCL's members follow.
+  icp.setConvergenceEpsilons(1e-5, 1e-4, 1e-7);
+  EXPECT_EQ(icp.getConvergenceRule().translation_epsilon, 1e-5);
+  EXPECT_EQ(icp.getConvergenceRule().rotation_epsilon, 1e-4);
+  EXPECT_EQ(icp.getConvergenceRule().relative_mse_epsilon, 1e-7);
+  EXPECT_DOUBLE_EQ(icp.getTransformationEpsilon(), 1e-10);
+  // One PCL setter after ours changes only its epsilon.
+  icp.setTransformationEpsilon(1e-6);
+  EXPECT_DOUBLE_EQ(icp.getConvergenceRule().translation_epsilon, 1e-3);
+  EXPECT_EQ(icp.getConvergenceRule().rotation_epsilon, 1e-4);
+  EXPECT_EQ(icp.getConvergenceRule().relative_mse_epsilon, 1e-7);
+  // PCL's default "off" (-max) switches the MSE test off.
+  icp.setEuclideanFitnessEpsilon(-std::numeric_limits<double>::max());
+  EXPECT_LT(icp.getConvergenceRule().relative_mse_epsilon, 0.0);
+
+  // And align() obeys them: a loose fitness epsilon stops sooner than the default.
+  const Pair pair = simulatePair("corridor", 3);
+  int iterations[2];
+  for (int loose = 0; loose < 2; ++loose) {
+    Icp run;
+    if (loose)
+      static_cast<Registration&>(run).setEuclideanFitnessEpsilon(0.05);
+    run.setInputSource(pair.source);
+    run.setInputTarget(pair.target);
+    Cloud aligned;
+    run.align(aligned, perturbedGuess(pair.truth));
+    EXPECT_TRUE(run.hasConverged());
+    iterations[loose] = run.getResult().iterations;
+  }
+  EXPECT_LT(iterations[1], iterations[0]);
+}
+
+TEST(SemanticIcpAsPclRegistration, SettingsItCannotHonourMakeAlignThrowSayingWhatToUse)
+{
+  expectAlignRefuses(
+      [](Icp& icp) {
+        icp.setCorrespondenceEstimation(std::make_shared<SemanticCorrespondenceEstimation<PointXYZSemantic>>());
+      },
+      "setCorrespondenceEstimation", "pcl::IterativeClosestPoint with SemanticCorrespondenceEstimation");
+  expectAlignRefuses(
+      [](Icp& icp) { icp.setSearchMethodTarget(std::make_shared<pcl::search::KdTree<PointXYZSemantic>>()); },
+      "setSearchMethodTarget", "setBucketSize / setSearchMode");
+  expectAlignRefuses(
+      [](Icp& icp) { icp.setSearchMethodSource(std::make_shared<pcl::search::KdTree<PointXYZSemantic>>()); },
+      "setSearchMethodSource", "setBucketSize / setSearchMode");
+  expectAlignRefuses(
+      [](Icp& icp) {
+        icp.setPointRepresentation(std::make_shared<pcl::DefaultPointRepresentation<PointXYZSemantic>>());
+      },
+      "setPointRepresentation", "x, y, z");
+  expectAlignRefuses(
+      [](Icp& icp) {
+        icp.addCorrespondenceRejector(
+            std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>());
+      },
+      "addCorrespondenceRejector", "normals");
+}
+
+TEST(SemanticIcpAsPclRegistration, CorrespondenceRejectorsRunOnEveryIteration)
+{
+  const Pair pair = simulatePair("arena", 5);
+  auto run = [&](const pcl::registration::CorrespondenceRejector::Ptr& rejector) {
+    Icp icp;
+    if (rejector)
+      icp.addCorrespondenceRejector(rejector);
+    icp.setInputSource(pair.source);
+    icp.setInputTarget(pair.target);
+    Cloud aligned;
+    icp.align(aligned, perturbedGuess(pair.truth));
+    EXPECT_TRUE(icp.hasConverged());
+    return icp.getResult();
+  };
+  const RegistrationResult plain = run(nullptr);
+  // Distance rejection from the moved source and the target PCL gets as points: every kept
+  // pair within 3 cm (so the blobs were right), fewer pairs than d_max alone keeps.
+  auto distance = std::make_shared<pcl::registration::CorrespondenceRejectorDistance>();
+  distance->setMaximumDistance(0.03);
+  const RegistrationResult rejected = run(distance);
+  EXPECT_LT(rejected.per_iteration.front().pairs, plain.per_iteration.front().pairs);
+  for (const auto& it : rejected.per_iteration) {
+    EXPECT_LE(it.rms, 0.03);
+    std::size_t sum = 0;
+    for (auto c : it.pairs_per_label)
+      sum += c;
+    EXPECT_EQ(sum, it.pairs);
+  }
+  // A rejector needing no points: the best half of the pairs.
+  auto trimmed = std::make_shared<pcl::registration::CorrespondenceRejectorTrimmed>();
+  trimmed->setOverlapRatio(0.5f);
+  trimmed->setMinCorrespondences(0);
+  const RegistrationResult halved = run(trimmed);
+  EXPECT_LE(halved.per_iteration.front().pairs, plain.per_iteration.front().pairs / 2 + 1);
+}
+
+TEST(SemanticIcpAsPclRegistration, VisualizationCallbackSeesEachIteration)
+{
+  const Pair pair = simulatePair("arena", 5);
+  Icp icp;
+  icp.setInputSource(pair.source);
+  icp.setInputTarget(pair.target);
+  int calls = 0;
+  Cloud last;
+  std::size_t last_pairs = 0;
+  std::function<Registration::UpdateVisualizerCallbackSignature> callback =
+      [&](const Cloud& source, const pcl::Indices& source_indices, const Cloud& target, const pcl::Indices& target_indices) {
+        ++calls;
+        last = source;
+        last_pairs = source_indices.size();
+        EXPECT_EQ(source_indices.size(), target_indices.size());
+        EXPECT_EQ(target.size(), pair.target->size());
+      };
+  ASSERT_TRUE(icp.registerVisualizationCallback(callback));
+  EXPECT_EQ(calls, 1); // PCL calls it once at registration
+  Cloud aligned;
+  icp.align(aligned, perturbedGuess(pair.truth));
+  EXPECT_EQ(calls, 1 + icp.getResult().iterations);
+  EXPECT_EQ(last_pairs, icp.getResult().pairs);
+  // The last call showed the source moved by the final estimate.
+  ASSERT_EQ(last.size(), aligned.size());
+  for (std::size_t i = 0; i < last.size(); i += 997)
+    if (std::isfinite(last[i].x))
+      EXPECT_NEAR(last[i].x, aligned[i].x, 1e-5f);
+}
+
+TEST(SemanticIcpAsPclRegistration, FitnessScoreThroughTheBaseIsPclsOnALazyExactTree)
+{
+  const Pair pair = simulatePair("arena", 3);
+  Icp icp;
+  Registration& registration = icp;
+  registration.setInputSource(pair.source);
+  registration.setInputTarget(pair.target);
+  Cloud aligned;
+  registration.align(aligned, perturbedGuess(pair.truth));
+  // The semantic align() never built the base class's tree.
+  const auto tree = std::dynamic_pointer_cast<ApproximateKdTree<PointXYZSemantic>>(registration.getSearchMethodTarget());
+  ASSERT_TRUE(tree);
+  EXPECT_EQ(tree->size(), 0u);
+  const double fitness = registration.getFitnessScore(0.1 * 0.1);
+  EXPECT_GT(tree->size(), 0u);
+
+  // PCL's own definition with FLANN's exact tree: the same number.
+  Cloud moved;
+  pcl::transformPointCloud(*pair.source, moved, registration.getFinalTransformation());
+  pcl::search::KdTree<PointXYZSemantic> flann;
+  flann.setInputCloud(pair.target);
+  double sum = 0.0;
+  int count = 0;
+  pcl::Indices index;
+  std::vector<float> sq_dist;
+  for (const auto& p : moved)
+    if (std::isfinite(p.x) && flann.nearestKSearch(p, 1, index, sq_dist) == 1 && sq_dist[0] <= 0.1 * 0.1) {
+      sum += sq_dist[0];
+      ++count;
+    }
+  ASSERT_GT(count, 0);
+  EXPECT_NEAR(fitness, sum / count, 1e-9);
+  // A source of NaN points only: no partner at all, PCL's "no score", no crash.
+  Cloud::Ptr nan_cloud(new Cloud);
+  nan_cloud->push_back(PointXYZSemantic(NAN, NAN, NAN, 2));
+  registration.setInputSource(nan_cloud);
+  EXPECT_EQ(registration.getFitnessScore(), std::numeric_limits<double>::max());
 }

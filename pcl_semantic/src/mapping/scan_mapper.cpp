@@ -1,5 +1,6 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/registration/same_label_pairing.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
@@ -7,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 namespace pcl_semantic
@@ -152,8 +154,9 @@ ScanMapper::finish()
   Lum lum;
   lum.setMaxIterations(options_.relaxation_iterations);
   lum.setConvergenceThreshold(1e-6f);
-  std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> clouds;
-  std::vector<ApproximateKdTree<PointXYZSemantic>> trees(records_.size());
+  // One forest per scan, in the map frame (artefacts in no tree): edges pair same labels,
+  // like the matching.
+  std::vector<std::unique_ptr<KdTreeForest<PointXYZSemantic>>> forests(records_.size());
   std::vector<LabelledCloud::Ptr> in_map(records_.size());
   const Eigen::Isometry3d anchor = records_.front().pose;
   const Eigen::Isometry3d anchor_inverse = anchor.inverse();
@@ -169,21 +172,19 @@ ScanMapper::finish()
     lum.addPointCloud(xyz, vertex_pose);
     in_map[i].reset(new LabelledCloud);
     pcl::transformPointCloud(*reduced_[i], *in_map[i], pose.matrix());
-    trees[i].setSearchMode(KdSearchMode::Exact);
-    trees[i].setMaxDistance(static_cast<float>(options_.relaxation_pair_distance));
-    trees[i].setInputCloud(in_map[i]);
+    forests[i].reset(new KdTreeForest<PointXYZSemantic>());
+    forests[i]->setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
+    forests[i]->setInputCloud(in_map[i]);
   }
-  // Edges between every pair of scans that overlap (same-label pairs, like the matching).
+  // Edges between every pair of scans that overlap: each point's nearest point of its own
+  // label in the other scan, within the pair distance.
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = options_.relaxation_pair_distance;
   for (std::size_t i = 1; i < records_.size(); ++i)
     for (std::size_t j = 0; j < i; ++j) {
-      pcl::CorrespondencesPtr pairs(new pcl::Correspondences);
-      for (std::size_t k = 0; k < in_map[i]->size(); ++k) {
-        const PointXYZSemantic& q = (*in_map[i])[k];
-        int index;
-        float sq_dist;
-        if (trees[j].nearest(q, index, sq_dist) && (*in_map[j])[index].label == q.label)
-          pairs->emplace_back(static_cast<int>(k), index, sq_dist);
-      }
+      pcl::CorrespondencesPtr pairs(new pcl::Correspondences(
+          pairSameLabel(*forests[j], *in_map[i], Eigen::Matrix4f::Identity(), query).pairs));
       if (pairs->size() >= options_.min_pairs)
         lum.setCorrespondences(static_cast<Lum::Vertex>(i), static_cast<Lum::Vertex>(j), pairs);
     }

@@ -39,7 +39,7 @@ public:
     std::vector<Icp::DistanceStep> schedule{{0, 0.15}, {15, 0.05}};
     bool global_relaxation = false;             ///< pcl::registration::LUM after the sequence
     int relaxation_iterations = 5;
-    double relaxation_pair_distance = 0.05;     ///< LUM pairs closer than this (m)
+    double relaxation_pair_distance = 0.05;     ///< LUM pairs this close or closer (m)
     // Doubtful-match thresholds.
     std::size_t min_pairs = 200;
     double max_rms = 0.04;                      ///< m
@@ -67,13 +67,15 @@ public:
   /// The classifier used on every scan (configure tau, sigma, profile axis, ...).
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic>& classifier() { return classifier_; }
 
-  /// Classifies, reduces and registers one organized scan (sensor frame) given its initial
-  /// pose guess (odometry, map frame). Returns its record. Throws InputError for an empty or
-  /// unorganized scan.
+  /// Classifies, reduces and registers one scan (sensor frame) given its initial pose guess
+  /// (odometry, map frame). Returns its record. Throws InputError for an empty scan or one
+  /// without finite points.
   const ScanRecord& addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
                             const Eigen::Isometry3d& initial_pose, const std::string& name = "");
   /// Global relaxation with pcl::registration::LUM over all overlapping scan pairs, if
-  /// enabled. Returns the mean pose change it made (m), 0 when disabled.
+  /// enabled. The edges are pairSameLabel's: each point's nearest point of its own label in
+  /// the other scan within relaxation_pair_distance (exact search, artefacts never paired).
+  /// Returns the mean pose change it made (m), 0 when disabled.
   double finish();
 
   std::size_t size() const { return records_.size(); }

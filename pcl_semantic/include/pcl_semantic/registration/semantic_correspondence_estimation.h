@@ -4,6 +4,7 @@
 /// user's own pcl::IterativeClosestPoint (or any PCL registration) pairs points by label.
 
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/pairing_query.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <pcl/registration/correspondence_estimation.h>
@@ -13,12 +14,12 @@
 namespace pcl_semantic
 {
 /// Each source point is paired with the closest target point of the same label, searched in
-/// a KdTreeForest built from the target (rebuilt when the target cloud changes); artefact
+/// a KdTreeForest built from the target (rebuilt when the target is set again); artefact
 /// points are never paired unless setMatchArtefacts(true). Use it with
 ///   icp.setCorrespondenceEstimation(SemanticCorrespondenceEstimation<PointT>::Ptr(new ...));
 /// PCL's own FLANN tree of the target is not used by this class (give the registration an
 /// ApproximateKdTree via setSearchMethodTarget to avoid building it at all).
-/// Pairing runs in parallel (OpenMP) and is deterministic.
+/// Pairing is pairSameLabel's: in parallel (OpenMP) and deterministic.
 ///
 /// With pcl::IterativeClosestPoint and a non-identity guess, call setLabelSource(source):
 /// PCL 1.13's ICP copies only x, y, z into its moved copy of the source when a guess is given
@@ -30,6 +31,7 @@ class SemanticCorrespondenceEstimation
 {
 public:
   using Base = pcl::registration::CorrespondenceEstimationBase<PointT, PointT, Scalar>;
+  using Cloud = pcl::PointCloud<PointT>;
   using Ptr = std::shared_ptr<SemanticCorrespondenceEstimation<PointT, Scalar>>;
   using ConstPtr = std::shared_ptr<const SemanticCorrespondenceEstimation<PointT, Scalar>>;
 
@@ -37,17 +39,18 @@ public:
 
   void setSearchMode(KdSearchMode mode) { mode_ = mode; }
   KdSearchMode getSearchMode() const { return mode_; }
-  void setMatchArtefacts(bool match) { match_artefacts_ = match; built_for_.reset(); }
-  void setMissingLabelPolicy(MissingLabelPolicy policy) { policy_ = policy; built_for_.reset(); }
+  void setMatchArtefacts(bool match) { match_artefacts_ = match; forgetForests(); }
+  void setMissingLabelPolicy(MissingLabelPolicy policy) { policy_ = policy; forgetForests(); }
   /// Take source labels by index from this cloud (same size and order as the source) instead
   /// of from the source itself; nullptr to undo. See the class comment for why.
-  void setLabelSource(const typename pcl::PointCloud<PointT>::ConstPtr& labels) { label_source_ = labels; }
+  void setLabelSource(const typename Cloud::ConstPtr& labels) { label_source_ = labels; forgetForests(); }
 
   /// Pairs within max_distance (the search itself is bounded by it). Throws InputError
   /// without source or target.
   void determineCorrespondences(pcl::Correspondences& correspondences,
                                 double max_distance = std::numeric_limits<double>::max()) override;
-  /// Pairs that are mutual same-label nearest neighbours (builds a forest of the source too).
+  /// Pairs that are mutual same-label nearest neighbours (searches a forest of the source
+  /// too, rebuilt whenever the source was set again: PCL's ICP moves the same cloud).
   void determineReciprocalCorrespondences(pcl::Correspondences& correspondences,
                                           double max_distance = std::numeric_limits<double>::max()) override;
 
@@ -62,16 +65,22 @@ public:
   }
 
 private:
-  void prepareForest(KdTreeForest<PointT>& forest, const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
-                     std::shared_ptr<const pcl::PointCloud<PointT>>& built_for, double max_distance);
-  /// Checks the inputs, builds the target forest if needed and pairs every source point.
-  void pairWithTarget(double max_distance, std::vector<int>& match, std::vector<float>& sq_dist);
-  void pair(const pcl::PointCloud<PointT>& queries, const pcl::Indices& indices, const KdTreeForest<PointT>& forest,
-            const pcl::PointCloud<PointT>* labels, std::vector<int>& match, std::vector<float>& sq_dist) const;
+  /// (Re)builds a forest of `cloud` (indices: of it) if the cloud is another or was set again.
+  void prepareForest(KdTreeForest<PointT>& forest, const typename Cloud::ConstPtr& cloud,
+                     const pcl::IndicesConstPtr& indices, bool cloud_updated,
+                     std::shared_ptr<const Cloud>& built_for);
+  /// Checks the inputs, builds the target forest if needed and pairs the source points.
+  pcl::Correspondences pairWithTarget(double max_distance);
+  PairingQuery query(double max_distance, const pcl::Indices* indices) const;
+  void forgetForests()
+  {
+    built_for_.reset();
+    source_built_for_.reset();
+  }
 
   /// The label cloud to use for the source, or nullptr for the source's own labels; checked
   /// against the source size (InputError on a mismatch).
-  const pcl::PointCloud<PointT>* sourceLabels() const
+  const Cloud* sourceLabels() const
   {
     if (!label_source_)
       return nullptr;
@@ -86,8 +95,8 @@ private:
   bool match_artefacts_ = false;
   MissingLabelPolicy policy_ = MissingLabelPolicy::Skip;
   KdTreeForest<PointT> target_forest_, source_forest_;
-  std::shared_ptr<const pcl::PointCloud<PointT>> built_for_, source_built_for_;
-  typename pcl::PointCloud<PointT>::ConstPtr label_source_;
+  std::shared_ptr<const Cloud> built_for_, source_built_for_;
+  typename Cloud::ConstPtr label_source_;
 };
 } // namespace pcl_semantic
 

@@ -1,11 +1,15 @@
 #pragma once
 /// \file semantic_icp.h
 /// ICP that pairs points only with points of their own semantic label, searching a forest of
-/// approximate kd-trees (Nüchter et al. 2005, section 3).
+/// approximate kd-trees (Nüchter et al. 2005, section 3), as a pcl::Registration.
 
+#include <pcl_semantic/registration/convergence_rule.h>
+#include <pcl_semantic/registration/distance_schedule.h>
+#include <pcl_semantic/registration/icp_core.h>
+#include <pcl_semantic/registration/lazy_kd_tree.h>
+#include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
-#include <pcl_semantic/registration/registration_result.h>
 
 #include <pcl/registration/registration.h>
 
@@ -17,32 +21,62 @@ namespace pcl_semantic
 {
 /// A pcl::Registration for labelled points (PointXYZSemantic, pcl::PointXYZL,
 /// pcl::PointXYZRGBL): setInputSource / setInputTarget / align(output, guess) as for
-/// pcl::IterativeClosestPoint.
+/// pcl::IterativeClosestPoint. A thin adaptor: the algorithm is IcpCore, the pairing
+/// pairSameLabel.
 ///
 /// Each iteration pairs every source point (moved by the current estimate) with the closest
 /// target point of the same label, searched with d_max as the search bound, and estimates
 /// the transform minimising E(R, t) = 1/N Σ ‖m_i − (R d_i + t)‖² (eq. 2) with the
-/// transformation estimator (default pcl::registration::TransformationEstimationSVD, Arun et
-/// al.). The estimator sees the ORIGINAL source points and their current partners, so it
-/// returns the total transform directly and the source cloud is never copied per iteration.
+/// transformation estimator (default ArunTransformationEstimation, Arun et al.). The
+/// estimator sees the ORIGINAL source points and their current partners, so it returns the
+/// total transform directly and the source cloud is never copied per iteration.
 ///
-/// d_max schedule: 0.15 m for iterations 0..14, then 0.05 m (paper), as a list of steps.
-/// Convergence test (documented, honest): at the LAST schedule step, the change of the
-/// estimate between two iterations is below the translation AND rotation epsilons
-/// (defaults 0.1 mm, 0.001 rad), or the mean squared pair distance changed by less than the
-/// relative epsilon (default 1e-6). Passing the test at an earlier step moves on to the next
-/// step at once (setAdvanceOnConvergence(false) keeps the paper's fixed iteration counts).
-/// Reaching the iteration cap (default 50) is NOT convergence: hasConverged() is false.
+/// d_max schedule: 0.15 m for iterations 0..14, then 0.05 m (paper), as a DistanceSchedule.
+/// Convergence (ConvergenceRule): at the LAST schedule step, the change of the estimate
+/// between two iterations is below the translation AND rotation epsilons (defaults 0.1 mm,
+/// 0.001 rad), or the mean squared pair distance changed by at most the relative epsilon
+/// (default 1e-6). Passing the test at an earlier step moves on to the next step at once
+/// (setAdvanceOnConvergence(false) keeps the paper's fixed iteration counts). Reaching the
+/// iteration cap (default 50) is NOT convergence: hasConverged() is false.
 ///
-/// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default: when
-/// consecutive parameter updates point the same way, jump ahead by their geometric sum; from a
-/// 5° start this cuts ~170 iterations to ~26), and an exact-search refinement after the
-/// approximate search converged (off by default: on the simulated benchmark it costs 35-63 %
-/// more time and leaves the error against ground truth where it was, see README).
+/// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default, see
+/// BeslMcKayAcceleration), and an exact-search refinement after the approximate search
+/// converged (off by default: on the simulated benchmark it costs 35-63 % more time and
+/// leaves the error against ground truth where it was, see README).
 ///
 /// The target's trees are built once per setInputTarget(); repeated align() calls reuse
 /// them. Artefact points (robot, scanner mount) are never paired unless setMatchArtefacts().
 /// Pairing runs in parallel over the source points (OpenMP); results are deterministic.
+///
+/// What the inherited pcl::Registration settings do (PCL's setters are not virtual, so each
+/// is read in align(); align() throws InputError for those this class cannot honour):
+/// - setMaxCorrespondenceDistance(d): the one-step schedule {0, d}. The last one set wins:
+///   a later setMaxDistanceSchedule replaces it, and writes the schedule's last d_max into
+///   PCL's value (getMaxCorrespondenceDistance() returns it). Setting exactly the value PCL's
+///   member already holds is not seen as a change.
+/// - setMaximumIterations: the iteration cap.
+/// - setTransformationEpsilon(e) (PCL: squared translation, m²): translation epsilon √e.
+/// - setTransformationRotationEpsilon(c) (PCL: cosine of the angle): rotation epsilon
+///   acos(c); c <= 0 means 1 − transformation epsilon, as in pcl::IterativeClosestPoint.
+/// - setEuclideanFitnessEpsilon(e): relative MSE epsilon e (< 0: off), which is what
+///   pcl::IterativeClosestPoint makes of it (DefaultConvergenceCriteria::setRelativeMSE).
+///   setConvergenceEpsilons / setConvergenceRule write these three PCL members too, so for
+///   each epsilon the last one set wins.
+/// - addCorrespondenceRejector: honoured as in pcl::IterativeClosestPoint: each iteration the
+///   rejectors run in order on the pairs, before estimation, with the moved source / the
+///   target as PCLPointCloud2 where they require points; a rejector that requires normals
+///   makes align() throw (labelled points have none).
+/// - registerVisualizationCallback: called each iteration as pcl::IterativeClosestPoint does
+///   (the source moved by the new estimate, the paired source and target indices).
+/// - getFitnessScore (PCL's, not virtual): label-blind, against all finite target points in
+///   an exact kd-tree built on its first call (LazyKdTree as tree_); as PCL, max_range is
+///   compared with the SQUARED distance. The label-aware score is getSemanticFitnessScore.
+/// - setCorrespondenceEstimation: align() throws (pairs are this class's own; use
+///   pcl::IterativeClosestPoint with SemanticCorrespondenceEstimation for PCL's loop).
+/// - setSearchMethodTarget / setSearchMethodSource with another tree, setPointRepresentation:
+///   align() throws (the trees are this class's own; use setBucketSize / setSearchMode).
+/// - setRANSACIterations / setRANSACOutlierRejectionThreshold: not used, as in
+///   pcl::IterativeClosestPoint.
 ///
 /// Errors: InputError for a missing / empty / all-NaN source or target.
 template <typename PointT, typename Scalar = float>
@@ -58,19 +92,8 @@ public:
   using ConstPtr = std::shared_ptr<const SemanticIterativeClosestPoint<PointT, Scalar>>;
   using Tree = ApproximateKdTree<PointT>;
   using Forest = KdTreeForest<PointT>;
-
-  /// How nearest points are searched: the paper's approximate tree (descend from the root every
-  /// time), the same tree with backtracking (exact), or the paper's approximate answers with a
-  /// leaf cache per source point (default: the same pairs, ~40 % less search time, because
-  /// a point that stays inside its last leaf's cell needs no descent).
-  enum class SearchMode { Approximate, Exact, Cached };
-
-  /// d_max = max_distance from iteration first_iteration on.
-  struct DistanceStep
-  {
-    int first_iteration;
-    double max_distance;
-  };
+  using SearchMode = IcpSearchMode;
+  using DistanceStep = pcl_semantic::DistanceStep;
 
   SemanticIterativeClosestPoint();
 
@@ -87,16 +110,23 @@ public:
   /// Points per leaf bucket of the kd-trees (rebuilds on the next align()).
   void setBucketSize(int bucket_size);
   int getBucketSize() const { return bucket_size_; }
-  /// Steps must start at iteration 0, have increasing first_iteration and d_max > 0.
+  /// Steps must start at iteration 0, have increasing first_iteration and d_max > 0
+  /// (InputError). Replaces an earlier setMaxCorrespondenceDistance.
   void setMaxDistanceSchedule(const std::vector<DistanceStep>& schedule);
-  const std::vector<DistanceStep>& getMaxDistanceSchedule() const { return schedule_; }
+  /// The schedule align() uses: the last set, or {0, d} after setMaxCorrespondenceDistance(d).
+  std::vector<DistanceStep> getMaxDistanceSchedule() const { return scheduleInForce().steps(); }
   /// Source labels without a target tree: skip those points (default) or search all points.
   void setMissingLabelPolicy(MissingLabelPolicy policy);
   MissingLabelPolicy getMissingLabelPolicy() const { return missing_label_policy_; }
   void setMatchArtefacts(bool match);
   bool getMatchArtefacts() const { return match_artefacts_; }
+  /// Translation (m), rotation (rad) and relative MSE epsilons, all >= 0 (InputError).
   void setConvergenceEpsilons(double translation, double rotation, double relative_mse);
-  void setAdvanceOnConvergence(bool advance) { advance_on_convergence_ = advance; }
+  /// The whole rule (also the absolute MSE epsilon and advance_on_convergence).
+  void setConvergenceRule(const ConvergenceRule& rule);
+  /// The rule align() uses, with the PCL epsilons set since applied.
+  ConvergenceRule getConvergenceRule() const { return ruleInForce(); }
+  void setAdvanceOnConvergence(bool advance) { rule_.advance_on_convergence = advance; }
   /// Besl–McKay acceleration of the parameter updates (default on).
   void setAcceleration(bool accelerate) { accelerate_ = accelerate; }
   bool getAcceleration() const { return accelerate_; }
@@ -109,15 +139,19 @@ public:
   void setNumberOfThreads(int threads) { threads_ = threads; }
 
   /// Mean squared distance from the aligned source points to their same-label nearest target
-  /// point within max_range (exact search), like pcl::Registration::getFitnessScore, which
-  /// this hides: the base version would search a tree this class does not build.
-  double getFitnessScore(double max_range = std::numeric_limits<double>::max());
+  /// point within max_range (m; exact search), or to the nearest of the one tree with
+  /// setSemantic(false). std::numeric_limits<double>::max() when no point has a partner.
+  double getSemanticFitnessScore(double max_range = std::numeric_limits<double>::max());
 
   /// Statistics of the last align().
   const RegistrationResult& getResult() const { return result_; }
 
 protected:
   using Base::converged_;
+  using Base::corr_dist_threshold_;
+  using Base::correspondence_estimation_;
+  using Base::correspondence_rejectors_;
+  using Base::euclidean_fitness_epsilon_;
   using Base::final_transformation_;
   using Base::indices_;
   using Base::input_;
@@ -127,32 +161,43 @@ protected:
   using Base::previous_transformation_;
   using Base::reg_name_;
   using Base::target_;
-  using Base::target_cloud_updated_;
   using Base::transformation_;
+  using Base::transformation_epsilon_;
   using Base::transformation_estimation_;
+  using Base::transformation_rotation_epsilon_;
   using Base::tree_;
+  using Base::tree_reciprocal_;
+  using Base::update_visualizer_;
 
   void computeTransformation(PointCloudSource& output, const Matrix4& guess) override;
 
 private:
-  /// Builds the forest (semantic) and the all-points tree from target_, if outdated.
+  /// Builds the forest (semantic) or the single tree from target_, if outdated.
   void buildTrees();
-  /// Finite, and not on the robot unless artefacts are matched.
-  bool isMatchable(const PointT& p) const;
-  /// The tree a source point searches, nullptr if it takes no part (not matchable, or its
-  /// label has no tree and the policy is Skip). Needs built trees.
-  const Tree* treeFor(const PointT& p) const;
+  /// Throws InputError for the pcl::Registration settings this class does not honour.
+  void checkPclSettings() const;
+  /// The schedule / rule from our setters and PCL's, whichever was set last.
+  DistanceSchedule scheduleInForce() const;
+  ConvergenceRule ruleInForce() const;
+  /// Writes rule_ into PCL's epsilons and remembers what was written.
+  void writePclEpsilons();
+  IcpCore<Scalar> makeCore() const;
+  typename IcpCore<Scalar>::Pairer pairer() const;
+  typename IcpCore<Scalar>::Callbacks callbacks() const;
+  /// The correspondence rejectors on pairs made at `pose` (PCL's ICP order).
+  void reject(const Matrix4& pose, LabelPairs& pairs) const;
+  /// The visualization callback with the source moved by `estimate`.
+  void visualize(const Matrix4& estimate, const pcl::Correspondences& pairs) const;
 
   bool semantic_ = true;
   SearchMode search_mode_ = SearchMode::Cached;
   int bucket_size_ = Tree::kDefaultBucketSize;
-  std::vector<DistanceStep> schedule_{{0, 0.15}, {15, 0.05}};
+  DistanceSchedule schedule_;
+  double schedule_corr_dist_ = 0.0; ///< corr_dist_threshold_ as setMaxDistanceSchedule wrote it
   MissingLabelPolicy missing_label_policy_ = MissingLabelPolicy::Skip;
   bool match_artefacts_ = false;
-  double translation_epsilon_ = 1e-4;
-  double rotation_epsilon_ = 1e-3;
-  double relative_mse_epsilon_ = 1e-6;
-  bool advance_on_convergence_ = true;
+  ConvergenceRule rule_;
+  double written_transformation_epsilon_ = 0.0, written_rotation_epsilon_ = 0.0, written_fitness_epsilon_ = 0.0;
   bool accelerate_ = true;
   bool exact_refinement_ = false;
   int threads_ = 0;
@@ -160,7 +205,13 @@ private:
   bool trees_outdated_ = true;
   std::size_t target_points_ = 0;
   Forest forest_;
-  std::shared_ptr<Tree> all_points_tree_;
+  std::shared_ptr<Tree> single_tree_;
+  typename LazyKdTree<PointT>::Ptr fitness_tree_;            ///< tree_, for PCL's getFitnessScore
+  typename Base::KdTreeReciprocalPtr own_reciprocal_tree_;    ///< tree_reciprocal_ as constructed
+  /// tree_'s point representation as constructed: Registration::align hands it a user's
+  /// setPointRepresentation (the member itself is private).
+  typename Tree::PointRepresentationConstPtr own_representation_;
+  pcl::PCLPointCloud2::Ptr target_blob_;                      ///< for rejectors needing target points
   RegistrationResult result_;
 };
 } // namespace pcl_semantic

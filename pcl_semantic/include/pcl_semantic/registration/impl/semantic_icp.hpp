@@ -1,32 +1,21 @@
 #pragma once
 
-#include <pcl_semantic/registration/arun_transformation_estimation.h>
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/arun_transformation_estimation.h>
+#include <pcl_semantic/registration/same_label_pairing.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 
 #include <pcl/common/transforms.h>
-#include <pcl/registration/transformation_estimation_svd.h>
+#include <pcl/conversions.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace pcl_semantic
 {
-namespace detail
-{
-inline double
-millisecondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-} // namespace detail
-
 template <typename PointT, typename Scalar>
 SemanticIterativeClosestPoint<PointT, Scalar>::SemanticIterativeClosestPoint()
 {
@@ -34,10 +23,15 @@ SemanticIterativeClosestPoint<PointT, Scalar>::SemanticIterativeClosestPoint()
   max_iterations_ = 50;
   // Arun's SVD estimate (a TransformationEstimationSVD, one pass over the pairs).
   transformation_estimation_.reset(new ArunTransformationEstimation<PointT, PointT, Scalar>());
-  all_points_tree_.reset(new Tree());
-  // Our trees replace pcl::Registration's FLANN tree: Registration::initCompute must not
-  // build one (that alone would cost more than our whole registration).
-  this->setSearchMethodTarget(all_points_tree_, true);
+  // pcl::Registration's tree_ is only searched by its getFitnessScore: built on that first
+  // call, not by Registration::initCompute (a FLANN tree would cost more than our whole
+  // registration). Recomputed, so that align() hands it a point representation to see.
+  fitness_tree_.reset(new LazyKdTree<PointT>());
+  this->setSearchMethodTarget(fitness_tree_, false);
+  own_reciprocal_tree_ = tree_reciprocal_;
+  own_representation_ = fitness_tree_->getPointRepresentation();
+  setMaxDistanceSchedule(schedule_.steps());
+  writePclEpsilons();
 }
 
 template <typename PointT, typename Scalar>
@@ -48,6 +42,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setInputTarget(const PointCloudTa
   if (!cloud || cloud->empty())
     throw InputError("SemanticIterativeClosestPoint: the target cloud is empty");
   Base::setInputTarget(cloud);
+  fitness_tree_->setInputCloud(cloud); // cheap: builds on first use
   trees_outdated_ = true;
 }
 
@@ -70,38 +65,6 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setSemantic(bool semantic)
 }
 
 template <typename PointT, typename Scalar>
-double
-SemanticIterativeClosestPoint<PointT, Scalar>::getFitnessScore(double max_range)
-{
-  if (!input_ || !target_)
-    throw InputError("SemanticIterativeClosestPoint: getFitnessScore needs source and target");
-  if (trees_outdated_)
-    buildTrees();
-  const Eigen::Matrix4f t = final_transformation_.template cast<float>();
-  const float limit = static_cast<float>(std::min(max_range, 1e30));
-  forest_.setMaxDistance(std::numeric_limits<float>::infinity());
-  forest_.setSearchMode(KdSearchMode::Exact);
-  all_points_tree_->setMaxDistance(std::numeric_limits<float>::infinity());
-  all_points_tree_->setSearchMode(KdSearchMode::Exact);
-  double sum = 0.0;
-  std::size_t count = 0;
-  for (const auto& p : *input_) {
-    const Tree* tree = treeFor(p);
-    if (!tree)
-      continue;
-    PointT q = p;
-    q.getVector3fMap() = t.topLeftCorner<3, 3>() * p.getVector3fMap() + t.topRightCorner<3, 1>();
-    int index;
-    float sq_dist;
-    if (tree->nearest(q, index, sq_dist) && sq_dist <= limit * limit) {
-      sum += sq_dist;
-      ++count;
-    }
-  }
-  return count ? sum / count : std::numeric_limits<double>::max();
-}
-
-template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::setBucketSize(int bucket_size)
 {
@@ -114,18 +77,11 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setBucketSize(int bucket_size)
 
 template <typename PointT, typename Scalar>
 void
-SemanticIterativeClosestPoint<PointT, Scalar>::setMaxDistanceSchedule(
-    const std::vector<DistanceStep>& schedule)
+SemanticIterativeClosestPoint<PointT, Scalar>::setMaxDistanceSchedule(const std::vector<DistanceStep>& schedule)
 {
-  if (schedule.empty() || schedule.front().first_iteration != 0)
-    throw InputError("SemanticIterativeClosestPoint: the d_max schedule must start at iteration 0");
-  for (std::size_t i = 0; i < schedule.size(); ++i) {
-    if (!(schedule[i].max_distance > 0.0) || !std::isfinite(schedule[i].max_distance))
-      throw InputError("SemanticIterativeClosestPoint: d_max must be finite and > 0");
-    if (i > 0 && schedule[i].first_iteration <= schedule[i - 1].first_iteration)
-      throw InputError("SemanticIterativeClosestPoint: schedule steps must start at increasing iterations");
-  }
-  schedule_ = schedule;
+  schedule_ = DistanceSchedule(schedule);
+  // PCL's value follows, so a later setMaxCorrespondenceDistance is seen as a change.
+  corr_dist_threshold_ = schedule_corr_dist_ = schedule_.finalMaxDistance();
 }
 
 template <typename PointT, typename Scalar>
@@ -146,32 +102,119 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setMatchArtefacts(bool match)
 
 template <typename PointT, typename Scalar>
 void
-SemanticIterativeClosestPoint<PointT, Scalar>::setConvergenceEpsilons(double translation,
-                                                                      double rotation,
+SemanticIterativeClosestPoint<PointT, Scalar>::setConvergenceEpsilons(double translation, double rotation,
                                                                       double relative_mse)
 {
   if (!(translation >= 0) || !(rotation >= 0) || !(relative_mse >= 0))
     throw InputError("SemanticIterativeClosestPoint: convergence epsilons must be >= 0");
-  translation_epsilon_ = translation;
-  rotation_epsilon_ = rotation;
-  relative_mse_epsilon_ = relative_mse;
+  rule_.translation_epsilon = translation;
+  rule_.rotation_epsilon = rotation;
+  rule_.relative_mse_epsilon = relative_mse;
+  writePclEpsilons();
 }
 
 template <typename PointT, typename Scalar>
-bool
-SemanticIterativeClosestPoint<PointT, Scalar>::isMatchable(const PointT& p) const
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setConvergenceRule(const ConvergenceRule& rule)
 {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-         (match_artefacts_ || p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact));
+  rule.validate();
+  rule_ = rule;
+  writePclEpsilons();
 }
 
 template <typename PointT, typename Scalar>
-const typename SemanticIterativeClosestPoint<PointT, Scalar>::Tree*
-SemanticIterativeClosestPoint<PointT, Scalar>::treeFor(const PointT& p) const
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::writePclEpsilons()
 {
-  if (!isMatchable(p))
-    return nullptr;
-  return semantic_ ? forest_.getTree(p.label) : all_points_tree_.get();
+  transformation_epsilon_ = written_transformation_epsilon_ = rule_.translation_epsilon * rule_.translation_epsilon;
+  transformation_rotation_epsilon_ = written_rotation_epsilon_ = std::cos(rule_.rotation_epsilon);
+  euclidean_fitness_epsilon_ = written_fitness_epsilon_ = rule_.relative_mse_epsilon;
+}
+
+template <typename PointT, typename Scalar>
+DistanceSchedule
+SemanticIterativeClosestPoint<PointT, Scalar>::scheduleInForce() const
+{
+  if (corr_dist_threshold_ == schedule_corr_dist_)
+    return schedule_;
+  if (!(corr_dist_threshold_ > 0) || !std::isfinite(corr_dist_threshold_))
+    throw InputError("SemanticIterativeClosestPoint: setMaxCorrespondenceDistance needs a finite distance > 0 "
+                     "(it sets the one-step d_max schedule), got " + std::to_string(corr_dist_threshold_));
+  return DistanceSchedule::constant(corr_dist_threshold_);
+}
+
+template <typename PointT, typename Scalar>
+ConvergenceRule
+SemanticIterativeClosestPoint<PointT, Scalar>::ruleInForce() const
+{
+  ConvergenceRule rule = rule_;
+  if (transformation_epsilon_ != written_transformation_epsilon_) {
+    if (!(transformation_epsilon_ >= 0))
+      throw InputError("SemanticIterativeClosestPoint: setTransformationEpsilon needs a squared translation "
+                       ">= 0 (m²), got " + std::to_string(transformation_epsilon_));
+    rule.translation_epsilon = std::sqrt(transformation_epsilon_);
+  }
+  if (transformation_rotation_epsilon_ != written_rotation_epsilon_) {
+    // PCL's ICP: a cosine <= 0 means "not set", 1 − transformation epsilon is used then.
+    const double cos_angle =
+        transformation_rotation_epsilon_ > 0 ? transformation_rotation_epsilon_ : 1.0 - transformation_epsilon_;
+    if (std::isnan(cos_angle))
+      throw InputError("SemanticIterativeClosestPoint: setTransformationRotationEpsilon needs a cosine, got nan");
+    rule.rotation_epsilon = std::acos(std::min(1.0, std::max(-1.0, cos_angle)));
+  }
+  if (euclidean_fitness_epsilon_ != written_fitness_epsilon_) {
+    if (std::isnan(euclidean_fitness_epsilon_))
+      throw InputError("SemanticIterativeClosestPoint: setEuclideanFitnessEpsilon needs a number, got nan");
+    rule.relative_mse_epsilon = euclidean_fitness_epsilon_; // < 0 (PCL's default): off
+  }
+  return rule;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::checkPclSettings() const
+{
+  const std::string name = "SemanticIterativeClosestPoint: ";
+  if (correspondence_estimation_)
+    throw InputError(name + "setCorrespondenceEstimation is not used (it pairs same-label nearest neighbours "
+                     "in its own trees); use pcl::IterativeClosestPoint with SemanticCorrespondenceEstimation, "
+                     "or with your estimation");
+  if (tree_ != fitness_tree_)
+    throw InputError(name + "setSearchMethodTarget is not used (it builds the target's trees itself); use "
+                     "setBucketSize / setSearchMode");
+  if (tree_reciprocal_ != own_reciprocal_tree_)
+    throw InputError(name + "setSearchMethodSource is not used (there is no reciprocal search); use "
+                     "setBucketSize / setSearchMode");
+  if (tree_->getPointRepresentation() != own_representation_)
+    throw InputError(name + "setPointRepresentation is not used (the trees search x, y, z)");
+  if (!transformation_estimation_)
+    throw InputError(name + "setTransformationEstimation was given no estimator");
+  for (const auto& rejector : correspondence_rejectors_)
+    if (rejector->requiresSourceNormals() || rejector->requiresTargetNormals())
+      throw InputError(name + "addCorrespondenceRejector: " + rejector->getClassName() +
+                       " needs normals, which labelled points do not have");
+}
+
+template <typename PointT, typename Scalar>
+double
+SemanticIterativeClosestPoint<PointT, Scalar>::getSemanticFitnessScore(double max_range)
+{
+  if (!input_ || !target_)
+    throw InputError("SemanticIterativeClosestPoint: getSemanticFitnessScore needs source and target");
+  if (trees_outdated_)
+    buildTrees();
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = max_range;
+  query.match_artefacts = match_artefacts_;
+  query.threads = threads_;
+  const Eigen::Matrix4f pose = final_transformation_.template cast<float>();
+  const LabelPairs pairs = semantic_ ? pairSameLabel(forest_, *input_, pose, query)
+                                     : pairClosest(*single_tree_, *input_, pose, query);
+  double sum = 0.0;
+  for (const auto& c : pairs.pairs)
+    sum += c.distance;
+  return pairs.pairs.empty() ? std::numeric_limits<double>::max() : sum / pairs.pairs.size();
 }
 
 template <typename PointT, typename Scalar>
@@ -181,15 +224,17 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
   // Target points taking part: finite, and not on the robot unless asked for.
   pcl::IndicesPtr usable(new pcl::Indices);
   usable->reserve(target_->size());
-  for (std::size_t i = 0; i < target_->size(); ++i)
-    if (isMatchable((*target_)[i]))
+  for (std::size_t i = 0; i < target_->size(); ++i) {
+    const PointT& p = (*target_)[i];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+        (match_artefacts_ || p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact)))
       usable->push_back(static_cast<pcl::index_t>(i));
+  }
   if (usable->empty())
     throw InputError("SemanticIterativeClosestPoint: the target has no finite, matchable points");
-  // Only the trees this mode searches: one of all points, or the forest.
-  all_points_tree_->setBucketSize(bucket_size_);
+  // Only the trees this mode searches: the forest, or one tree of all points.
   if (semantic_) {
-    all_points_tree_->setInputCloud(PointCloudTargetConstPtr(new PointCloudTarget)); // empty: frees memory
+    single_tree_.reset();
     forest_.setBucketSize(bucket_size_);
     forest_.setMissingLabelPolicy(missing_label_policy_);
     std::vector<std::uint32_t> excluded;
@@ -198,16 +243,105 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
     forest_.setExcludedLabels(excluded);
     forest_.setInputCloud(target_);
   }
-  else
-    all_points_tree_->setInputCloud(target_, usable);
+  else {
+    single_tree_.reset(new Tree());
+    single_tree_->setBucketSize(bucket_size_);
+    single_tree_->setInputCloud(target_, usable);
+  }
   target_points_ = usable->size();
   trees_outdated_ = false;
 }
 
 template <typename PointT, typename Scalar>
+IcpCore<Scalar>
+SemanticIterativeClosestPoint<PointT, Scalar>::makeCore() const
+{
+  IcpCore<Scalar> core;
+  core.schedule = scheduleInForce();
+  core.convergence = ruleInForce();
+  core.search_mode = search_mode_;
+  core.exact_refinement = exact_refinement_;
+  core.max_iterations = max_iterations_;
+  core.min_pairs = min_number_correspondences_;
+  core.pairing.indices = indices_.get();
+  core.pairing.match_artefacts = match_artefacts_;
+  core.pairing.threads = threads_;
+  return core;
+}
+
+template <typename PointT, typename Scalar>
+typename IcpCore<Scalar>::Pairer
+SemanticIterativeClosestPoint<PointT, Scalar>::pairer() const
+{
+  if (semantic_)
+    return [this](const Eigen::Matrix4f& pose, const PairingQuery& query) {
+      return pairSameLabel(forest_, *input_, pose, query);
+    };
+  return [this](const Eigen::Matrix4f& pose, const PairingQuery& query) {
+    return pairClosest(*single_tree_, *input_, pose, query);
+  };
+}
+
+template <typename PointT, typename Scalar>
+typename IcpCore<Scalar>::Callbacks
+SemanticIterativeClosestPoint<PointT, Scalar>::callbacks() const
+{
+  typename IcpCore<Scalar>::Callbacks callbacks;
+  if (!correspondence_rejectors_.empty())
+    callbacks.reject = [this](const Matrix4& pose, LabelPairs& pairs) { reject(pose, pairs); };
+  if (update_visualizer_)
+    callbacks.observe = [this](const Matrix4& estimate, const pcl::Correspondences& pairs) {
+      visualize(estimate, pairs);
+    };
+  return callbacks;
+}
+
+template <typename PointT, typename Scalar>
 void
-SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudSource& output,
-                                                                     const Matrix4& guess)
+SemanticIterativeClosestPoint<PointT, Scalar>::reject(const Matrix4& pose, LabelPairs& pairs) const
+{
+  pcl::PCLPointCloud2::Ptr source_blob;
+  pcl::CorrespondencesPtr remaining(new pcl::Correspondences(std::move(pairs.pairs)));
+  for (const auto& rejector : correspondence_rejectors_) {
+    if (rejector->requiresSourcePoints()) {
+      if (!source_blob) {
+        PointCloudSource moved;
+        pcl::transformPointCloud(*input_, moved, pose);
+        source_blob.reset(new pcl::PCLPointCloud2);
+        pcl::toPCLPointCloud2(moved, *source_blob);
+      }
+      rejector->setSourcePoints(source_blob);
+    }
+    if (rejector->requiresTargetPoints())
+      rejector->setTargetPoints(target_blob_);
+    pcl::CorrespondencesPtr kept(new pcl::Correspondences);
+    rejector->setInputCorrespondences(remaining);
+    rejector->getCorrespondences(*kept);
+    remaining = kept;
+  }
+  pairs.pairs = std::move(*remaining);
+  pairs.countLabels(*input_);
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::visualize(const Matrix4& estimate, const pcl::Correspondences& pairs) const
+{
+  PointCloudSource moved;
+  pcl::transformPointCloud(*input_, moved, estimate);
+  pcl::Indices source_indices, target_indices;
+  source_indices.reserve(pairs.size());
+  target_indices.reserve(pairs.size());
+  for (const auto& c : pairs) {
+    source_indices.push_back(c.index_query);
+    target_indices.push_back(c.index_match);
+  }
+  update_visualizer_(moved, source_indices, *target_, target_indices);
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudSource& output, const Matrix4& guess)
 {
   const auto start = std::chrono::steady_clock::now();
   result_ = RegistrationResult();
@@ -215,220 +349,47 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     throw InputError("SemanticIterativeClosestPoint: the source cloud is empty");
   if (!target_ || target_->empty())
     throw InputError("SemanticIterativeClosestPoint: the target cloud is empty");
-
+  checkPclSettings();
+  IcpCore<Scalar> core = makeCore();
+  double build_ms = 0.0;
   if (trees_outdated_) {
     const auto build_start = std::chrono::steady_clock::now();
     buildTrees();
-    result_.build_ms = detail::millisecondsSince(build_start);
-    result_.target_points = target_points_;
+    build_ms = detail::millisecondsSince(build_start);
   }
-  else
-    result_.target_points = target_points_;
-
   // The default estimator sums in parallel: with the pairing's thread count.
   if (auto arun = std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(
           transformation_estimation_))
     arun->setNumberOfThreads(threads_);
+  target_blob_.reset(new pcl::PCLPointCloud2);
+  for (const auto& rejector : correspondence_rejectors_)
+    if (rejector->requiresTargetPoints() && target_blob_->data.empty())
+      pcl::toPCLPointCloud2(*target_, *target_blob_);
 
-  // Source points taking part, and the tree each one searches (fixed for the whole run).
-  std::vector<int> source_index;
-  std::vector<const Tree*> source_tree;
-  source_index.reserve(indices_->size());
-  source_tree.reserve(indices_->size());
-  for (const auto idx : *indices_) {
-    const Tree* tree = treeFor((*input_)[idx]);
-    if (!tree)
-      continue; // not matchable, or its label is absent from the target (policy Skip)
-    source_index.push_back(static_cast<int>(idx));
-    source_tree.push_back(tree);
-  }
-  result_.source_points = source_index.size();
-  if (source_index.empty())
+  // Source points taking part, fixed for the whole run.
+  const pcl::Indices source = semantic_ ? SameLabelPairing<PointT>::pairable(forest_, *input_, core.pairing)
+                                        : SameLabelPairing<PointT>::pairable(*single_tree_, *input_, core.pairing);
+  if (source.empty())
     throw InputError("SemanticIterativeClosestPoint: no source point has a partner label in the "
                      "target (or the source has no finite points)");
-
-  const std::size_t n = source_index.size();
-  std::vector<int> match(n, -1);
-  std::vector<float> match_sq_dist(n, 0.f);
-  std::vector<int> leaf_hint(n, -1);
-  std::size_t cache_hits = 0, cache_queries = 0;
-  pcl::Correspondences pairs;
-  pairs.reserve(n);
-
-  Matrix4 estimate = guess;
-  converged_ = false;
-  std::size_t step = 0;
-  double previous_mse = std::numeric_limits<double>::max();
-  result_.stop_reason = "iteration cap";
-  KdSearchMode tree_mode =
-      search_mode_ == SearchMode::Exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
-  bool refining = false; // the exact-search refinement after approximate convergence
-
-  // Acceleration (Besl & McKay 1992, section IV-C): when consecutive updates of the 6D
-  // parameters q = (L·rotation vector, translation) point the same way, ICP is creeping along
-  // a valley; jump ahead by the geometric sum of the remaining steps. L (the RMS radius of the
-  // source) makes radians comparable to metres.
-  double radius_sq = 0.0;
-  for (std::size_t i = 0; i < n; ++i)
-    radius_sq += (*input_)[source_index[i]].getVector3fMap().squaredNorm();
-  const double lever = std::max(0.1, std::sqrt(radius_sq / n));
-  auto parameters = [lever](const Matrix4& m) {
-    Eigen::Matrix<double, 6, 1> q;
-    const Eigen::AngleAxisd aa(Eigen::Matrix3d(m.template topLeftCorner<3, 3>().template cast<double>()));
-    q.head<3>() = lever * aa.angle() * aa.axis();
-    q.tail<3>() = m.template topRightCorner<3, 1>().template cast<double>();
-    return q;
+  core.pairing.indices = &source;
+  const BeslMcKayAcceleration<Scalar> acceleration(BeslMcKayAcceleration<Scalar>::leverOf(*input_, source),
+                                                   accelerate_);
+  auto estimator = [this](const pcl::Correspondences& pairs, Matrix4& transform) {
+    transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, transform);
   };
-  auto fromParameters = [lever](const Eigen::Matrix<double, 6, 1>& q) {
-    Matrix4 m = Matrix4::Identity();
-    const Eigen::Vector3d rv = q.head<3>() / lever;
-    const double angle = rv.norm();
-    const Eigen::Matrix3d r = angle > 0 ? Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix()
-                                        : Eigen::Matrix3d::Identity();
-    m.template topLeftCorner<3, 3>() = r.template cast<Scalar>();
-    m.template topRightCorner<3, 1>() = q.tail<3>().template cast<Scalar>();
-    return m;
-  };
-  Eigen::Matrix<double, 6, 1> previous_q = parameters(guess), previous_dq = Eigen::Matrix<double, 6, 1>::Zero();
+  Matrix4 estimate;
+  result_ = core.align(pairer(), estimator, acceleration, guess, estimate, callbacks());
+  result_.build_ms = build_ms;
+  result_.source_points = source.size();
+  result_.target_points = target_points_;
 
-  int iteration = 0;
-  for (; iteration < max_iterations_; ++iteration) {
-    while (step + 1 < schedule_.size() && iteration >= schedule_[step + 1].first_iteration) {
-      ++step;
-      previous_mse = std::numeric_limits<double>::max();
-    }
-    const double d_max = schedule_[step].max_distance;
-    const float d_max_sq = static_cast<float>(d_max * d_max);
-    const Eigen::Matrix3f rotation = estimate.template topLeftCorner<3, 3>().template cast<float>();
-    const Eigen::Vector3f translation = estimate.template topRightCorner<3, 1>().template cast<float>();
-
-    // The search itself is bounded by d_max: unbounded searches slow down on small overlap.
-    forest_.setMaxDistance(static_cast<float>(d_max));
-    forest_.setSearchMode(tree_mode);
-    all_points_tree_->setMaxDistance(static_cast<float>(d_max));
-    all_points_tree_->setSearchMode(tree_mode);
-    const auto search_start = std::chrono::steady_clock::now();
-    std::size_t hits = 0;
-    const int num = static_cast<int>(n);
-#pragma omp parallel for schedule(static) reduction(+ : hits) num_threads(threads_ > 0 ? threads_ : omp_get_max_threads())
-    for (int i = 0; i < num; ++i) {
-      PointT query = (*input_)[source_index[i]];
-      query.getVector3fMap() = rotation * query.getVector3fMap() + translation;
-      int found = -1;
-      float sq_dist = 0.f;
-      if (search_mode_ == SearchMode::Cached && !refining) {
-        bool hit = false;
-        found = source_tree[i]->nearestApproximateCached(query, leaf_hint[i], sq_dist, hit);
-        hits += hit ? 1 : 0;
-      }
-      else if (!source_tree[i]->nearest(query, found, sq_dist))
-        found = -1;
-      match[i] = found;
-      match_sq_dist[i] = sq_dist;
-    }
-    const double search_ms = detail::millisecondsSince(search_start);
-    result_.search_ms += search_ms;
-    cache_hits += hits;
-    cache_queries += (search_mode_ == SearchMode::Cached && !refining) ? n : 0;
-
-    // Compact in source order: deterministic whatever the thread count.
-    pairs.clear();
-    RegistrationIteration stats;
-    stats.max_distance = d_max;
-    stats.exact_search = tree_mode == KdSearchMode::Exact;
-    stats.search_ms = search_ms;
-    double sum_sq = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (match[i] < 0 || match_sq_dist[i] > d_max_sq)
-        continue;
-      pairs.emplace_back(source_index[i], match[i], match_sq_dist[i]);
-      sum_sq += match_sq_dist[i];
-      const std::uint32_t label = (*input_)[source_index[i]].label;
-      if (label < kNumLabels)
-        ++stats.pairs_per_label[label];
-    }
-    stats.pairs = pairs.size();
-    const double mse = pairs.empty() ? 0.0 : sum_sq / pairs.size(); // eq. (2) at pairing time
-    stats.rms = std::sqrt(mse);
-    result_.per_iteration.push_back(stats);
-    if (pairs.size() < std::max<std::size_t>(3, min_number_correspondences_)) {
-      result_.stop_reason = "too few pairs (" + std::to_string(pairs.size()) + ") within d_max " +
-                            std::to_string(d_max) + " m";
-      ++iteration;
-      break;
-    }
-
-    // Total transform from the ORIGINAL source points to their partners (eq. 2, Arun's SVD).
-    Matrix4 updated;
-    const auto estimation_start = std::chrono::steady_clock::now();
-    transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, updated);
-    result_.estimation_ms += detail::millisecondsSince(estimation_start);
-    const Matrix4 increment = updated * estimate.inverse();
-    estimate = updated;
-    const Eigen::Matrix<double, 6, 1> q = parameters(updated);
-    const Eigen::Matrix<double, 6, 1> dq = q - previous_q;
-    previous_q = q;
-    if (accelerate_ && previous_dq.norm() > 0 && dq.norm() > 0) {
-      const double cos_between = dq.dot(previous_dq) / (dq.norm() * previous_dq.norm());
-      const double ratio = dq.norm() / previous_dq.norm();
-      if (cos_between > std::cos(10.0 * M_PI / 180.0) && ratio < 1.0) {
-        const double lambda = std::min(ratio / (1.0 - ratio), 10.0); // Σ r^k, capped
-        estimate = fromParameters(q + lambda * dq);
-        previous_q = parameters(estimate);
-        previous_dq.setZero(); // the jump itself is no ICP step
-      }
-      else
-        previous_dq = dq;
-    }
-    else
-      previous_dq = dq;
-    const double moved = increment.template topRightCorner<3, 1>().norm();
-    const double cos_angle =
-        std::min(1.0, std::max(-1.0, 0.5 * (double(increment.template topLeftCorner<3, 3>().trace()) - 1.0)));
-    const double turned = std::acos(cos_angle);
-    const bool small_step = moved < translation_epsilon_ && turned < rotation_epsilon_;
-    const bool mse_settled = previous_mse != std::numeric_limits<double>::max() &&
-                             std::abs(previous_mse - mse) <= relative_mse_epsilon_ * previous_mse;
-    previous_mse = mse;
-    if (small_step || mse_settled) {
-      const bool last_step = step + 1 >= schedule_.size();
-      if (last_step && exact_refinement_ && tree_mode != KdSearchMode::Exact) {
-        // Approximate answers are the true nearest point only ~3 times in 4: finish with
-        // exact search from the approximate solution.
-        tree_mode = KdSearchMode::Exact;
-        refining = true;
-        previous_mse = std::numeric_limits<double>::max();
-        previous_dq.setZero();
-        continue;
-      }
-      if (last_step) {
-        converged_ = true;
-        result_.stop_reason = refining ? "converged (exact refinement)" : "converged";
-        ++iteration;
-        break;
-      }
-      if (advance_on_convergence_) {
-        ++step; // the coarse d_max did its job: tighten now
-        previous_mse = std::numeric_limits<double>::max();
-      }
-    }
-  }
-
-  nr_iterations_ = iteration;
+  converged_ = result_.converged;
+  nr_iterations_ = result_.iterations;
   previous_transformation_ = transformation_;
   transformation_ = estimate;
   final_transformation_ = estimate;
   pcl::transformPointCloud(output, output, final_transformation_); // align() copied the source in
-
-  result_.converged = converged_;
-  result_.iterations = iteration;
-  if (!result_.per_iteration.empty()) {
-    const auto& last = result_.per_iteration.back();
-    result_.pairs = last.pairs;
-    result_.pairs_per_label = last.pairs_per_label;
-    result_.rms = last.rms;
-  }
-  result_.cache_hit_rate = cache_queries ? double(cache_hits) / cache_queries : 0.0;
   result_.time_ms = detail::millisecondsSince(start);
 }
 } // namespace pcl_semantic

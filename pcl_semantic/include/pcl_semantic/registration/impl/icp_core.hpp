@@ -1,0 +1,127 @@
+#pragma once
+
+#include <pcl_semantic/registration/icp_core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace pcl_semantic
+{
+template <typename Scalar>
+RegistrationResult
+IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
+                       BeslMcKayAcceleration<Scalar> acceleration, const Matrix4& guess, Matrix4& estimate,
+                       const Callbacks& callbacks) const
+{
+  convergence.validate();
+  RegistrationResult result;
+  result.stop_reason = "iteration cap";
+  State state;
+  estimate = guess;
+  acceleration.start(guess);
+  int iteration = 0;
+  for (; iteration < max_iterations; ++iteration) {
+    const std::size_t step = schedule.stepAt(iteration, state.step);
+    if (step != state.step) {
+      state.step = step;
+      state.previous_mse = ConvergenceRule::kNoMse;
+    }
+    const PairingQuery query = queryFor(state);
+    const auto search_start = std::chrono::steady_clock::now();
+    LabelPairs pairs = pair(estimate.template cast<float>(), query);
+    const double search_ms = detail::millisecondsSince(search_start);
+    if (callbacks.reject)
+      callbacks.reject(estimate, pairs);
+    double mse = 0.0;
+    result.per_iteration.push_back(statistics(pairs, query, search_ms, mse));
+    result.search_ms += search_ms;
+    state.cache_queries += pairs.cache_queries;
+    state.cache_hits += pairs.cache_hits;
+    if (pairs.pairs.size() < std::max<std::size_t>(3, min_pairs)) {
+      result.stop_reason = "too few pairs (" + std::to_string(pairs.pairs.size()) + ") within d_max " +
+                           std::to_string(query.max_distance) + " m";
+      ++iteration;
+      break;
+    }
+
+    // Total transform from the ORIGINAL source points to their partners (eq. 2).
+    Matrix4 updated;
+    const auto estimation_start = std::chrono::steady_clock::now();
+    estimate_transform(pairs.pairs, updated);
+    result.estimation_ms += detail::millisecondsSince(estimation_start);
+    const Matrix4 increment = updated * estimate.inverse();
+    estimate = acceleration.update(updated);
+    if (callbacks.observe)
+      callbacks.observe(estimate, pairs.pairs);
+
+    const auto verdict = convergence.check(increment, mse, state.previous_mse, schedule.isLast(state.step));
+    state.previous_mse = mse;
+    if (verdict == ConvergenceRule::Verdict::Converged && exact_refinement && !state.refining &&
+        search_mode != IcpSearchMode::Exact) {
+      // Approximate answers are the true nearest point only ~3 times in 4: finish with exact
+      // search from the approximate solution.
+      state.refining = true;
+      state.previous_mse = ConvergenceRule::kNoMse;
+      acceleration.restart();
+      continue;
+    }
+    if (verdict == ConvergenceRule::Verdict::Converged) {
+      result.converged = true;
+      result.stop_reason = state.refining ? "converged (exact refinement)" : "converged";
+      ++iteration;
+      break;
+    }
+    if (verdict == ConvergenceRule::Verdict::Advance) {
+      ++state.step; // the coarse d_max did its job: tighten now
+      state.previous_mse = ConvergenceRule::kNoMse;
+    }
+  }
+  summarise(result, iteration, state);
+  return result;
+}
+
+template <typename Scalar>
+PairingQuery
+IcpCore<Scalar>::queryFor(State& state) const
+{
+  PairingQuery query = pairing;
+  query.max_distance = schedule.maxDistance(state.step);
+  const bool exact = search_mode == IcpSearchMode::Exact || state.refining;
+  query.mode = exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
+  query.leaf_hints = search_mode == IcpSearchMode::Cached && !state.refining ? &state.leaf_hints : nullptr;
+  return query;
+}
+
+template <typename Scalar>
+RegistrationIteration
+IcpCore<Scalar>::statistics(const LabelPairs& pairs, const PairingQuery& query, double search_ms, double& mse)
+{
+  RegistrationIteration stats;
+  stats.max_distance = query.max_distance;
+  stats.exact_search = query.mode == KdSearchMode::Exact;
+  stats.search_ms = search_ms;
+  stats.pairs = pairs.pairs.size();
+  stats.pairs_per_label = pairs.per_label;
+  double sum_sq = 0.0;
+  for (const auto& c : pairs.pairs)
+    sum_sq += c.distance;
+  mse = pairs.pairs.empty() ? 0.0 : sum_sq / pairs.pairs.size(); // eq. (2) at pairing time
+  stats.rms = std::sqrt(mse);
+  return stats;
+}
+
+template <typename Scalar>
+void
+IcpCore<Scalar>::summarise(RegistrationResult& result, int iterations, const State& state)
+{
+  result.iterations = iterations;
+  if (!result.per_iteration.empty()) {
+    const auto& last = result.per_iteration.back();
+    result.pairs = last.pairs;
+    result.pairs_per_label = last.pairs_per_label;
+    result.rms = last.rms;
+  }
+  result.cache_hit_rate = state.cache_queries ? double(state.cache_hits) / state.cache_queries : 0.0;
+}
+} // namespace pcl_semantic

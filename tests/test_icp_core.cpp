@@ -1,0 +1,215 @@
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/arun_transformation_estimation.h>
+#include <pcl_semantic/registration/icp_core.h>
+#include <pcl_semantic/registration/same_label_pairing.h>
+
+#include <pcl/common/transforms.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace pcl_semantic;
+using Cloud = pcl::PointCloud<PointXYZSemantic>;
+using Core = IcpCore<float>;
+using Verdict = ConvergenceRule::Verdict;
+
+namespace
+{
+Eigen::Matrix4f
+pose(float yaw_deg, float x, float y, float z)
+{
+  Eigen::Affine3f t(Eigen::AngleAxisf(yaw_deg * float(M_PI) / 180.f, Eigen::Vector3f::UnitZ()));
+  t.translation() << x, y, z;
+  return t.matrix();
+}
+
+/// A room-like labelled cloud (floor, four walls, a box side) as the source and the same
+/// points moved by `truth` as the target: every point has an exact partner.
+struct Problem
+{
+  Cloud::Ptr source, target;
+  Eigen::Matrix4f truth;
+  KdTreeForest<PointXYZSemantic> forest;
+  ArunTransformationEstimation<PointXYZSemantic, PointXYZSemantic> arun;
+
+  Problem() : source(new Cloud), target(new Cloud), truth(pose(2.f, 0.04f, -0.03f, 0.01f))
+  {
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(-2.f, 2.f), h(0.f, 2.f);
+    for (int i = 0; i < 3000; ++i) {
+      source->push_back(PointXYZSemantic(u(rng), u(rng), 0.f, 1));                    // floor
+      source->push_back(PointXYZSemantic(i % 2 ? -2.f : 2.f, u(rng), h(rng), 2));     // walls x
+      source->push_back(PointXYZSemantic(u(rng) * 0.5f, i % 2 ? -2.f : 3.f, h(rng), 2)); // walls y
+      source->push_back(PointXYZSemantic(0.5f + 0.1f * u(rng), 0.3f, 0.2f * h(rng), 3)); // box side
+    }
+    pcl::transformPointCloud(*source, *target, truth); // target = truth · source
+    forest.setInputCloud(target);
+  }
+
+  Core::Pairer
+  pairer() const
+  {
+    return [this](const Eigen::Matrix4f& p, const PairingQuery& q) { return pairSameLabel(forest, *source, p, q); };
+  }
+  Core::Estimator
+  estimator() const
+  {
+    return [this](const pcl::Correspondences& pairs, Eigen::Matrix4f& t) {
+      arun.estimateRigidTransformation(*source, *target, pairs, t);
+    };
+  }
+};
+
+double
+translationError(const Eigen::Matrix4f& a, const Eigen::Matrix4f& b)
+{
+  return (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm();
+}
+} // namespace
+
+TEST(DistanceSchedule, IsThePapersByDefaultAndValidated)
+{
+  const DistanceSchedule paper;
+  ASSERT_EQ(paper.size(), 2u);
+  EXPECT_EQ(paper.steps()[0].first_iteration, 0);
+  EXPECT_DOUBLE_EQ(paper.maxDistance(0), 0.15);
+  EXPECT_EQ(paper.steps()[1].first_iteration, 15);
+  EXPECT_DOUBLE_EQ(paper.finalMaxDistance(), 0.05);
+  EXPECT_EQ(paper.stepAt(14, 0), 0u);
+  EXPECT_EQ(paper.stepAt(15, 0), 1u);
+  EXPECT_EQ(paper.stepAt(3, 1), 1u) << "a schedule never goes back";
+  EXPECT_TRUE(paper.isLast(1));
+  EXPECT_FALSE(paper.isLast(0));
+  EXPECT_EQ(DistanceSchedule::constant(0.2).size(), 1u);
+  EXPECT_THROW(DistanceSchedule(std::vector<DistanceStep>()), InputError);
+  EXPECT_THROW(DistanceSchedule({{1, 0.1}}), InputError);
+  EXPECT_THROW(DistanceSchedule({{0, 0.1}, {0, 0.05}}), InputError);
+  EXPECT_THROW(DistanceSchedule({{0, -0.1}}), InputError);
+  EXPECT_THROW(DistanceSchedule::constant(std::numeric_limits<double>::infinity()), InputError);
+}
+
+TEST(ConvergenceRule, SettledAtTheLastStepConvergesEarlierItAdvances)
+{
+  ConvergenceRule rule;
+  const Eigen::Matrix4f still = Eigen::Matrix4f::Identity();
+  const Eigen::Matrix4f moving = pose(1.f, 0.01f, 0.f, 0.f);
+  const double none = ConvergenceRule::kNoMse;
+  EXPECT_EQ(rule.check(still, 1e-4, none, true), Verdict::Converged);
+  EXPECT_EQ(rule.check(still, 1e-4, none, false), Verdict::Advance);
+  EXPECT_EQ(rule.check(moving, 1e-4, none, true), Verdict::Continue);
+  // The relative MSE test, not without a previous MSE.
+  EXPECT_EQ(rule.check(moving, 1e-4, 1e-4 * (1 + 1e-7), true), Verdict::Converged);
+  EXPECT_EQ(rule.check(moving, 1e-4, 1e-4 * (1 + 1e-5), true), Verdict::Continue);
+  // Translation AND rotation must be small.
+  EXPECT_EQ(rule.check(pose(0.f, 5e-5f, 0.f, 0.f), 1.0, 2.0, true), Verdict::Converged);
+  EXPECT_EQ(rule.check(pose(0.f, 2e-4f, 0.f, 0.f), 1.0, 2.0, true), Verdict::Continue);
+  EXPECT_EQ(rule.check(pose(0.1f, 0.f, 0.f, 0.f), 1.0, 2.0, true), Verdict::Continue);
+  // The absolute MSE test (off by default), the relative one switched off.
+  rule.relative_mse_epsilon = -1;
+  EXPECT_EQ(rule.check(moving, 1e-4, 1e-4 * (1 + 1e-7), true), Verdict::Continue);
+  rule.absolute_mse_epsilon = 1e-9;
+  EXPECT_EQ(rule.check(moving, 1e-4, 1e-4 + 1e-10, true), Verdict::Converged);
+  rule.advance_on_convergence = false;
+  EXPECT_EQ(rule.check(still, 1e-4, none, false), Verdict::Continue);
+  rule.translation_epsilon = -1;
+  EXPECT_THROW(rule.validate(), InputError);
+}
+
+TEST(BeslMcKayAcceleration, JumpsAheadAlongAValley)
+{
+  BeslMcKayAcceleration<float> acceleration(1.0);
+  acceleration.start(Eigen::Matrix4f::Identity());
+  EXPECT_EQ(acceleration.update(pose(0.f, 0.1f, 0.f, 0.f)), pose(0.f, 0.1f, 0.f, 0.f)); // nothing to compare
+  // Second update: the same direction, half as long: jump by Σ (1/2)^k = 1 more step.
+  const Eigen::Matrix4f jumped = acceleration.update(pose(0.f, 0.15f, 0.f, 0.f));
+  EXPECT_NEAR(jumped(0, 3), 0.2f, 1e-6f);
+  // The jump is no step: the next update is not compared with it.
+  EXPECT_EQ(acceleration.update(pose(0.f, 0.21f, 0.f, 0.f)), pose(0.f, 0.21f, 0.f, 0.f));
+  // A turn (here back) is no valley.
+  EXPECT_EQ(acceleration.update(pose(0.f, 0.2f, 0.f, 0.f)), pose(0.f, 0.2f, 0.f, 0.f));
+
+  BeslMcKayAcceleration<float> off(1.0, false);
+  off.start(Eigen::Matrix4f::Identity());
+  off.update(pose(0.f, 0.1f, 0.f, 0.f));
+  EXPECT_EQ(off.update(pose(0.f, 0.15f, 0.f, 0.f)), pose(0.f, 0.15f, 0.f, 0.f));
+}
+
+TEST(IcpCore, ConvergesToTheTruthUnderTheSchedule)
+{
+  const Problem problem;
+  Core core;
+  core.search_mode = IcpSearchMode::Exact;
+  Eigen::Matrix4f estimate;
+  const RegistrationResult r =
+      core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
+                 Eigen::Matrix4f::Identity(), estimate);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.stop_reason, "converged");
+  EXPECT_LT(translationError(estimate, problem.truth), 1e-4);
+  ASSERT_EQ(r.per_iteration.size(), static_cast<std::size_t>(r.iterations));
+  EXPECT_DOUBLE_EQ(r.per_iteration.front().max_distance, 0.15);
+  EXPECT_DOUBLE_EQ(r.per_iteration.back().max_distance, 0.05); // advanced on convergence
+  EXPECT_TRUE(r.per_iteration.back().exact_search);
+  EXPECT_EQ(r.pairs, r.per_iteration.back().pairs);
+  EXPECT_LT(r.rms, 1e-3);
+  EXPECT_GT(r.pairs_per_label[1], 0u);
+}
+
+TEST(IcpCore, StopsAtTheCapOnTooFewPairsAndRefinesWithExactSearch)
+{
+  const Problem problem;
+  Eigen::Matrix4f estimate;
+  const auto acceleration = BeslMcKayAcceleration<float>(2.0);
+  Core capped;
+  capped.max_iterations = 2;
+  RegistrationResult r = capped.align(problem.pairer(), problem.estimator(), acceleration,
+                                      Eigen::Matrix4f::Identity(), estimate);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.iterations, 2);
+  EXPECT_EQ(r.stop_reason, "iteration cap");
+  EXPECT_GT(r.cache_hit_rate, 0.0) << "cached search is the default";
+
+  Core far;
+  r = far.align(problem.pairer(), problem.estimator(), acceleration, pose(0.f, 5.f, 0.f, 0.f), estimate);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_EQ(r.stop_reason.rfind("too few pairs (", 0), 0u) << r.stop_reason;
+
+  Core refined;
+  refined.search_mode = IcpSearchMode::Approximate;
+  refined.exact_refinement = true;
+  r = refined.align(problem.pairer(), problem.estimator(), acceleration, Eigen::Matrix4f::Identity(), estimate);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.stop_reason, "converged (exact refinement)");
+  EXPECT_FALSE(r.per_iteration.front().exact_search);
+  EXPECT_TRUE(r.per_iteration.back().exact_search);
+  EXPECT_EQ(r.cache_hit_rate, 0.0);
+}
+
+TEST(IcpCore, CallbacksSeeEveryIterationAndRejectionIsUsed)
+{
+  const Problem problem;
+  Core core;
+  int rejections = 0, observations = 0;
+  Core::Callbacks callbacks;
+  callbacks.reject = [&](const Eigen::Matrix4f&, LabelPairs& pairs) {
+    ++rejections;
+    pairs.pairs.resize(pairs.pairs.size() / 2); // keep the first half
+    pairs.countLabels(*problem.source);
+  };
+  callbacks.observe = [&](const Eigen::Matrix4f& estimate, const pcl::Correspondences& pairs) {
+    ++observations;
+    EXPECT_TRUE(estimate.allFinite());
+    EXPECT_FALSE(pairs.empty());
+  };
+  Eigen::Matrix4f estimate;
+  const RegistrationResult r = core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
+                                          Eigen::Matrix4f::Identity(), estimate, callbacks);
+  EXPECT_EQ(rejections, r.iterations);
+  EXPECT_EQ(observations, r.iterations);
+  std::size_t sum = 0;
+  for (auto c : r.pairs_per_label)
+    sum += c;
+  EXPECT_EQ(sum, r.pairs);
+  EXPECT_LE(r.pairs, problem.source->size() / 2);
+}

@@ -1,0 +1,269 @@
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/same_label_pairing.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace pcl_semantic;
+using Cloud = pcl::PointCloud<PointXYZSemantic>;
+using Forest = KdTreeForest<PointXYZSemantic>;
+using Tree = ApproximateKdTree<PointXYZSemantic>;
+
+namespace
+{
+constexpr std::uint32_t kArtefact = static_cast<std::uint32_t>(SemanticLabel::Artefact);
+
+/// Random labelled points in a 4 m × 4 m × 2 m box: every label, some artefacts, a label
+/// outside SemanticLabel (7) and a few NaN points.
+Cloud::Ptr
+randomCloud(std::size_t n, std::uint32_t seed, bool with_floor = true)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> xy(-2.f, 2.f), z(0.f, 2.f);
+  std::uniform_int_distribution<int> label(0, 5);
+  Cloud::Ptr cloud(new Cloud);
+  for (std::size_t i = 0; i < n; ++i) {
+    int l = label(rng);
+    if (l == 5)
+      l = 7;
+    if (!with_floor && l == 1)
+      l = 2;
+    cloud->push_back(PointXYZSemantic(xy(rng), xy(rng), z(rng), static_cast<std::uint32_t>(l)));
+    if (i % 97 == 0)
+      cloud->back().x = NAN;
+  }
+  return cloud;
+}
+
+Eigen::Matrix4f
+smallPose()
+{
+  Eigen::Affine3f pose(Eigen::AngleAxisf(0.05f, Eigen::Vector3f(0.2f, 0.1f, 1.f).normalized()));
+  pose.translation() << 0.03f, -0.02f, 0.01f;
+  return pose.matrix();
+}
+
+struct Partner
+{
+  int index = -1;
+  float sq_dist = 0.f;
+};
+
+/// The nearest target point of `label` (not an artefact, finite) within max_distance, ties to
+/// the smaller index: what the forest's exact search must answer.
+Partner
+bruteForce(const Cloud& target, const PointXYZSemantic& q, std::uint32_t label, double max_distance,
+           bool any_label = false)
+{
+  Partner best;
+  const float bound = static_cast<float>(max_distance * max_distance);
+  for (std::size_t i = 0; i < target.size(); ++i) {
+    const auto& p = target[i];
+    if (!std::isfinite(p.x) || p.label == kArtefact || (!any_label && p.label != label))
+      continue;
+    const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+    const float d = dx * dx + dy * dy + dz * dz;
+    if (d <= bound && (best.index < 0 || d < best.sq_dist)) {
+      best.index = static_cast<int>(i);
+      best.sq_dist = d;
+    }
+  }
+  return best;
+}
+
+PointXYZSemantic
+moved(const PointXYZSemantic& p, const Eigen::Matrix4f& pose)
+{
+  // As pairSameLabel moves its queries (the same float operations).
+  const Eigen::Matrix3f rotation = pose.topLeftCorner<3, 3>();
+  const Eigen::Vector3f translation = pose.topRightCorner<3, 1>();
+  PointXYZSemantic q = p;
+  q.getVector3fMap() = rotation * q.getVector3fMap() + translation;
+  return q;
+}
+
+void
+buildForest(Forest& forest, const Cloud::Ptr& target, MissingLabelPolicy policy = MissingLabelPolicy::Skip)
+{
+  forest.setMissingLabelPolicy(policy);
+  forest.setExcludedLabels({kArtefact});
+  forest.setInputCloud(target);
+}
+} // namespace
+
+TEST(PairSameLabel, ExactSearchIsTheBruteForceSameLabelNearestNeighbour)
+{
+  const auto target = randomCloud(3000, 1);
+  const auto source = randomCloud(2000, 2);
+  Forest forest;
+  buildForest(forest, target);
+  const Eigen::Matrix4f pose = smallPose();
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = 0.3;
+  const LabelPairs result = pairSameLabel(forest, *source, pose, query);
+
+  // Every usable source point, in source order, with exactly the brute-force partner.
+  std::size_t k = 0;
+  std::array<std::size_t, kNumLabels> per_label{};
+  for (std::size_t i = 0; i < source->size(); ++i) {
+    const auto& p = (*source)[i];
+    if (!std::isfinite(p.x) || p.label == kArtefact || p.label >= kNumLabels)
+      continue; // label 7 has no tree: policy Skip
+    const Partner expected = bruteForce(*target, moved(p, pose), p.label, query.max_distance);
+    if (expected.index < 0)
+      continue;
+    ASSERT_LT(k, result.pairs.size());
+    const auto& c = result.pairs[k++];
+    ASSERT_EQ(c.index_query, static_cast<int>(i));
+    EXPECT_EQ(c.index_match, expected.index) << "source point " << i;
+    EXPECT_EQ(c.distance, expected.sq_dist) << "source point " << i;
+    ++per_label[p.label];
+  }
+  EXPECT_EQ(k, result.pairs.size());
+  EXPECT_GT(k, 1000u);
+  EXPECT_EQ(result.per_label, per_label);
+  EXPECT_EQ(result.per_label[kArtefact], 0u);
+  EXPECT_EQ(result.cache_queries, 0u);
+}
+
+TEST(PairSameLabel, ApproximatePartnersHaveTheLabelAndAreNoCloserThanTheTrueOnes)
+{
+  const auto target = randomCloud(3000, 3);
+  const auto source = randomCloud(2000, 4);
+  Forest forest;
+  buildForest(forest, target);
+  const Eigen::Matrix4f pose = smallPose();
+  PairingQuery query;
+  query.mode = KdSearchMode::Approximate;
+  query.max_distance = 0.3;
+  const LabelPairs approximate = pairSameLabel(forest, *source, pose, query);
+  ASSERT_GT(approximate.pairs.size(), 500u);
+  std::size_t exact_answers = 0;
+  for (const auto& c : approximate.pairs) {
+    const auto& p = (*source)[c.index_query];
+    ASSERT_EQ((*target)[c.index_match].label, p.label);
+    ASSERT_LE(c.distance, 0.3f * 0.3f);
+    const Partner truth = bruteForce(*target, moved(p, pose), p.label, query.max_distance);
+    ASSERT_GE(truth.index, 0);
+    EXPECT_GE(c.distance, truth.sq_dist);
+    exact_answers += c.index_match == truth.index ? 1 : 0;
+  }
+  EXPECT_GT(exact_answers, approximate.pairs.size() / 3);
+
+  // The leaf cache gives the same pairs, the second pass mostly without descents.
+  std::vector<int> hints;
+  query.leaf_hints = &hints;
+  for (int pass = 0; pass < 2; ++pass) {
+    const LabelPairs cached = pairSameLabel(forest, *source, pose, query);
+    ASSERT_EQ(cached.pairs.size(), approximate.pairs.size());
+    for (std::size_t i = 0; i < cached.pairs.size(); ++i) {
+      EXPECT_EQ(cached.pairs[i].index_match, approximate.pairs[i].index_match);
+      EXPECT_EQ(cached.pairs[i].distance, approximate.pairs[i].distance);
+    }
+    EXPECT_GT(cached.cache_queries, 0u);
+    if (pass == 1)
+      EXPECT_EQ(cached.cache_hits, cached.cache_queries); // same pose: every hint holds
+  }
+  EXPECT_EQ(hints.size(), source->size());
+}
+
+TEST(PairSameLabel, ResultDoesNotDependOnTheThreadCount)
+{
+  const auto target = randomCloud(3000, 5);
+  const auto source = randomCloud(2500, 6);
+  Forest forest;
+  buildForest(forest, target);
+  PairingQuery query;
+  query.max_distance = 0.25;
+  query.threads = 1;
+  const LabelPairs one = pairSameLabel(forest, *source, smallPose(), query);
+  query.threads = 3;
+  const LabelPairs three = pairSameLabel(forest, *source, smallPose(), query);
+  ASSERT_EQ(one.pairs.size(), three.pairs.size());
+  for (std::size_t i = 0; i < one.pairs.size(); ++i) {
+    EXPECT_EQ(one.pairs[i].index_query, three.pairs[i].index_query);
+    EXPECT_EQ(one.pairs[i].index_match, three.pairs[i].index_match);
+  }
+  EXPECT_EQ(one.per_label, three.per_label);
+}
+
+TEST(PairSameLabel, ArtefactsIndicesLabelSourceAndMissingLabels)
+{
+  const auto target = randomCloud(2000, 7, false); // no floor in the target
+  const auto source = randomCloud(1500, 8);
+  Forest skip, fall_back;
+  buildForest(skip, target);
+  buildForest(fall_back, target, MissingLabelPolicy::FallBackToAll);
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = 0.4;
+  const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
+
+  // Skip: floor and label-7 points take no part; FallBackToAll: they search all points.
+  const pcl::Indices skipping = SameLabelPairing<PointXYZSemantic>::pairable(skip, *source, query);
+  const pcl::Indices falling = SameLabelPairing<PointXYZSemantic>::pairable(fall_back, *source, query);
+  EXPECT_LT(skipping.size(), falling.size());
+  for (const auto i : skipping) {
+    EXPECT_NE((*source)[i].label, 1u);
+    EXPECT_NE((*source)[i].label, kArtefact);
+    EXPECT_TRUE(std::isfinite((*source)[i].x));
+  }
+  for (const auto& c : pairSameLabel(fall_back, *source, identity, query).pairs) {
+    const auto& p = (*source)[c.index_query];
+    if (p.label == 1u || p.label == 7u)
+      EXPECT_EQ(c.index_match, bruteForce(*target, p, p.label, query.max_distance, true).index);
+    else
+      EXPECT_EQ((*target)[c.index_match].label, p.label);
+  }
+
+  // Only the given indices are paired.
+  query.indices = &skipping;
+  const LabelPairs listed = pairSameLabel(skip, *source, identity, query);
+  query.indices = nullptr;
+  const LabelPairs all = pairSameLabel(skip, *source, identity, query);
+  ASSERT_EQ(listed.pairs.size(), all.pairs.size());
+
+  // Artefacts pair only when asked, and only with a forest that has them.
+  for (const auto& c : all.pairs)
+    EXPECT_NE((*source)[c.index_query].label, kArtefact);
+  Forest with_artefacts;
+  with_artefacts.setInputCloud(target);
+  query.match_artefacts = true;
+  EXPECT_GT(pairSameLabel(with_artefacts, *source, identity, query).per_label[kArtefact], 0u);
+  query.match_artefacts = false;
+
+  // Labels from another cloud: all "wall" here, so every pair is with a target wall point.
+  Cloud::Ptr walls(new Cloud(*source));
+  for (auto& p : *walls)
+    p.label = 2;
+  const LabelPairs relabelled = pairSameLabel(skip, *source, identity, query, walls.get());
+  EXPECT_GT(relabelled.per_label[2], all.per_label[2]);
+  for (const auto& c : relabelled.pairs)
+    EXPECT_EQ((*target)[c.index_match].label, 2u);
+}
+
+TEST(PairClosest, IsTheBruteForceNearestNeighbourOfAnyLabel)
+{
+  const auto target = randomCloud(2000, 9);
+  const auto source = randomCloud(1000, 10);
+  pcl::IndicesPtr usable(new pcl::Indices);
+  for (std::size_t i = 0; i < target->size(); ++i)
+    if ((*target)[i].label != kArtefact)
+      usable->push_back(static_cast<int>(i));
+  Tree tree;
+  tree.setInputCloud(target, usable);
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = 0.3;
+  const LabelPairs result = pairClosest(tree, *source, smallPose(), query);
+  ASSERT_GT(result.pairs.size(), 300u);
+  for (const auto& c : result.pairs) {
+    const auto& p = (*source)[c.index_query];
+    const Partner truth = bruteForce(*target, moved(p, smallPose()), p.label, query.max_distance, true);
+    EXPECT_EQ(c.index_match, truth.index);
+    EXPECT_EQ(c.distance, truth.sq_dist);
+  }
+}
