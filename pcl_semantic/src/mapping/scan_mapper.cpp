@@ -1,4 +1,5 @@
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 
@@ -15,11 +16,6 @@ namespace pcl_semantic
 {
 namespace
 {
-double
-msSince(std::chrono::steady_clock::time_point t0)
-{
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::string
 fixed(double v, int digits)
@@ -63,7 +59,7 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
   if (!scan || scan->empty())
     throw InputError(record.name + ": the scan is empty");
 
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch stopwatch;
   LabelledCloud labelled;
   classifier_.setInputCloud(scan);
   try {
@@ -72,17 +68,17 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
   catch (const InputError& e) {
     throw InputError(record.name + ": " + e.what());
   }
-  record.classify_ms = msSince(t0);
+  record.classify_ms = stopwatch.elapsedMs();
   record.label_counts = classifier_.getLabelCounts();
   for (const auto& p : labelled)
     record.points += std::isfinite(p.x) ? 1 : 0;
   if (record.points == 0)
     throw InputError(record.name + ": the scan has no valid (finite) points");
 
-  t0 = std::chrono::steady_clock::now();
+  stopwatch.restart();
   LabelledCloud::Ptr reduced(new LabelledCloud);
   reduction_.reduce(labelled, *reduced);
-  record.reduce_ms = msSince(t0);
+  record.reduce_ms = stopwatch.elapsedMs();
   record.reduced_points = reduced->size();
 
   if (records_.empty()) {

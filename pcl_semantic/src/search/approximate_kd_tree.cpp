@@ -7,11 +7,10 @@
 // not for PointXYZSemantic: our base class needs them.
 #include <pcl/kdtree/impl/kdtree_flann.hpp>
 #include <pcl/search/impl/kdtree.hpp>
+#include <pcl_semantic/common/point_type_lists.h>
 
-template class pcl::KdTreeFLANN<pcl_semantic::PointXYZSemantic>;
-template class pcl::search::KdTree<pcl_semantic::PointXYZSemantic>;
+PCL_INSTANTIATE(KdTreeFLANN, PCL_SEMANTIC_OWN_POINT_TYPES)
+PCL_INSTANTIATE(KdTree, PCL_SEMANTIC_OWN_POINT_TYPES)
 
-PCL_SEMANTIC_INSTANTIATE_ApproximateKdTree(pcl::PointXYZ)
-PCL_SEMANTIC_INSTANTIATE_ApproximateKdTree(pcl_semantic::PointXYZSemantic)
-PCL_SEMANTIC_INSTANTIATE_ApproximateKdTree(pcl::PointXYZL)
-PCL_SEMANTIC_INSTANTIATE_ApproximateKdTree(pcl::PointXYZRGBL)
+#define PCL_INSTANTIATE_ApproximateKdTree(T) template class pcl_semantic::ApproximateKdTree<T>;
+PCL_INSTANTIATE(ApproximateKdTree, PCL_SEMANTIC_XYZ_POINT_TYPES)

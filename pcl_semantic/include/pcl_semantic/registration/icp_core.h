@@ -3,6 +3,7 @@
 /// The semantic ICP's align loop, free of pcl::Registration (paper, section 3): pair, estimate,
 /// accelerate, test convergence, under a d_max schedule.
 
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/registration/besl_mckay_acceleration.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
@@ -100,14 +101,6 @@ private:
   summarise(RegistrationResult& result, int iterations, const State& state);
 };
 
-namespace detail
-{
-inline double
-millisecondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-} // namespace detail
 } // namespace pcl_semantic
 
 #ifdef PCL_NO_PRECOMPILE

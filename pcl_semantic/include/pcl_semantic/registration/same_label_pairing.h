@@ -82,7 +82,7 @@ pairClosest(const ApproximateKdTree<PointT>& tree, const pcl::PointCloud<PointT>
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/same_label_pairing.hpp>
 #else
-extern template class pcl_semantic::SameLabelPairing<pcl_semantic::PointXYZSemantic>;
-extern template class pcl_semantic::SameLabelPairing<pcl::PointXYZL>;
-extern template class pcl_semantic::SameLabelPairing<pcl::PointXYZRGBL>;
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternSameLabelPairing(T) extern template class pcl_semantic::SameLabelPairing<T>;
+PCL_INSTANTIATE(ExternSameLabelPairing, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

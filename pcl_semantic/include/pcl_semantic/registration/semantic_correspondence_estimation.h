@@ -103,7 +103,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/semantic_correspondence_estimation.hpp>
 #else
-extern template class pcl_semantic::SemanticCorrespondenceEstimation<pcl_semantic::PointXYZSemantic, float>;
-extern template class pcl_semantic::SemanticCorrespondenceEstimation<pcl::PointXYZL, float>;
-extern template class pcl_semantic::SemanticCorrespondenceEstimation<pcl::PointXYZRGBL, float>;
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternSemanticCorrespondenceEstimation(T) extern template class pcl_semantic::SemanticCorrespondenceEstimation<T, float>;
+PCL_INSTANTIATE(ExternSemanticCorrespondenceEstimation, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

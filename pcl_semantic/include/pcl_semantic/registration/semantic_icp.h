@@ -219,7 +219,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/semantic_icp.hpp>
 #else
-extern template class pcl_semantic::SemanticIterativeClosestPoint<pcl_semantic::PointXYZSemantic, float>;
-extern template class pcl_semantic::SemanticIterativeClosestPoint<pcl::PointXYZL, float>;
-extern template class pcl_semantic::SemanticIterativeClosestPoint<pcl::PointXYZRGBL, float>;
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternSemanticIterativeClosestPoint(T) extern template class pcl_semantic::SemanticIterativeClosestPoint<T, float>;
+PCL_INSTANTIATE(ExternSemanticIterativeClosestPoint, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

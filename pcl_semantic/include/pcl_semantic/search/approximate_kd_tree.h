@@ -304,8 +304,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/search/impl/approximate_kd_tree.hpp>
 #else
-extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZ>;
-extern template class pcl_semantic::ApproximateKdTree<pcl_semantic::PointXYZSemantic>;
-extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZL>;
-extern template class pcl_semantic::ApproximateKdTree<pcl::PointXYZRGBL>;
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternApproximateKdTree(T) extern template class pcl_semantic::ApproximateKdTree<T>;
+PCL_INSTANTIATE(ExternApproximateKdTree, PCL_SEMANTIC_XYZ_POINT_TYPES)
 #endif

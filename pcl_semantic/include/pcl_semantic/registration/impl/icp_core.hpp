@@ -28,9 +28,9 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
       state.previous_mse = ConvergenceRule::kNoMse;
     }
     const PairingQuery query = queryFor(state);
-    const auto search_start = std::chrono::steady_clock::now();
+    const Stopwatch search_start;
     LabelPairs pairs = pair(estimate.template cast<float>(), query);
-    const double search_ms = detail::millisecondsSince(search_start);
+    const double search_ms = search_start.elapsedMs();
     if (callbacks.reject)
       callbacks.reject(estimate, pairs);
     double mse = 0.0;
@@ -47,9 +47,9 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
 
     // Total transform from the ORIGINAL source points to their partners (eq. 2).
     Matrix4 updated;
-    const auto estimation_start = std::chrono::steady_clock::now();
+    const Stopwatch estimation_start;
     estimate_transform(pairs.pairs, updated);
-    result.estimation_ms += detail::millisecondsSince(estimation_start);
+    result.estimation_ms += estimation_start.elapsedMs();
     const Matrix4 increment = updated * estimate.inverse();
     estimate = acceleration.update(updated);
     if (callbacks.observe)

@@ -343,7 +343,7 @@ template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudSource& output, const Matrix4& guess)
 {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   result_ = RegistrationResult();
   if (!input_ || input_->empty())
     throw InputError("SemanticIterativeClosestPoint: the source cloud is empty");
@@ -353,9 +353,9 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   IcpCore<Scalar> core = makeCore();
   double build_ms = 0.0;
   if (trees_outdated_) {
-    const auto build_start = std::chrono::steady_clock::now();
+    const Stopwatch build_start;
     buildTrees();
-    build_ms = detail::millisecondsSince(build_start);
+    build_ms = build_start.elapsedMs();
   }
   // The default estimator sums in parallel: with the pairing's thread count.
   if (auto arun = std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(
@@ -390,6 +390,6 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   transformation_ = estimate;
   final_transformation_ = estimate;
   pcl::transformPointCloud(output, output, final_transformation_); // align() copied the source in
-  result_.time_ms = detail::millisecondsSince(start);
+  result_.time_ms = start.elapsedMs();
 }
 } // namespace pcl_semantic
