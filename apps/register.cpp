@@ -1,4 +1,5 @@
 // pcl_semantic_register: semantic ICP of two scans; prints the transform and the statistics.
+#include <tool_support/classify_scan.h>
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/pcd_header_check.h>
@@ -48,14 +49,8 @@ loadLabelledOrClassify(const std::string& path, bool rows)
   if (has_label)
     labelled = loadLabelledScan(path); // validates header and points, naming the file
   else {
-    const auto scan = loadScan(path);
     // Unorganized scans too: the classifier recovers the scan grid or uses local surfaces.
-    GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
-    if (rows)
-      c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
-    c.setInputCloud(scan);
-    labelled.reset(new Cloud);
-    c.filter(*labelled);
+    labelled = classifyScan(loadScan(path), rows);
   }
   std::size_t finite = 0;
   for (const auto& p : *labelled)

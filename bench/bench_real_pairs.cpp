@@ -3,6 +3,7 @@
 // differences (there is no ground truth for these scans, so agreement is what can be shown).
 // usage: bench_real_pairs [DATA_DIR]   (default: ../shared/data next to the source tree)
 #include <pcl_semantic/search/approximate_kd_tree.h>
+#include <tool_support/classify_scan.h>
 #include <tool_support/command_line.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/io/profile_organizer.h>
@@ -34,17 +35,6 @@ msSince(std::chrono::steady_clock::time_point t0)
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-Cloud::Ptr
-classify(const Xyz::Ptr& organized, bool rows)
-{
-  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
-  if (rows)
-    c.setProfileAxis(GradientClassifier<pcl::PointXYZ, PointXYZSemantic>::ProfileAxis::Rows);
-  c.setInputCloud(organized);
-  Cloud::Ptr out(new Cloud);
-  c.filter(*out);
-  return out;
-}
 
 // The same points PCL's methods get: finite and not on the robot.
 Xyz::Ptr
@@ -64,6 +54,9 @@ struct Overlap
   double inliers = 0, rms = 0;
 };
 
+/// The overlap yardstick: exact nearest target point within 5 cm.
+const KdSearchParams kWithin5cm{KdSearchMode::Exact, 0.05f};
+
 Overlap
 overlap(const Xyz& source, const ApproximateKdTree<pcl::PointXYZ>& target_tree, const Eigen::Matrix4f& t)
 {
@@ -75,7 +68,7 @@ overlap(const Xyz& source, const ApproximateKdTree<pcl::PointXYZ>& target_tree, 
     q.getVector3fMap() = t.topLeftCorner<3, 3>() * p.getVector3fMap() + t.topRightCorner<3, 1>();
     int index;
     float d;
-    if (target_tree.nearest(q, index, d)) {
+    if (target_tree.nearest(q, kWithin5cm, index, d)) {
       sum += d;
       ++n;
     }
@@ -105,8 +98,7 @@ comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr
   std::printf("\n### %s\n\n| method | translation (m) | yaw (deg) | Δt vs semantic ICP (cm) | ΔR (deg) | source points within 5 cm / their RMS | time (ms) | converged |\n|---|---|---|---|---|---|---|---|\n",
               title.c_str());
   const auto src = matchable(*source), tgt = matchable(*target);
-  ApproximateKdTree<pcl::PointXYZ> target_tree(KdSearchMode::Exact);
-  target_tree.setMaxDistance(0.05f);
+  ApproximateKdTree<pcl::PointXYZ> target_tree;
   target_tree.setInputCloud(tgt);
   g_source = src.get();
   g_target_tree = &target_tree;
@@ -166,7 +158,7 @@ run(const CommandLine& cl)
   // PCL's room scans, NDT tutorial guess.
   auto load_room = [&](const char* name) {
     const auto raw = loadScan((data / "pcl_room_scans" / name).string());
-    return classify(organizeProfiles(*raw, ProfileOrganizerOptions(), name).cloud, false);
+    return classifyScan(organizeProfiles(*raw, ProfileOrganizerOptions(), name).cloud, false);
   };
   const auto room1 = load_room("room_scan1.pcd"), room2 = load_room("room_scan2.pcd");
   Eigen::Matrix4f guess = Eigen::Matrix4f::Identity();
@@ -181,8 +173,8 @@ run(const CommandLine& cl)
     std::snprintf(b, sizeof b, "scan%03d.3d", k - 1);
     std::snprintf(pa, sizeof pa, "scan%03d.pose", k);
     std::snprintf(pb, sizeof pb, "scan%03d.pose", k - 1);
-    const auto source = classify(readUosScan((data / "3dtk_dat" / a).string()).cloud, true);
-    const auto target = classify(readUosScan((data / "3dtk_dat" / b).string()).cloud, true);
+    const auto source = classifyScan(readUosScan((data / "3dtk_dat" / a).string()).cloud, true);
+    const auto target = classifyScan(readUosScan((data / "3dtk_dat" / b).string()).cloud, true);
     const Eigen::Isometry3d odo = readUosPose((data / "3dtk_dat" / pb).string()).inverse() *
                                   readUosPose((data / "3dtk_dat" / pa).string());
     comparePair(std::string("3DTK ") + a + " → " + b + " (odometry guess; first d_max 0.15 m)", source, target,

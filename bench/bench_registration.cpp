@@ -19,6 +19,7 @@
 // Also: a whole 5-scan map (classification, reduction, registration) with ScanMapper.
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/io/atomic_file.h>
+#include "bench_support.h"
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
@@ -52,10 +53,10 @@
 #endif
 
 using namespace pcl_semantic;
+using namespace pcl_semantic::bench;
 using Labelled = pcl::PointCloud<PointXYZSemantic>;
 using Xyz = pcl::PointCloud<pcl::PointXYZ>;
 using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
-using Clock = std::chrono::steady_clock;
 
 namespace
 {
@@ -74,84 +75,6 @@ const char* kUsage =
     "  --json FILE      all numbers, per pair too\n"
     "  --md FILE        the tables as printed\n"
     "  --dat FILE       time per pair and method (ms), gnuplot columns\n";
-
-double
-msSince(Clock::time_point t0)
-{
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-double
-median(std::vector<double> v)
-{
-  if (v.empty())
-    return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string
-fmt(double v, int digits)
-{
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string
-cpuModel()
-{
-  std::ifstream f("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  return "unknown";
-}
-
-/// The 1, 5 and 15 minute load averages (other processes share the machine).
-std::string
-loadAverage()
-{
-  std::ifstream f("/proc/loadavg");
-  double a = 0, b = 0, c = 0;
-  f >> a >> b >> c;
-  return fmt(a, 2) + " " + fmt(b, 2) + " " + fmt(c, 2);
-}
-
-int
-threadCount()
-{
-#ifdef _OPENMP
-  return omp_get_max_threads();
-#else
-  return 1;
-#endif
-}
-
-std::string
-jsonString(const std::string& s)
-{
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\')
-      out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
-/// Rotation angle (degrees) of a nearly orthonormal matrix, precise for small angles
-/// (acos of the trace loses everything below ~0.03° in float).
-double
-angleDeg(const Eigen::Matrix3d& r)
-{
-  const Eigen::Quaterniond q = Eigen::Quaterniond(r).normalized();
-  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())) * 180.0 / M_PI;
-}
 
 /// One scan, ready for every method.
 struct PreparedScan
@@ -260,23 +183,8 @@ pclScheduled(CountingIcp& icp, const Xyz::Ptr& source, const Xyz::Ptr& target,
   return o;
 }
 
-Labelled::Ptr
-withoutArtefacts(const Labelled& in)
-{
-  Labelled::Ptr out(new Labelled);
-  out->reserve(in.size());
-  for (const auto& p : in)
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-        p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
-      out->push_back(p);
-  out->width = static_cast<std::uint32_t>(out->size());
-  out->height = 1;
-  out->is_dense = true;
-  return out;
-}
-
 Xyz::Ptr
-toXyz(const Labelled& in, int stride = 1)
+toXyzEvery(const Labelled& in, int stride)
 {
   Xyz::Ptr out(new Xyz);
   for (std::size_t i = 0; i < in.size(); i += stride)
@@ -301,9 +209,9 @@ body(const CommandLine& cl)
 
   // ---- simulate and classify ----
   ScanSimulator simulator(Scene::byName(scene_name), ScannerModel());
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const std::vector<SimulatedScan> scans = simulator.simulateSequence(num_scans, seed);
-  const double simulate_ms = msSince(t0);
+  const double simulate_ms = t0.elapsedMs();
 
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier;
   LabelPreservingReduction reduction; // voxel 0.1 m, median filter on (defaults)
@@ -314,14 +222,14 @@ body(const CommandLine& cl)
   for (std::size_t k = 0; k < scans.size(); ++k) {
     raw_points += scans[k].cloud->size();
     Labelled labelled;
-    t0 = Clock::now();
+    t0.restart();
     classifier.setInputCloud(scans[k].cloud);
     classifier.filter(labelled);
-    classify_ms += msSince(t0);
-    t0 = Clock::now();
+    classify_ms += t0.elapsedMs();
+    t0.restart();
     Labelled reduced;
     reduction.reduce(labelled, reduced);
-    reduce_ms += msSince(t0);
+    reduce_ms += t0.elapsedMs();
     prepared[k].all = withoutArtefacts(labelled);
     prepared[k].reduced = withoutArtefacts(reduced);
     prepared[k].all_xyz = toXyz(*prepared[k].all);
@@ -341,7 +249,7 @@ body(const CommandLine& cl)
   // GICP on all points may be subsampled (its row says so).
   std::vector<Xyz::Ptr> gicp_all(scans.size());
   for (std::size_t k = 0; k < scans.size(); ++k)
-    gicp_all[k] = gicp_stride == 1 ? prepared[k].all_xyz : toXyz(*prepared[k].all, gicp_stride);
+    gicp_all[k] = gicp_stride == 1 ? prepared[k].all_xyz : toXyzEvery(*prepared[k].all, gicp_stride);
 
   // ---- methods ----
   std::vector<Method> methods;
@@ -478,11 +386,11 @@ body(const CommandLine& cl)
         continue;
       std::vector<double> times;
       double search_ms = 0.0, estimation_ms = 0.0;
-      const auto run_start = Clock::now();
+      const Stopwatch run_start;
       for (const auto& p : pairs) {
-        const auto t = Clock::now();
+        const Stopwatch t;
         const Outcome o = m.run(p);
-        times.push_back(msSince(t));
+        times.push_back(t.elapsedMs());
         search_ms += o.search_ms;
         estimation_ms += o.estimation_ms;
         if (r == 0) {
@@ -493,9 +401,9 @@ body(const CommandLine& cl)
       m.pair_ms.push_back(times);
       m.search_ms.push_back(search_ms);
       m.estimation_ms.push_back(estimation_ms);
-      spent_ms[j] += msSince(run_start);
+      spent_ms[j] += run_start.elapsedMs();
       std::cerr << "  run " << r + 1 << "/" << repeat << "  " << m.points << "  " << m.search
-                << ": " << fmt(msSince(run_start), 0) << " ms\n";
+                << ": " << fmt(run_start.elapsedMs(), 0) << " ms\n";
     }
 
   // ---- results ----
@@ -545,13 +453,13 @@ body(const CommandLine& cl)
       ScanMapper mapper;
       ScanMapper::Options options;
       options.voxel_size = mr.voxel;
-      const auto start = Clock::now();
+      const Stopwatch start;
       mapper.setOptions(options);
       for (int k = 0; k < map_scans; ++k)
         mapper.addScan(scans[k].cloud, scans[k].odometry_pose);
       mapper.finish();
       const std::vector<Eigen::Isometry3d> poses = mapper.getPoses();
-      mr.wall_ms.push_back(msSince(start));
+      mr.wall_ms.push_back(start.elapsedMs());
       mr.reg_ms.push_back(mapper.getTotalRegistrationMs());
       std::vector<Eigen::Isometry3d> truth;
       for (int k = 0; k < map_scans; ++k)

@@ -10,6 +10,7 @@
 // that method's working memory on top of the scans already in memory.
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/io/atomic_file.h>
+#include "bench_support.h"
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
@@ -41,10 +42,10 @@
 #endif
 
 using namespace pcl_semantic;
+using namespace pcl_semantic::bench;
 using Labelled = pcl::PointCloud<PointXYZSemantic>;
 using Xyz = pcl::PointCloud<pcl::PointXYZ>;
 using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
-using Clock = std::chrono::steady_clock;
 
 namespace
 {
@@ -59,28 +60,6 @@ const char* kUsage =
     "  --no-pcl-above N  skip pcl::IterativeClosestPoint above N points per scan (default 200000)\n"
     "  --method-budget S  a method is not run again once its runs took S seconds (default 30)\n"
     "  --md FILE       write the table\n";
-
-double
-msSince(Clock::time_point t0)
-{
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-double
-median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string
-fmt(double v, int digits)
-{
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 /// A "VmXXX:   1234 kB" value of /proc/self/status, in kB (-1 if absent).
 long
@@ -102,33 +81,6 @@ resetPeakRss()
   f << "5";
   f.flush();
   return static_cast<bool>(f);
-}
-
-std::string
-cpuModel()
-{
-  std::ifstream f("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      return colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  return "unknown";
-}
-
-Labelled::Ptr
-withoutArtefacts(const Labelled& in)
-{
-  Labelled::Ptr out(new Labelled);
-  out->reserve(in.size());
-  for (const auto& p : in)
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-        p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
-      out->push_back(p);
-  out->width = static_cast<std::uint32_t>(out->size());
-  out->height = 1;
-  return out;
 }
 
 class CountingIcp : public pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>
@@ -175,10 +127,10 @@ runChild(const CommandLine& cl)
   double classify_ms = 0.0;
   for (std::size_t k = 0; k < scans.size(); ++k) {
     Labelled labelled, small;
-    const auto t0 = Clock::now();
+    const Stopwatch t0;
     classifier.setInputCloud(scans[k].cloud);
     classifier.filter(labelled);
-    classify_ms += msSince(t0);
+    classify_ms += t0.elapsedMs();
     reduction.reduce(labelled, small);
     all[k] = withoutArtefacts(labelled);
     reduced[k] = withoutArtefacts(small);
@@ -244,15 +196,15 @@ runChild(const CommandLine& cl)
     const bool reset = resetPeakRss();
     std::vector<double> per_pair_ms; // median over runs of the mean per pair
     int iterations = 0;
-    const auto method_start = Clock::now();
+    const Stopwatch method_start;
     for (int r = 0; r < repeat; ++r) {
-      if (r > 0 && msSince(method_start) > budget_ms)
+      if (r > 0 && method_start.elapsedMs() > budget_ms)
         break; // slow methods are timed fewer times (the table says how often)
-      const auto t0 = Clock::now();
+      const Stopwatch t0;
       int its = 0;
       for (int k = 1; k <= num_pairs; ++k)
         its += run(k);
-      per_pair_ms.push_back(msSince(t0) / num_pairs);
+      per_pair_ms.push_back(t0.elapsedMs() / num_pairs);
       iterations = its;
     }
     const long peak_kb = procStatusKb("VmHWM");
