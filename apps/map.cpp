@@ -1,5 +1,6 @@
 // pcl_semantic_map: a sequence directory in, a registered, labelled 3D map out.
 #include <tool_support/command_line.h>
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/io/json_writer.h>
@@ -10,7 +11,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -258,13 +258,13 @@ run(const CommandLine& cl)
   AtomicDirectory out(settings.out_dir, isMapOutput);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   if (!addScans(mapper, seq, settings.quiet)) {
     std::cerr << "\npcl_semantic_map: interrupted; no output written\n";
     return 130;
   }
   const double moved = mapper.finish();
-  const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const double total_ms = start.elapsedMs();
   if (g_interrupted) {
     std::cerr << "pcl_semantic_map: interrupted; no output written\n";
     return 130;

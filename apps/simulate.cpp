@@ -2,6 +2,7 @@
 // clouds, odometry and ground-truth poses) into a sequence directory (see sequence_io.h).
 
 #include <tool_support/command_line.h>
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
@@ -10,7 +11,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -118,9 +118,9 @@ writeSequence(const AtomicDirectory& out, const ScanSimulator& simulator, const 
   for (int k = 0; k < o.scans; ++k) {
     if (g_interrupted)
       return false;
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch start;
     const SimulatedScan scan = simulator.simulate(groundtruth[k], ScanSimulator::scanSeed(o.seed, k));
-    stats.simulate_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats.simulate_ms += start.elapsedMs();
     for (const auto& p : scan.cloud->points)
       stats.returns += std::isfinite(p.x) ? 1 : 0;
     saveScan(out.file(scanFileName(k)), *scan.cloud);

@@ -5,6 +5,7 @@
 // original point), each with the method GradientClassifier picks and with the local-surface
 // method given the sensor or not. Usage: bench_classifier [--scans N] [--unorganized-only]
 #include <tool_support/command_line.h>
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 
@@ -13,7 +14,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <numeric>
@@ -81,9 +81,9 @@ organizedTable(const CommandLine& cl, int scans)
           if (cl.has("--central-dmin") && mode == Classifier::Mode::Central)
             c.setMinDistance(cl.getNumber("--central-dmin", 0.06, 0.001, 1.0));
           pcl::PointCloud<PointXYZSemantic> out;
-          const auto t0 = std::chrono::steady_clock::now();
+          const Stopwatch t0;
           c.filter(out);
-          ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+          ms += t0.elapsedMs();
           std::vector<std::uint32_t> truth(out.size());
           for (std::size_t i = 0; i < out.size(); ++i)
             truth[i] = (*s.labels)[i].label;
@@ -195,9 +195,9 @@ unorganizedTable(int scans)
             c.setSensorOriginUnknown(v.sensor_unknown);
             c.setInputCloud(clouds[k]);
             pcl::PointCloud<PointXYZSemantic> out;
-            const auto t0 = std::chrono::steady_clock::now();
+            const Stopwatch t0;
             c.filter(out);
-            ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            ms += t0.elapsedMs();
             accumulate(out, truths[k], confusion);
             method = Classifier::methodName(c.getMethod());
           }
