@@ -2,6 +2,7 @@
 // pcl::IterativeClosestPoint and pcl::NormalDistributionsTransform; prints the transforms'
 // differences (there is no ground truth for these scans, so agreement is what can be shown).
 // usage: bench_real_pairs [DATA_DIR]   (default: ../shared/data next to the source tree)
+#include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <tool_support/classify_scan.h>
 #include <tool_support/command_line.h>
@@ -28,12 +29,6 @@ using Xyz = pcl::PointCloud<pcl::PointXYZ>;
 namespace
 {
 const char* kUsage = "usage: bench_real_pairs [DATA_DIR]\n";
-
-double
-msSince(std::chrono::steady_clock::time_point t0)
-{
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 
 // The same points PCL's methods get: finite and not on the robot.
@@ -109,10 +104,10 @@ comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr
   icp.setInputSource(source);
   icp.setInputTarget(target);
   Cloud aligned;
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   icp.align(aligned, guess);
   const Eigen::Matrix4f reference = icp.getFinalTransformation();
-  row("semantic ICP (forest)", reference, reference, msSince(t0), icp.hasConverged());
+  row("semantic ICP (forest)", reference, reference, t0.elapsedMs(), icp.hasConverged());
   row("the guess alone", guess, reference, 0.0, false);
 
   // PCL ICP with the same d_max schedule, chained through the guess.
@@ -122,14 +117,14 @@ comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr
   pcl_icp.setTransformationEpsilon(1e-8);
   pcl_icp.setEuclideanFitnessEpsilon(1e-6);
   Xyz out;
-  t0 = std::chrono::steady_clock::now();
+  t0.restart();
   pcl_icp.setMaxCorrespondenceDistance(coarse);
   pcl_icp.setMaximumIterations(15);
   pcl_icp.align(out, guess);
   pcl_icp.setMaxCorrespondenceDistance(0.05);
   pcl_icp.setMaximumIterations(85);
   pcl_icp.align(out, pcl_icp.getFinalTransformation());
-  row("pcl::IterativeClosestPoint", pcl_icp.getFinalTransformation(), reference, msSince(t0), pcl_icp.hasConverged());
+  row("pcl::IterativeClosestPoint", pcl_icp.getFinalTransformation(), reference, t0.elapsedMs(), pcl_icp.hasConverged());
 
   // PCL's NDT with its tutorial's parameters.
   Xyz::Ptr filtered(new Xyz);
@@ -144,9 +139,9 @@ comparePair(const std::string& title, const Cloud::Ptr& source, const Cloud::Ptr
   ndt.setMaximumIterations(35);
   ndt.setInputSource(filtered);
   ndt.setInputTarget(tgt);
-  t0 = std::chrono::steady_clock::now();
+  t0.restart();
   ndt.align(out, guess);
-  row("pcl::NormalDistributionsTransform", ndt.getFinalTransformation(), reference, msSince(t0), ndt.hasConverged());
+  row("pcl::NormalDistributionsTransform", ndt.getFinalTransformation(), reference, t0.elapsedMs(), ndt.hasConverged());
 }
 
 int
