@@ -79,6 +79,12 @@ TEST(ScanMapper, ReducedPointsStillMapWell)
 
 TEST(ScanMapper, GlobalRelaxationOnSameLabelPairsKeepsTheTrajectory)
 {
+#if defined(__SANITIZE_ADDRESS__)
+  // Under ASan, Eigen allocates with its handmade alignment in our instrumented code while
+  // PCL's uninstrumented libpcl_registration frees with plain free (and the other way round):
+  // an ABI mismatch of the sanitizer build only. The Release build runs this test.
+  GTEST_SKIP() << "Eigen allocations cross into uninstrumented PCL code under ASan";
+#endif
   ScanSimulator sim(Scene::byName("arena"), ScannerModel());
   const auto scans = sim.simulateSequence(6, 2);
   ScanMapper mapper;

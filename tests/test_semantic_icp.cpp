@@ -505,6 +505,12 @@ TEST(SemanticIcpAsPclRegistration, SettingsItCannotHonourMakeAlignThrowSayingWha
 
 TEST(SemanticIcpAsPclRegistration, CorrespondenceRejectorsRunOnEveryIteration)
 {
+#if defined(__SANITIZE_ADDRESS__)
+  // Under ASan, Eigen allocates with its handmade alignment in our instrumented code while
+  // PCL's uninstrumented libpcl_registration frees with plain free (and the other way round):
+  // an ABI mismatch of the sanitizer build only. The Release build runs this test.
+  GTEST_SKIP() << "Eigen allocations cross into uninstrumented PCL code under ASan";
+#endif
   const Pair pair = simulatePair("arena", 5);
   auto run = [&](const pcl::registration::CorrespondenceRejector::Ptr& rejector) {
     Icp icp;
