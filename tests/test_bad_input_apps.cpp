@@ -34,6 +34,7 @@ const std::string kBinDir = PCL_SEMANTIC_BIN_DIR;
 /// A tool that hangs on bad input is as wrong as one that crashes; no case needs this long.
 const int kTimeoutSeconds = 30;
 
+using test_support::shellQuote;
 using test_support::slurp;
 
 struct TempDir : test_support::TempDir
@@ -41,21 +42,7 @@ struct TempDir : test_support::TempDir
   TempDir() : test_support::TempDir("bad_input_apps") {}
 };
 
-struct RunResult
-{
-  int exit_code = -1;
-  std::string command, err;
-};
-
-
-std::string
-quote(const std::string& arg)
-{
-  std::string q = "'";
-  for (char c : arg)
-    q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using RunResult = test_support::ToolRun;
 
 /// Runs bin/pcl_semantic_<tool> with args (from `cwd`, so a default output lands there),
 /// after the shell commands of `prefix` (e.g. a file size limit).
@@ -63,18 +50,7 @@ RunResult
 runTool(const std::string& tool, const std::vector<std::string>& args, const std::string& cwd,
         const std::string& prefix = "")
 {
-  TempDir logs;
-  std::string command = "timeout " + std::to_string(kTimeoutSeconds) + " " + quote(kBinDir + "/pcl_semantic_" + tool);
-  for (const auto& a : args)
-    command += " " + quote(a);
-  RunResult result;
-  result.command = command;
-  const std::string shell =
-      "cd " + quote(cwd) + " && " + prefix + command + " >" + (logs / "out") + " 2>" + (logs / "err");
-  const int status = std::system(shell.c_str());
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.err = slurp(logs / "err");
-  return result;
+  return test_support::runTool(tool, args, cwd, prefix, kTimeoutSeconds);
 }
 
 std::vector<std::string>
@@ -577,8 +553,8 @@ TEST_F(BadInputApps, MapReportIsStrictJsonWhateverTheFileNames)
                    "d = json.load(open(sys.argv[1], encoding='utf-8'), parse_constant=refuse)\n"
                    "open(sys.argv[2], 'wb').write(d['sequence'].encode('utf-8'))\n"
                    "assert len(d['scans']) == 2 and d['scans'][1]['file'].endswith('scan001.pcd'), d\n");
-  const std::string command = "python3 " + quote(check) + " " + quote(out + "/report.json") + " " +
-                              quote(dir_ / "sequence.txt") + " 2>" + quote(dir_ / "python.err");
+  const std::string command = "python3 " + shellQuote(check) + " " + shellQuote(out + "/report.json") + " " +
+                              shellQuote(dir_ / "sequence.txt") + " 2>" + shellQuote(dir_ / "python.err");
   ASSERT_EQ(std::system(command.c_str()), 0) << slurp(dir_ / "python.err") << "\n" << slurp(out + "/report.json");
   std::string expected = seq;
   expected.replace(expected.size() - 1, 1, "\xef\xbf\xbd"); // the stray byte, as U+FFFD

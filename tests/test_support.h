@@ -7,6 +7,8 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
+#include <sys/wait.h>
 
 namespace test_support
 {
@@ -30,5 +32,44 @@ slurp(const std::string& path)
 {
   std::ifstream in(path);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+/// `arg` quoted for /bin/sh.
+inline std::string
+shellQuote(const std::string& arg)
+{
+  std::string q = "'";
+  for (char c : arg)
+    q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// What one run of a tool did.
+struct ToolRun
+{
+  int exit_code = -1;  ///< 124: killed by the timeout; > 128: killed by a signal
+  std::string command, out, err;
+};
+
+/// Runs `PCL_SEMANTIC_BIN_DIR/pcl_semantic_<tool> args...` from `cwd` (so a default output
+/// lands there), after the shell commands of `prefix` (e.g. a file size limit), killed after
+/// `timeout_seconds` (a tool that hangs is as wrong as one that crashes).
+inline ToolRun
+runTool(const std::string& tool, const std::vector<std::string>& args, const std::string& cwd = ".",
+        const std::string& prefix = "", int timeout_seconds = 120)
+{
+  TempDir logs("tool_logs");
+  ToolRun run;
+  run.command = "timeout " + std::to_string(timeout_seconds) + " " +
+                shellQuote(std::string(PCL_SEMANTIC_BIN_DIR) + "/pcl_semantic_" + tool);
+  for (const auto& a : args)
+    run.command += " " + shellQuote(a);
+  const std::string shell =
+      "cd " + shellQuote(cwd) + " && " + prefix + run.command + " >" + (logs / "out") + " 2>" + (logs / "err");
+  const int status = std::system(shell.c_str());
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.out = slurp(logs / "out");
+  run.err = slurp(logs / "err");
+  return run;
 }
 } // namespace test_support
