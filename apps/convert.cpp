@@ -1,24 +1,32 @@
 /// pcl_semantic_convert: turns raw scans into a sequence directory (see sequence_io.h).
 ///
-///   pcl_semantic_convert --format {3dtk,profiles,kitti} IN OUT [--poses FILE]
+///   pcl_semantic_convert --format {3dtk,profiles,kitti,cloud} IN OUT [--poses FILE]
 ///
 /// IN:  3dtk     a directory of scanNNN.3d files, each with its scanNNN.pose
 ///      profiles a .pcd file or a directory of .pcd files, unorganized in raw profile order
-///      kitti    a KITTI Velodyne .bin file or a directory of them
-/// OUT: a directory that receives scan000.pcd, scan001.pcd, ... (organized pcl::PointXYZ, metres,
-///      sensor frame) and odometry.txt (TUM). Scans are numbered from 0 in the sorted input order
-///      (natural order of the names: scan2 before scan10).
-/// Poses: --poses FILE gives one pose per scan (pose of the scan's sensor frame in the map frame),
-///      either TUM lines "index tx ty tz qx qy qz qw" (index = output scan number; when the first
-///      column is a timestamp, not an index, line k = scan k, and a note says so) or KITTI lines of
-///      12 numbers (row-major 3x4 [R|t], line k = scan k; Velodyne frame, so convert KITTI's camera
-///      ground truth with the calibration first). Without it: the converted .pose files for 3dtk,
-///      identity poses otherwise.
+///      kitti    a KITTI sequence folder (velodyne/*.bin, calib.txt, poses.txt), or a Velodyne
+///               .bin file or a directory of them
+///      cloud    a .pcd or .ply file or a directory of them, taken as they are
+/// OUT: a directory that receives scan000.pcd, scan001.pcd, ... (pcl::PointXYZ, metres, sensor
+///      frame; organized where the scan structure is known), odometry.txt (TUM) where the input
+///      has odometry, groundtruth.txt (TUM) where it has ground truth. Scans are numbered from 0
+///      in the sorted input order (natural order of the names: scan2 before scan10).
+/// Odometry: --poses FILE gives one pose per scan (pose of the scan's sensor frame in the map
+///      frame), either TUM lines "index tx ty tz qx qy qz qw" (index = output scan number; when
+///      the first column is a timestamp, not an index, line k = scan k, and a note says so) or
+///      KITTI lines of 12 numbers (row-major 3x4 [R|t], line k = scan k, sensor frame). Without
+///      it: the converted .pose files for 3dtk; no odometry.txt otherwise (no guess is not an
+///      identity guess).
+/// Ground truth: a KITTI sequence folder's poses.txt (or, in KITTI's dataset layout, the
+///      poses/NN.txt beside sequences/NN) holds the left camera's poses P_k; line k belongs to
+///      the k-th .bin in sorted order. They are written in the Velodyne frame,
+///      T_velo_k = Tr^-1 P_k Tr with Tr (Velodyne -> cam0) from calib.txt.
 /// Nothing is left behind on error: every file is written atomically and the files of a failed
 /// run are removed again.
 
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/kitti_reader.h>
+#include <pcl_semantic/io/ply_reader.h>
 #include <pcl_semantic/io/profile_organizer.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
@@ -26,6 +34,7 @@
 #include <tool_support/natural_order.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -46,13 +55,20 @@ using namespace pcl_semantic;
 namespace
 {
 const char* const kUsage =
-    "usage: pcl_semantic_convert --format {3dtk,profiles,kitti} IN OUT [--poses FILE]\n"
-    "  IN   3dtk: directory of scanNNN.3d + scanNNN.pose; profiles: .pcd file or directory of\n"
-    "       raw profile-ordered .pcd scans; kitti: Velodyne .bin file or directory of them\n"
-    "  OUT  sequence directory to create (scanNNN.pcd + odometry.txt); must not hold a sequence\n"
-    "  --poses FILE  TUM ('index tx ty tz qx qy qz qw', or 'timestamp ...': line k = scan k) or KITTI\n"
-    "       (12 numbers, 3x4 [R|t], line k = scan k) poses of the sensor frame in the map frame;\n"
-    "       default: 3dtk .pose files, else identity. Inputs are taken in natural order (scan2 < scan10)\n";
+    "usage: pcl_semantic_convert --format {3dtk,profiles,kitti,cloud} IN OUT [--poses FILE]\n"
+    "  IN   3dtk: directory of scanNNN.3d + scanNNN.pose (a pitching scanner; written as DESIGN.md's\n"
+    "       layout, one column per vertical profile)\n"
+    "       profiles: .pcd file or directory of raw profile-ordered .pcd scans\n"
+    "       kitti: KITTI sequence folder (velodyne/*.bin, calib.txt, poses.txt or the dataset's\n"
+    "       poses/NN.txt: camera-frame ground truth, line k = k-th .bin), or .bin file(s)\n"
+    "       cloud: .pcd (any numeric field type) or .ply (ascii or binary) file, or a directory\n"
+    "       of them, written as they are (unorganized stays unorganized, VIEWPOINT kept)\n"
+    "  OUT  sequence directory to create: scanNNN.pcd, odometry.txt if the input has odometry,\n"
+    "       groundtruth.txt (sensor frame) if it has ground truth; must not hold a sequence\n"
+    "  --poses FILE  odometry: TUM ('index tx ty tz qx qy qz qw', or 'timestamp ...': line k = scan k)\n"
+    "       or KITTI (12 numbers, 3x4 [R|t], line k = scan k) poses of the sensor frame in the map\n"
+    "       frame; default: 3dtk .pose files, else none (no odometry.txt).\n"
+    "  Inputs are taken in natural order (scan2 < scan10).\n";
 
 /// Bad command line: main prints the message and the usage, exits 2.
 struct UsageError : std::runtime_error
@@ -89,8 +105,9 @@ parseArguments(int argc, char** argv)
   }
   if (options.format.empty())
     throw UsageError("--format is required");
-  if (options.format != "3dtk" && options.format != "profiles" && options.format != "kitti")
-    throw UsageError("unknown --format '" + options.format + "' (3dtk, profiles or kitti)");
+  if (options.format != "3dtk" && options.format != "profiles" && options.format != "kitti" &&
+      options.format != "cloud")
+    throw UsageError("unknown --format '" + options.format + "' (3dtk, profiles, kitti or cloud)");
   if (positional.size() != 2)
     throw UsageError("expected IN and OUT, got " + std::to_string(positional.size()) + " arguments");
   options.input = positional[0];
@@ -98,8 +115,42 @@ parseArguments(int argc, char** argv)
   return options;
 }
 
-/// The input files in sorted order: scanNNN.3d by NNN, else files with the extension in natural
-/// order of their names.
+/// `name`'s extension in lower case (".PLY" -> ".ply").
+std::string
+lowerExtension(const fs::path& name)
+{
+  std::string extension = name.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension;
+}
+
+/// The regular files of `directory` with one of `extensions`, in natural order of their names
+/// (as a person numbers files: scan2 before scan10).
+std::vector<std::string>
+listFiles(const fs::path& directory, const std::vector<std::string>& extensions)
+{
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(directory))
+    if (entry.is_regular_file() &&
+        std::find(extensions.begin(), extensions.end(), lowerExtension(entry.path())) != extensions.end())
+      files.push_back(entry.path().string());
+  std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
+    return naturalLess(fs::path(a).filename().string(), fs::path(b).filename().string());
+  });
+  return files;
+}
+
+/// A KITTI odometry sequence folder: it has a velodyne/ directory of sweeps.
+bool
+isKittiSequenceFolder(const std::string& input)
+{
+  std::error_code ec;
+  return fs::is_directory(fs::path(input) / "velodyne", ec);
+}
+
+/// The input files in sorted order: scanNNN.3d by NNN, else files with the format's
+/// extensions in natural order of their names.
 std::vector<std::string>
 listInputs(const std::string& format, const std::string& input)
 {
@@ -124,20 +175,58 @@ listInputs(const std::string& format, const std::string& input)
       throw InputError(input + ": no scanNNN.3d files");
     return files;
   }
-  const std::string extension = format == "kitti" ? ".bin" : ".pcd";
-  if (!fs::is_directory(input, ec))
+  const std::vector<std::string> extensions = format == "kitti"   ? std::vector<std::string>{".bin"}
+                                              : format == "cloud" ? std::vector<std::string>{".pcd", ".ply"}
+                                                                  : std::vector<std::string>{".pcd"};
+  if (!fs::is_directory(input, ec)) {
+    if (format == "cloud" &&
+        std::find(extensions.begin(), extensions.end(), lowerExtension(input)) == extensions.end())
+      throw InputError(input + ": --format cloud reads .pcd and .ply files");
     return {input};
-  std::vector<std::string> files;
-  for (const auto& entry : fs::directory_iterator(input))
-    if (entry.is_regular_file() && entry.path().extension() == extension)
-      files.push_back(entry.path().string());
-  // Natural order, as a person numbers files: scan2 before scan10.
-  std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
-    return naturalLess(fs::path(a).filename().string(), fs::path(b).filename().string());
-  });
-  if (files.empty())
-    throw InputError(input + ": no " + extension + " files");
+  }
+  const fs::path directory = format == "kitti" && isKittiSequenceFolder(input) ? fs::path(input) / "velodyne"
+                                                                               : fs::path(input);
+  const std::vector<std::string> files = listFiles(directory, extensions);
+  if (files.empty()) {
+    std::string names;
+    for (const auto& extension : extensions)
+      names += (names.empty() ? "" : " or ") + extension;
+    throw InputError(directory.string() + ": no " + names + " files");
+  }
   return files;
+}
+
+/// Ground truth of a KITTI sequence folder in the Velodyne frame, one pose per sweep, or
+/// nothing if the folder has no camera poses. `source` receives a description for the output.
+std::optional<std::vector<Eigen::Isometry3d>>
+kittiGroundTruth(const std::string& input, std::size_t sweeps, std::string& source)
+{
+  // KITTI's own dataset layout keeps the ground truth beside the sequences:
+  // dataset/sequences/00/velodyne and dataset/poses/00.txt.
+  fs::path folder = fs::absolute(input).lexically_normal();
+  if (folder.filename().empty())
+    folder = folder.parent_path();
+  const fs::path beside = fs::path(input) / "poses.txt";
+  const fs::path dataset = folder.parent_path().parent_path() / "poses" / (folder.filename().string() + ".txt");
+  std::error_code ec;
+  const fs::path poses_file = fs::exists(beside, ec) ? beside : fs::exists(dataset, ec) ? dataset : fs::path();
+  if (poses_file.empty())
+    return std::nullopt;
+  const fs::path calib = fs::path(input) / "calib.txt";
+  if (!fs::exists(calib, ec))
+    throw IoError(calib.string() + ": missing; it holds Tr (Velodyne -> camera), needed to turn " +
+                  poses_file.string() + " (camera poses) into sensor poses");
+  const PoseList camera_poses = readKittiPoses(poses_file.string());
+  if (camera_poses.size() != sweeps)
+    throw InputError(poses_file.string() + ": " + std::to_string(camera_poses.size()) + " poses for " +
+                     std::to_string(sweeps) + " .bin files in " + (fs::path(input) / "velodyne").string() +
+                     " (line k belongs to the k-th .bin in sorted order, so the counts must match)");
+  const PoseList velodyne_poses = cameraPosesToVelodyne(camera_poses, readKittiVelodyneToCamera(calib.string()));
+  source = poses_file.string() + " (camera poses) with " + calib.string() + "'s Tr";
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& [index, pose] : velodyne_poses)
+    poses.push_back(pose);
+  return poses;
 }
 
 /// Reads a TUM or KITTI pose file (told apart by the number of fields of its first pose line)
@@ -208,6 +297,9 @@ convertScan(const std::string& format, const std::string& file)
     out.note = std::to_string(organized.beams.count) + " beams " + std::to_string(organized.beams.top_deg) +
                ".." + std::to_string(organized.beams.elevationOfRowDeg(0)) + " deg, " +
                std::to_string(organized.unplaced_points) + " unplaced";
+  } else if (format == "cloud") {
+    out.cloud = lowerExtension(file) == ".ply" ? readPlyVertices(file) : loadScan(file);
+    out.note = out.cloud->isOrganized() ? "organized, as read" : "unorganized, as read";
   } else {
     const auto sweep = readKittiBin(file);
     const OrganizedVelodyne organized = organizeVelodyne(*sweep, VelodyneOrganizerOptions(), file);
@@ -250,16 +342,19 @@ run(const Options& options)
 {
   const std::vector<std::string> inputs = listInputs(options.format, options.input);
 
-  // All poses first, so a bad pose file fails before anything is written.
-  std::vector<Eigen::Isometry3d> poses;
+  // All poses first, so a bad pose file fails before anything is written. No odometry is
+  // written where the input has none: an identity guess could not be told from "no guess".
+  std::optional<std::vector<Eigen::Isometry3d>> odometry, groundtruth;
   if (options.poses) {
-    poses = readPoseFile(*options.poses, inputs.size());
+    odometry = readPoseFile(*options.poses, inputs.size());
   } else if (options.format == "3dtk") {
+    odometry.emplace();
     for (const auto& file : inputs)
-      poses.push_back(readUosPose(fs::path(file).replace_extension(".pose").string()));
-  } else {
-    poses.assign(inputs.size(), Eigen::Isometry3d::Identity());
+      odometry->push_back(readUosPose(fs::path(file).replace_extension(".pose").string()));
   }
+  std::string groundtruth_source;
+  if (options.format == "kitti" && isKittiSequenceFolder(options.input))
+    groundtruth = kittiGroundTruth(options.input, inputs.size(), groundtruth_source);
 
   OutputGuard guard;
   guard.directory = options.output;
@@ -267,7 +362,7 @@ run(const Options& options)
   if (fs::exists(guard.directory, ec)) {
     if (!fs::is_directory(guard.directory, ec))
       throw IoError(options.output + ": exists and is not a directory");
-    const std::regex sequence_file("scan[0-9]+\\.pcd|odometry\\.txt");
+    const std::regex sequence_file("scan[0-9]+\\.pcd|odometry\\.txt|groundtruth\\.txt");
     for (const auto& entry : fs::directory_iterator(guard.directory))
       if (std::regex_match(entry.path().filename().string(), sequence_file))
         throw IoError(options.output + ": already holds a sequence (" + entry.path().filename().string() +
@@ -278,21 +373,31 @@ run(const Options& options)
     guard.created_directory = true;
   }
 
-  PoseList odometry;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const Converted scan = convertScan(options.format, inputs[i]);
     const fs::path target = guard.directory / scanFileName(static_cast<int>(i));
     saveScan(target.string(), *scan.cloud);
     guard.written.push_back(target);
-    odometry.emplace_back(static_cast<int>(i), poses[i]);
     std::cout << target.filename().string() << " <- " << inputs[i] << ": " << scan.cloud->width << " x "
               << scan.cloud->height << ", " << countValid(*scan.cloud) << " valid points (" << scan.note << ")"
               << std::endl;
   }
-  const fs::path odometry_file = guard.directory / "odometry.txt";
-  writeTumPoses(odometry_file.string(), odometry);
+  auto writePoses = [&](const std::string& name, const std::vector<Eigen::Isometry3d>& poses) {
+    PoseList indexed;
+    for (std::size_t i = 0; i < poses.size(); ++i)
+      indexed.emplace_back(static_cast<int>(i), poses[i]);
+    const fs::path file = guard.directory / name;
+    writeTumPoses(file.string(), indexed);
+    guard.written.push_back(file);
+  };
+  if (groundtruth)
+    writePoses("groundtruth.txt", *groundtruth);
+  if (odometry)
+    writePoses("odometry.txt", *odometry);
   guard.committed = true;
-  std::cout << "wrote " << inputs.size() << " scans and " << odometry_file.string() << std::endl;
+  std::cout << "wrote " << inputs.size() << " scans to " << options.output << "; "
+            << (odometry ? "odometry.txt" : "no odometry.txt (the input has no odometry)") << "; "
+            << (groundtruth ? "groundtruth.txt from " + groundtruth_source : "no groundtruth.txt") << std::endl;
   return 0;
 }
 } // namespace

@@ -1,7 +1,9 @@
-// End-to-end tests of pcl_semantic_convert: real 3DTK and room scans, a synthetic KITTI sweep,
-// pose files (with scan indices or timestamps), natural input order, errors leaving nothing
-// behind, and bad flags.
+// End-to-end tests of pcl_semantic_convert: real 3DTK and room scans, synthetic KITTI sweeps
+// and KITTI sequence folders (the shared frames 94/95: ground truth in the Velodyne frame), PCD
+// and PLY clouds as they are, pose files (with scan indices or timestamps), no odometry where
+// the input has none, natural input order, errors leaving nothing behind, and bad flags.
 #include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/io/uos_reader.h>
 
 #include "../apps/tool_support/natural_order.h"
@@ -18,6 +20,7 @@
 #include <fstream>
 #include <algorithm>
 #include <random>
+#include <sstream>
 #include <sys/wait.h>
 
 namespace fs = std::filesystem;
@@ -111,17 +114,18 @@ TEST(ConvertApp, ThreeDtkSamplesBecomeASequence)
   const std::string out = tmp / "seq";
   const RunResult run = runApp("--format 3dtk '" + input + "' '" + out + "'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(countLines(run.out, "226 x 360"), 3u) << run.out;
-  EXPECT_NE(run.out.find("scan000.pcd <- " + input + "/scan000.3d: 226 x 360, 79879 valid points"), std::string::npos)
+  // DESIGN.md's layout: 360 vertical profiles (columns) of 226 raw lines (rows).
+  EXPECT_EQ(countLines(run.out, "360 x 226"), 3u) << run.out;
+  EXPECT_NE(run.out.find("scan000.pcd <- " + input + "/scan000.3d: 360 x 226, 79879 valid points"), std::string::npos)
       << run.out;
 
   const ScanSequence seq = readSequenceDirectory(out);
   ASSERT_EQ(seq.indices, (std::vector<int>{0, 1, 2}));
   const auto scan0 = loadScan(seq.scan_files[0]);
-  EXPECT_EQ(scan0->width, 226u);
-  EXPECT_EQ(scan0->height, 360u);
+  EXPECT_EQ(scan0->width, 360u);
+  EXPECT_EQ(scan0->height, 226u);
   EXPECT_EQ(countValid(*scan0), 81360u - 1481u);  // all but the max-range points
-  EXPECT_NEAR(scan0->at(100, 90).x, 0.944822, 1e-6);  // the hand-converted point of test_uos_reader
+  EXPECT_NEAR(scan0->at(90, 100).x, 0.944822, 1e-6);  // the hand-converted point of test_uos_reader
   // Odometry = the converted .pose files.
   ASSERT_EQ(seq.odometry.size(), 3u);
   EXPECT_TRUE(seq.odometry[0].isApprox(Eigen::Isometry3d::Identity(), 1e-9));
@@ -136,7 +140,7 @@ TEST(ConvertApp, ThreeDtkSamplesBecomeASequence)
   EXPECT_NE(again.err.find("already holds a sequence"), std::string::npos) << again.err;
 }
 
-TEST(ConvertApp, RoomScansBecomeASequenceWithIdentityOrGivenPoses)
+TEST(ConvertApp, RoomScansBecomeASequenceWithoutOdometryOrWithGivenPoses)
 {
   REQUIRE_APP();
   const std::string input = kData + "/pcl_room_scans";
@@ -146,14 +150,15 @@ TEST(ConvertApp, RoomScansBecomeASequenceWithIdentityOrGivenPoses)
   const RunResult run = runApp("--format profiles '" + input + "' '" + (tmp / "seq") + "'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("room_scan1.pcd: 636 x 181, 112586 valid points"), std::string::npos) << run.out;
-  const ScanSequence seq = readSequenceDirectory(tmp / "seq");
-  ASSERT_EQ(seq.scan_files.size(), 2u);
-  for (const auto& file : seq.scan_files) {
-    const auto cloud = loadScan(file);
+  for (const std::string file : {"seq/scan000.pcd", "seq/scan001.pcd"}) {
+    const auto cloud = loadScan(tmp / file);
     EXPECT_EQ(cloud->width, 636u);
     EXPECT_EQ(cloud->height, 181u);
   }
-  EXPECT_TRUE(seq.odometry[1].isApprox(Eigen::Isometry3d::Identity()));
+  // The room scans have no odometry: no odometry.txt (an identity file would pass for a guess).
+  EXPECT_FALSE(fs::exists(tmp / "seq/odometry.txt"));
+  EXPECT_FALSE(fs::exists(tmp / "seq/groundtruth.txt"));
+  EXPECT_NE(run.out.find("no odometry.txt (the input has no odometry)"), std::string::npos) << run.out;
 
   // One file in, TUM poses: the tutorial's initial guess for room_scan2 given as scan 0.
   std::ofstream(tmp / "tum.txt") << "# index tx ty tz qx qy qz qw\n0 1.79387 0.720047 0 0 0 0.339655 0.940550\n";
@@ -196,9 +201,11 @@ TEST(ConvertApp, KittiSweepBecomesA64RowRangeImage)
   // Sorted input order: 000000.bin becomes scan000.
   EXPECT_NE(run.out.find("scan000.pcd <- " + (tmp / "velodyne/000000.bin") + ": 2048 x 64"), std::string::npos)
       << run.out;
-  const ScanSequence seq = readSequenceDirectory(tmp / "seq");
-  ASSERT_EQ(seq.scan_files.size(), 2u);
-  const auto cloud = loadScan(seq.scan_files[0]);
+  EXPECT_TRUE(fs::exists(tmp / "seq/scan001.pcd"));
+  EXPECT_FALSE(fs::exists(tmp / "seq/scan002.pcd"));
+  EXPECT_FALSE(fs::exists(tmp / "seq/odometry.txt")) << "a folder of .bin files has no odometry";
+  EXPECT_FALSE(fs::exists(tmp / "seq/groundtruth.txt")) << "nor ground truth";
+  const auto cloud = loadScan(tmp / "seq/scan000.pcd");
   EXPECT_EQ(cloud->width, 2048u);
   EXPECT_EQ(cloud->height, 64u);
   EXPECT_EQ(countValid(*cloud), 64u * (2000u - 54u));  // k % 37 == 5 drops 54 of 2000
@@ -220,6 +227,244 @@ TEST(ConvertApp, KittiSweepBecomesA64RowRangeImage)
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("000002.bin"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(tmp / "bad"));
+}
+
+/// A KITTI sequence folder of two synthetic sweeps (velodyne/000000.bin, 000001.bin) with the
+/// given poses.txt and calib.txt texts (none written where empty).
+void
+writeKittiSequenceFolder(const fs::path& folder, const std::string& poses, const std::string& calib,
+                         std::mt19937& rng)
+{
+  fs::create_directories(folder / "velodyne");
+  for (const std::string name : {"000000.bin", "000001.bin"})
+    writeKittiSweep((folder / "velodyne" / name).string(), rng);
+  if (!poses.empty())
+    std::ofstream(folder / "poses.txt") << poses;
+  if (!calib.empty())
+    std::ofstream(folder / "calib.txt") << calib;
+}
+
+TEST(ConvertApp, KittiSequenceFolderGivesVelodyneGroundTruthAndNoOdometry)
+{
+  REQUIRE_APP();
+  const std::string input = kData + "/kitti00_frames_94_95";
+  if (!fs::exists(input + "/velodyne/000094.bin"))
+    GTEST_SKIP() << "KITTI frames not found in " << input;
+  TempDir tmp;
+  const RunResult run = runApp("--format kitti '" + input + "' '" + (tmp / "seq") + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("scan000.pcd <- " + input + "/velodyne/000094.bin: 2048 x 64"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("scan001.pcd <- " + input + "/velodyne/000095.bin: 2048 x 64"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("groundtruth.txt from " + input + "/poses.txt (camera poses) with " + input +
+                         "/calib.txt's Tr"),
+            std::string::npos)
+      << run.out;
+  EXPECT_FALSE(fs::exists(tmp / "seq/odometry.txt")) << "KITTI has no odometry: none may be written";
+
+  // Ground truth in the Velodyne frame: frame 95 relative to frame 94 as SOURCE.txt derives it,
+  // the car 0.47 m forward (+x) and 1.24° to the left.
+  const PoseList groundtruth = readTumPoses(tmp / "seq/groundtruth.txt");
+  ASSERT_EQ(groundtruth.size(), 2u);
+  EXPECT_EQ(groundtruth[0].first, 0);
+  EXPECT_EQ(groundtruth[1].first, 1);
+  const Eigen::Isometry3d relative = groundtruth[0].second.inverse() * groundtruth[1].second;
+  Eigen::Matrix<double, 3, 4> expected;
+  expected << 0.999767117, 0.021564696, 0.000834699, 0.474435680,
+             -0.021563603, 0.999766640, -0.001295127, -0.015081705,
+             -0.000862430, 0.001276822, 0.999998824, 0.009165138;
+  EXPECT_LT((relative.matrix().topRows<3>() - expected).cwiseAbs().maxCoeff(), 2e-6) << relative.matrix();
+  EXPECT_NEAR(relative.translation().x(), 0.4744, 1e-4);
+  EXPECT_NEAR(Eigen::AngleAxisd(relative.rotation()).angle() * 180.0 / M_PI, 1.239, 1e-3);
+  // Absolute pose of frame 94, computed here from the raw numbers of the two files:
+  // Tr^-1 * P_94 * Tr (Tr, P as 4x4; the converter re-orthonormalizes, hence the tolerance).
+  auto matrixAfter = [](const std::string& text, const std::string& key) {
+    std::istringstream fields(text.substr(text.find(key) + key.size()));
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        fields >> m(r, c);
+    return m;
+  };
+  const Eigen::Matrix4d tr = matrixAfter(slurp(input + "/calib.txt"), "Tr:");
+  const Eigen::Matrix4d p94 = matrixAfter(slurp(input + "/poses.txt"), "");
+  const Eigen::Matrix4d expected94 = tr.inverse() * p94 * tr;
+  EXPECT_LT((groundtruth[0].second.matrix() - expected94).cwiseAbs().maxCoeff(), 1e-5) << expected94;
+  // About 81.6 m forward of frame 0's Velodyne (the camera's z), 5.3 m to its left.
+  EXPECT_NEAR(groundtruth[0].second.translation().x(), 81.64, 0.01);
+  EXPECT_NEAR(groundtruth[0].second.translation().y(), 5.26, 0.01);
+}
+
+TEST(ConvertApp, KittiDatasetLayoutAndBadSequenceFolders)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  std::mt19937 rng(5);
+  // Identity calibration and a camera moving 1 m along its z (forward) = Velodyne x.
+  const std::string calib = "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nTr: 0 -1 0 0 0 0 -1 0 1 0 0 0\n";
+  const std::string two_poses = "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 1\n";
+
+  // KITTI's dataset layout: dataset/sequences/07 and dataset/poses/07.txt.
+  const fs::path sequence = tmp / "dataset/sequences/07";
+  writeKittiSequenceFolder(sequence, "", calib, rng);
+  fs::create_directories(tmp / "dataset/poses");
+  std::ofstream(tmp / "dataset/poses/07.txt") << two_poses;
+  const RunResult dataset = runApp("--format kitti '" + sequence.string() + "' '" + (tmp / "seq") + "'");
+  ASSERT_EQ(dataset.exit_code, 0) << dataset.err;
+  EXPECT_NE(dataset.out.find("poses/07.txt (camera poses)"), std::string::npos) << dataset.out;
+  const PoseList groundtruth = readTumPoses(tmp / "seq/groundtruth.txt");
+  ASSERT_EQ(groundtruth.size(), 2u);
+  EXPECT_LT((groundtruth[1].second.translation() - Eigen::Vector3d(1, 0, 0)).norm(), 1e-9);
+  EXPECT_FALSE(fs::exists(tmp / "seq/odometry.txt"));
+
+  // With --poses the odometry is written beside the ground truth.
+  std::ofstream(tmp / "odometry.txt") << "0 0 0 0 0 0 0 1\n1 0.9 0 0 0 0 0 1\n";
+  const RunResult with_odometry = runApp("--format kitti '" + sequence.string() + "' '" + (tmp / "seq_odo") +
+                                         "' --poses '" + (tmp / "odometry.txt") + "'");
+  ASSERT_EQ(with_odometry.exit_code, 0) << with_odometry.err;
+  EXPECT_TRUE(fs::exists(tmp / "seq_odo/groundtruth.txt"));
+  EXPECT_DOUBLE_EQ(readTumPoses(tmp / "seq_odo/odometry.txt").at(1).second.translation().x(), 0.9);
+
+  // No poses at all: scans only.
+  writeKittiSequenceFolder(tmp / "bare", "", calib, rng);
+  const RunResult bare = runApp("--format kitti '" + (tmp / "bare") + "' '" + (tmp / "seq_bare") + "'");
+  ASSERT_EQ(bare.exit_code, 0) << bare.err;
+  EXPECT_TRUE(fs::exists(tmp / "seq_bare/scan001.pcd"));
+  EXPECT_FALSE(fs::exists(tmp / "seq_bare/groundtruth.txt"));
+  EXPECT_FALSE(fs::exists(tmp / "seq_bare/odometry.txt"));
+
+  // Line k belongs to the k-th sweep: three poses for two sweeps is an error, nothing written.
+  writeKittiSequenceFolder(tmp / "extra", two_poses + "1 0 0 0 0 1 0 0 0 0 1 2\n", calib, rng);
+  const RunResult extra = runApp("--format kitti '" + (tmp / "extra") + "' '" + (tmp / "seq_extra") + "'");
+  EXPECT_EQ(extra.exit_code, 1);
+  EXPECT_NE(extra.err.find((tmp / "extra/poses.txt") + ": 3 poses for 2 .bin files"), std::string::npos) << extra.err;
+  EXPECT_FALSE(fs::exists(tmp / "seq_extra"));
+
+  // Camera poses without calib.txt cannot be turned into sensor poses.
+  writeKittiSequenceFolder(tmp / "nocalib", two_poses, "", rng);
+  const RunResult nocalib = runApp("--format kitti '" + (tmp / "nocalib") + "' '" + (tmp / "seq_nocalib") + "'");
+  EXPECT_EQ(nocalib.exit_code, 1);
+  EXPECT_NE(nocalib.err.find((tmp / "nocalib/calib.txt") + ": missing"), std::string::npos) << nocalib.err;
+  EXPECT_FALSE(fs::exists(tmp / "seq_nocalib"));
+
+  // A calib.txt without Tr names the file.
+  writeKittiSequenceFolder(tmp / "notr", two_poses, "P0: 1 0 0 0 0 1 0 0 0 0 1 0\n", rng);
+  const RunResult notr = runApp("--format kitti '" + (tmp / "notr") + "' '" + (tmp / "seq_notr") + "'");
+  EXPECT_EQ(notr.exit_code, 1);
+  EXPECT_NE(notr.err.find((tmp / "notr/calib.txt") + ": no 'Tr:' line"), std::string::npos) << notr.err;
+  EXPECT_FALSE(fs::exists(tmp / "seq_notr"));
+}
+
+TEST(ConvertApp, CloudFilesAreTakenAsTheyAre)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  fs::create_directory(tmp / "in");
+  // An organized 2x2 PCD with a double x, an int16 y and a uint8 z, a NaN and a VIEWPOINT.
+  std::ofstream(tmp / "in/a.pcd") << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 8 2 1\nTYPE F I U\n"
+                                     "COUNT 1 1 1\nWIDTH 2\nHEIGHT 2\nVIEWPOINT 1 2 3 1 0 0 0\nPOINTS 4\n"
+                                     "DATA ascii\n1.25 -3 7\n2.5 4 8\nnan 0 0\n-4.75 -300 255\n";
+  // ASCII PLY with colours and a face; binary little-endian PLY of doubles.
+  std::ofstream(tmp / "in/b.ply") << "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                     "property float z\nproperty uchar red\nelement face 1\n"
+                                     "property list uchar int vertex_indices\nend_header\n"
+                                     "0.5 1.5 -2.5 255\n3 4 5 0\n3 0 1 1\n";
+  {
+    std::ofstream binary(tmp / "in/c.ply", std::ios::binary);
+    binary << "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
+              "property double z\nend_header\n";
+    const double xyz[3] = {-1.0, 0.125, 9.0};
+    binary.write(reinterpret_cast<const char*>(xyz), sizeof(xyz));
+  }
+  std::ofstream(tmp / "in/notes.txt") << "not a cloud\n";
+  const RunResult run = runApp("--format cloud '" + (tmp / "in") + "' '" + (tmp / "seq") + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("scan000.pcd <- " + (tmp / "in/a.pcd") + ": 2 x 2, 3 valid points (organized, as read)"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("scan002.pcd <- " + (tmp / "in/c.ply") + ": 1 x 1, 1 valid points (unorganized, as read)"),
+            std::string::npos)
+      << run.out;
+  EXPECT_FALSE(fs::exists(tmp / "seq/scan003.pcd")) << "notes.txt is no cloud";
+  EXPECT_FALSE(fs::exists(tmp / "seq/odometry.txt"));
+
+  const auto a = loadScan(tmp / "seq/scan000.pcd");
+  ASSERT_EQ(a->width, 2u);
+  ASSERT_EQ(a->height, 2u);
+  EXPECT_FLOAT_EQ(a->at(1, 1).x, -4.75f);
+  EXPECT_FLOAT_EQ(a->at(1, 1).y, -300.0f);
+  EXPECT_FLOAT_EQ(a->at(1, 1).z, 255.0f);
+  EXPECT_TRUE(std::isnan(a->at(0, 1).x)) << "a missing return stays in its place";
+  EXPECT_TRUE(a->sensor_origin_.head<3>().isApprox(Eigen::Vector3f(1, 2, 3)));
+  const auto b = loadScan(tmp / "seq/scan001.pcd");
+  ASSERT_EQ(b->size(), 2u);
+  EXPECT_EQ(b->height, 1u);
+  EXPECT_FLOAT_EQ((*b)[0].z, -2.5f);
+  EXPECT_FLOAT_EQ((*b)[1].x, 3.0f);
+  const auto c = loadScan(tmp / "seq/scan002.pcd");
+  ASSERT_EQ(c->size(), 1u);
+  EXPECT_FLOAT_EQ((*c)[0].y, 0.125f);
+
+  // The ETH apartment views: unorganized float PCDs, converted point for point (the .vtk
+  // originals beside them are not clouds this format reads).
+  const std::string eth = kData + "/eth_apartment";
+  if (!fs::exists(eth + "/cloud_0.pcd"))
+    GTEST_SKIP() << "ETH apartment clouds not found in " << eth;
+  const RunResult eth_run = runApp("--format cloud '" + eth + "' '" + (tmp / "eth") + "'");
+  ASSERT_EQ(eth_run.exit_code, 0) << eth_run.err;
+  EXPECT_NE(eth_run.out.find("cloud_0.pcd: 36674 x 1, 36674 valid points (unorganized, as read)"), std::string::npos)
+      << eth_run.out;
+  EXPECT_FALSE(fs::exists(tmp / "eth/scan002.pcd"));
+  EXPECT_FALSE(fs::exists(tmp / "eth/odometry.txt"));
+  for (const std::string name : {"0", "1"}) {
+    const auto original = loadScan(eth + "/cloud_" + name + ".pcd");
+    const auto converted = loadScan(tmp / ("eth/scan00" + name + ".pcd"));
+    ASSERT_EQ(converted->size(), original->size());
+    EXPECT_EQ(converted->height, 1u);
+    for (std::size_t i = 0; i < original->size(); ++i)
+      ASSERT_TRUE((*converted)[i].getVector3fMap() == (*original)[i].getVector3fMap()) << "point " << i;
+  }
+}
+
+TEST(ConvertApp, BadCloudFilesNameTheFileAndLeaveNoOutput)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  const std::string good = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                           "property float z\nend_header\n1 2 3\n";
+  struct Case
+  {
+    std::string name, contents, expected;
+  };
+  for (const Case& bad : {Case{"b.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                         "property float y\nend_header\n1 2\n",
+                               "no 'z' property"},
+                          Case{"b.ply", "", "empty file"},
+                          Case{"b.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 9\nproperty float x\n"
+                                        "property float y\nproperty float z\nend_header\nxyz",
+                               "truncated"},
+                          Case{"b.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n",
+                               "b.pcd"},
+                          Case{"b.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\n"
+                                        "WIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2\n",
+                               "z"}}) {
+    SCOPED_TRACE(bad.contents);
+    fs::remove_all(tmp / "in");
+    fs::create_directory(tmp / "in");
+    std::ofstream(tmp / "in/a.ply") << good;
+    std::ofstream(tmp / ("in/" + bad.name)) << bad.contents;
+    const RunResult run = runApp("--format cloud '" + (tmp / "in") + "' '" + (tmp / "out") + "'");
+    EXPECT_EQ(run.exit_code, 1);
+    EXPECT_NE(run.err.find("pcl_semantic_convert: error: " + (tmp / ("in/" + bad.name))), std::string::npos)
+        << run.err;
+    EXPECT_NE(run.err.find(bad.expected), std::string::npos) << run.err;
+    EXPECT_FALSE(fs::exists(tmp / "out")) << "scan000.pcd of the failed run must be removed";
+  }
+  std::ofstream(tmp / "cloud.vtk") << "# vtk DataFile Version 3.0\n";
+  const RunResult vtk = runApp("--format cloud '" + (tmp / "cloud.vtk") + "' '" + (tmp / "out") + "'");
+  EXPECT_EQ(vtk.exit_code, 1);
+  EXPECT_NE(vtk.err.find((tmp / "cloud.vtk") + ": --format cloud reads .pcd and .ply files"), std::string::npos)
+      << vtk.err;
+  EXPECT_FALSE(fs::exists(tmp / "out"));
 }
 
 TEST(ConvertApp, CorruptScanLeavesNoOutputAndNamesTheFile)

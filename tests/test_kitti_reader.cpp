@@ -249,3 +249,86 @@ TEST(KittiReader, ReadsKittiPoseFiles)
   EXPECT_THROW(readKittiPoses(dir.writeText("long.txt", "1 0 0 0 0 1 0 0 0 0 1 0 9\n")), InputError);
   EXPECT_THROW(readKittiPoses((dir.path / "missing.txt").string()), IoError);
 }
+
+TEST(KittiReader, ReadsTrFromCalibAndRejectsBadCalibFiles)
+{
+  TempDir dir;
+  // Tr of a Velodyne whose x (forward) is the camera's z, y (left) the camera's -x, z (up) the
+  // camera's -y, mounted 0.27 m behind and 0.08 m above the camera.
+  const std::string calib = dir.writeText("calib.txt",
+                                          "P0: 1 0 0 0 0 1 0 0 0 0 1 0\n"
+                                          "Tr: 0 -1 0 0 0 0 -1 -0.08 1 0 0 -0.27\n");
+  const Eigen::Isometry3d tr = readKittiVelodyneToCamera(calib);
+  EXPECT_LT((tr * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(0, -0.08, 0.73)).norm(), 1e-12);  // 1 m ahead
+  EXPECT_LT((tr * Eigen::Vector3d(0, 0, 1) - Eigen::Vector3d(0, -1.08, -0.27)).norm(), 1e-12);  // 1 m up
+  EXPECT_TRUE(readKittiVelodyneToCamera(dir.writeText("raw.txt", "Tr_velo_to_cam: 1 0 0 0 0 1 0 0 0 0 1 0\n"))
+                  .isApprox(Eigen::Isometry3d::Identity()));
+
+  auto messageOf = [](const std::string& path) -> std::string {
+    try {
+      readKittiVelodyneToCamera(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no InputError";
+  };
+  const std::string no_tr = dir.writeText("no_tr.txt", "P0: 1 0 0 0 0 1 0 0 0 0 1 0\n");
+  EXPECT_NE(messageOf(no_tr).find(no_tr + ": no 'Tr:' line"), std::string::npos) << messageOf(no_tr);
+  const std::string short_tr = dir.writeText("short_tr.txt", "P0: 1\nTr: 1 0 0 0 0 1 0 0 0 0 1\n");
+  EXPECT_NE(messageOf(short_tr).find(short_tr + ":2: Tr needs 12 numbers"), std::string::npos)
+      << messageOf(short_tr);
+  const std::string scaled = dir.writeText("scaled_tr.txt", "Tr: 2 0 0 0 0 2 0 0 0 0 2 0\n");
+  EXPECT_NE(messageOf(scaled).find("not a rotation"), std::string::npos) << messageOf(scaled);
+  EXPECT_THROW(readKittiVelodyneToCamera((dir.path / "missing.txt").string()), IoError);
+  EXPECT_THROW(readKittiVelodyneToCamera(dir.path.string()), IoError);
+}
+
+TEST(KittiReader, CameraPosesBecomeVelodynePosesWithForwardAlongX)
+{
+  // The camera moves 0.5 m along its z (forward) and turns 10° to the left (about its -y).
+  const Eigen::Isometry3d tr = [] {
+    Eigen::Matrix<double, 3, 4> m;
+    m << 0, -1, 0, 0, 0, 0, -1, -0.08, 1, 0, 0, -0.27;
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.matrix().topRows<3>() = m;
+    return t;
+  }();
+  Eigen::Isometry3d p1 = Eigen::Isometry3d::Identity();
+  p1.translate(Eigen::Vector3d(0, 0, 0.5));
+  p1.rotate(Eigen::AngleAxisd(10 * kDeg, -Eigen::Vector3d::UnitY()));
+  const PoseList velodyne = cameraPosesToVelodyne({{0, Eigen::Isometry3d::Identity()}, {7, p1}}, tr);
+  ASSERT_EQ(velodyne.size(), 2u);
+  EXPECT_EQ(velodyne[1].first, 7);
+  EXPECT_TRUE(velodyne[0].second.isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  // In the Velodyne frame: 0.5 m forward (+x) and 10° about +z (left turn). The Velodyne sits
+  // 0.27 m behind the camera, so the turn swings it to the right (-y) and a little forward.
+  const Eigen::Isometry3d& v1 = velodyne[1].second;
+  const Eigen::AngleAxisd rotation(v1.rotation());
+  EXPECT_NEAR(rotation.angle(), 10 * kDeg, 1e-12);
+  EXPECT_LT((rotation.axis() - Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+  EXPECT_NEAR(v1.translation().x(), 0.5 + 0.27 * (1.0 - std::cos(10 * kDeg)), 1e-12);
+  EXPECT_NEAR(v1.translation().y(), -0.27 * std::sin(10 * kDeg), 1e-12);
+  EXPECT_NEAR(v1.translation().z(), 0.0, 1e-12);
+  // The defining identity: Tr * T_velo = P * Tr.
+  EXPECT_TRUE((tr * v1).isApprox(p1 * tr, 1e-12));
+}
+
+TEST(KittiReader, SharedFrames94And95MoveTheCar47CentimetresForward)
+{
+  const std::string folder = std::string(PCL_SEMANTIC_DATA_DIR) + "/kitti00_frames_94_95";
+  if (!fs::exists(folder + "/poses.txt"))
+    GTEST_SKIP() << "KITTI frames not found in " << folder;
+  const PoseList velodyne =
+      cameraPosesToVelodyne(readKittiPoses(folder + "/poses.txt"), readKittiVelodyneToCamera(folder + "/calib.txt"));
+  ASSERT_EQ(velodyne.size(), 2u);
+  const Eigen::Isometry3d relative = velodyne[0].second.inverse() * velodyne[1].second;
+  // T_94_95 as SOURCE.txt gives it (derived there with the same formula, independently).
+  Eigen::Matrix<double, 3, 4> expected;
+  expected << 0.999767117, 0.021564696, 0.000834699, 0.474435680,
+             -0.021563603, 0.999766640, -0.001295127, -0.015081705,
+             -0.000862430, 0.001276822, 0.999998824, 0.009165138;
+  EXPECT_LT((relative.matrix().topRows<3>() - expected).cwiseAbs().maxCoeff(), 2e-6) << relative.matrix();
+  EXPECT_GT(relative.translation().x(), 0.47) << "the car drives forward, +x of the Velodyne";
+  EXPECT_NEAR(relative.translation().norm(), 0.4748, 1e-4);
+  EXPECT_NEAR(Eigen::AngleAxisd(relative.rotation()).angle() / kDeg, 1.239, 1e-3);
+}

@@ -1,5 +1,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/uos_reader.h>
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/common/point_types.h>
 
 #include <gtest/gtest.h>
 
@@ -96,16 +98,17 @@ syntheticLine(int first, int last, double pitch_deg, double step_deg = 0.5)
 }
 } // namespace
 
-TEST(UosReader, RealSamplesGiveOrganized226x360WithNaNForMaxRange)
+TEST(UosReader, RealSamplesGiveOrganized360ProfilesOf226WithNaNForMaxRange)
 {
   REQUIRE_SAMPLES();
   for (const std::string name : {"scan000.3d", "scan001.3d", "scan002.3d"}) {
     SCOPED_TRACE(name);
     const UosScan scan = readUosScan(samplePath(name));
     EXPECT_EQ(scan.raw_points, 81360u);
-    ASSERT_EQ(scan.cloud->width, 226u);
-    ASSERT_EQ(scan.cloud->height, 360u);
+    ASSERT_EQ(scan.cloud->width, 360u);   // profiles (fan indices)
+    ASSERT_EQ(scan.cloud->height, 226u);  // raw lines
     EXPECT_TRUE(scan.cloud->isOrganized());
+    EXPECT_FALSE(scan.lines_top_down);
     EXPECT_FALSE(scan.cloud->is_dense);
     ASSERT_EQ(scan.line_lengths.size(), 226u);
     for (std::size_t length : scan.line_lengths)
@@ -126,8 +129,8 @@ TEST(UosReader, KnownPointOfScan000ConvertedByHand)
   REQUIRE_SAMPLES();
   const UosScan scan = readUosScan(samplePath("scan000.3d"));
   // Line 36091 of scan000.3d = raw line 100, fan index 90: "94.6109 4.93323 94.4822" (cm,
-  // x right, y up, z forward). Ours: x = z/100, y = -x/100, z = y/100.
-  const pcl::PointXYZ& p = scan.cloud->at(100, 90);
+  // x right, y up, z forward). Ours: x = z/100, y = -x/100, z = y/100. Column = fan index.
+  const pcl::PointXYZ& p = scan.cloud->at(90, 100);
   EXPECT_NEAR(p.x, 0.944822, 1e-6);
   EXPECT_NEAR(p.y, -0.946109, 1e-6);
   EXPECT_NEAR(p.z, 0.0493323, 1e-6);
@@ -138,30 +141,88 @@ TEST(UosReader, KnownPointOfScan000ConvertedByHand)
   EXPECT_NEAR(self_hit.z, 0.0, 1e-9);
 }
 
-TEST(UosReader, PitchIncreasesWithColumnAndColumnZeroLooksAtTheFloor)
+TEST(UosReader, PitchIncreasesWithRowAndRowZeroLooksAtTheFloor)
 {
   REQUIRE_SAMPLES();
   const UosScan scan = readUosScan(samplePath("scan000.3d"));
   const auto& cloud = *scan.cloud;
-  // Row 180 = middle of the fan = forward. Its pitch atan2(z, x) must rise with the column.
-  const int forward_row = 180;
+  // Column 180 = middle of the fan = forward: one vertical profile. Its pitch atan2(z, x) must
+  // rise with the row (DESIGN.md: row 0 = the lowest beam).
+  const int forward_column = 180;
   double last_pitch = -1e9;
   int valid = 0;
-  for (std::uint32_t i = 0; i < cloud.width; ++i) {
-    const auto& p = cloud.at(i, forward_row);
+  for (std::uint32_t row = 0; row < cloud.height; ++row) {
+    const auto& p = cloud.at(forward_column, row);
     if (!std::isfinite(p.x))
       continue;
     const double pitch = std::atan2(p.z, p.x) * 180.0 / M_PI;
-    EXPECT_GT(pitch, last_pitch) << "column " << i;
+    EXPECT_GT(pitch, last_pitch) << "row " << row;
     last_pitch = pitch;
     ++valid;
   }
   EXPECT_GT(valid, 200);
-  // Column 0 looks 48.7° down and sees the floor about 0.38 m below the scanner; the last
-  // column looks 67.6° up.
-  EXPECT_NEAR(std::atan2(cloud.at(0, forward_row).z, cloud.at(0, forward_row).x) * 180.0 / M_PI, -48.7, 0.01);
-  EXPECT_NEAR(cloud.at(0, forward_row).z, -0.381642, 1e-5);
-  EXPECT_NEAR(std::atan2(cloud.at(225, forward_row).z, cloud.at(225, forward_row).x) * 180.0 / M_PI, 67.6, 0.01);
+  // Row 0 looks 48.7° down and sees the floor about 0.38 m below the scanner; the top row
+  // looks 67.6° up.
+  const auto& lowest = cloud.at(forward_column, 0);
+  const auto& highest = cloud.at(forward_column, 225);
+  EXPECT_NEAR(std::atan2(lowest.z, lowest.x) * 180.0 / M_PI, -48.7, 0.01);
+  EXPECT_NEAR(lowest.z, -0.381642, 1e-5);
+  EXPECT_NEAR(std::atan2(highest.z, highest.x) * 180.0 / M_PI, 67.6, 0.01);
+}
+
+TEST(UosReader, ClassifierLabelsEqualThoseOfTheOldRowsLayout)
+{
+  REQUIRE_SAMPLES();
+  // Before issue 12 the raw lines were the columns and the classifier was told
+  // ProfileAxis::Rows. The new layout with the default axis must give every point the same label.
+  using Classifier = GradientClassifier<pcl::PointXYZ, PointXYZSemantic>;
+  const UosScan scan = readUosScan(samplePath("scan000.3d"));
+  const auto& cloud = *scan.cloud;
+  auto old_layout = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(cloud.height, cloud.width);
+  for (std::uint32_t row = 0; row < cloud.height; ++row)
+    for (std::uint32_t column = 0; column < cloud.width; ++column)
+      old_layout->at(row, column) = cloud.at(column, row);
+  old_layout->is_dense = false;
+
+  pcl::PointCloud<PointXYZSemantic> labels, old_labels;
+  Classifier by_columns;
+  by_columns.setInputCloud(scan.cloud);
+  by_columns.filter(labels);
+  Classifier by_rows;
+  by_rows.setProfileAxis(Classifier::ProfileAxis::Rows);
+  by_rows.setInputCloud(old_layout);
+  by_rows.filter(old_labels);
+  ASSERT_EQ(labels.width, 360u);
+  ASSERT_EQ(old_labels.width, 226u);
+  std::size_t differing = 0, floor = 0, ceiling = 0;
+  for (std::uint32_t row = 0; row < cloud.height; ++row)
+    for (std::uint32_t column = 0; column < cloud.width; ++column) {
+      const std::uint32_t label = labels.at(column, row).label;
+      differing += label != old_labels.at(row, column).label ? 1 : 0;
+      floor += label == static_cast<std::uint32_t>(SemanticLabel::Floor) ? 1 : 0;
+      ceiling += label == static_cast<std::uint32_t>(SemanticLabel::Ceiling) ? 1 : 0;
+    }
+  EXPECT_EQ(differing, 0u);
+  // And they are real labels: 0.2.0 labelled 17889 points floor and 9072 ceiling in this scan.
+  EXPECT_GT(floor, 15000u);
+  EXPECT_GT(ceiling, 7000u);
+}
+
+TEST(UosReader, ScannerNoddingDownStillPutsTheLowestLineInRowZero)
+{
+  TempDir dir;
+  // Lines from +10° down to 0°: the file's last line is the lowest, so it becomes row 0.
+  std::string text;
+  for (int line = 0; line < 5; ++line)
+    text += syntheticLine(0, 359, 10.0 - 2.5 * line);
+  const UosScan scan = readUosScan(dir.write("scan000.3d", text));
+  EXPECT_TRUE(scan.lines_top_down);
+  ASSERT_EQ(scan.cloud->width, 360u);
+  ASSERT_EQ(scan.cloud->height, 5u);
+  for (std::uint32_t row = 0; row < 5; ++row) {
+    const auto& p = scan.cloud->at(180, row);  // forward: pitch = elevation
+    EXPECT_NEAR(std::atan2(p.z, p.x) * 180.0 / M_PI, 2.5 * row, 1e-3) << "row " << row;
+  }
 }
 
 TEST(UosReader, EulerToMatrixIsRxRyRzAsIn3DTK)
@@ -233,8 +294,9 @@ TEST(UosReader, ShortLinesArePaddedAndLineBreaksFoundWithoutAssuming360)
   UosReadOptions options;
   options.max_range_cm = 3000.0;
   const UosScan scan = readUosScan(path, options);
-  ASSERT_EQ(scan.cloud->width, 4u);
-  ASSERT_EQ(scan.cloud->height, 360u);
+  ASSERT_EQ(scan.cloud->width, 360u);
+  ASSERT_EQ(scan.cloud->height, 4u);
+  EXPECT_FALSE(scan.lines_top_down);
   ASSERT_EQ(scan.line_lengths.size(), 4u);
   EXPECT_EQ(scan.line_lengths[0], 360u);
   EXPECT_EQ(scan.line_lengths[1], 200u);
@@ -242,15 +304,15 @@ TEST(UosReader, ShortLinesArePaddedAndLineBreaksFoundWithoutAssuming360)
   EXPECT_EQ(scan.line_lengths[3], 1u);
   EXPECT_EQ(scan.max_range_points, 1u);
   EXPECT_EQ(scan.unplaced_points, 0u);
-  EXPECT_TRUE(std::isfinite(scan.cloud->at(1, 199).x));
-  EXPECT_TRUE(std::isnan(scan.cloud->at(1, 200).x));
-  EXPECT_TRUE(std::isnan(scan.cloud->at(2, 249).x));
-  EXPECT_TRUE(std::isfinite(scan.cloud->at(2, 250).x));
-  EXPECT_TRUE(std::isnan(scan.cloud->at(3, 180).x));  // the max-range point's cell (90° -> 180)
+  EXPECT_TRUE(std::isfinite(scan.cloud->at(199, 1).x));
+  EXPECT_TRUE(std::isnan(scan.cloud->at(200, 1).x));
+  EXPECT_TRUE(std::isnan(scan.cloud->at(249, 2).x));
+  EXPECT_TRUE(std::isfinite(scan.cloud->at(250, 2).x));
+  EXPECT_TRUE(std::isnan(scan.cloud->at(180, 3).x));  // the max-range point's cell (90° -> 180)
   // 360 + 200 + 110 valid; everything else NaN.
   EXPECT_EQ(countNaN(*scan.cloud), 4u * 360u - 670u);
   // Point (line 1, index 100): fan 50°, pitch -9.5°, 5 m.
-  const auto& p = scan.cloud->at(1, 100);
+  const auto& p = scan.cloud->at(100, 1);
   EXPECT_NEAR(p.y, -5.0 * std::cos(50.0 * M_PI / 180.0), 1e-5);
   EXPECT_NEAR(p.z, 5.0 * std::sin(50.0 * M_PI / 180.0) * std::sin(-9.5 * M_PI / 180.0), 1e-5);
 }

@@ -42,6 +42,35 @@ wrap360(double deg)
   return d >= 360.0 ? 0.0 : d;
 }
 
+/// A 3x4 row-major [R | t] as a rigid transform; `where` names file and line in errors.
+Eigen::Isometry3d
+rigidFrom3x4(const Eigen::Matrix<double, 3, 4>& m, const std::string& where)
+{
+  if (!m.allFinite())
+    throw InputError(where + ": non-finite value");
+  const Eigen::Matrix3d r = m.leftCols<3>();
+  // KITTI writes 6-9 significant digits: allow that much deviation from a rotation.
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || r.determinant() < 0.0)
+    throw InputError(where + ": the 3x3 part is not a rotation");
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
+  pose.translation() = m.col(3);
+  return pose;
+}
+
+/// Reads exactly 12 numbers (a row-major 3x4 matrix) from `fields`; false if there are fewer
+/// or more.
+bool
+read3x4(std::istringstream& fields, Eigen::Matrix<double, 3, 4>& m)
+{
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c)
+      if (!(fields >> m(r, c)))
+        return false;
+  std::string extra;
+  return !(fields >> extra);
+}
+
 } // namespace
 
 pcl::PointCloud<pcl::PointXYZI>::Ptr
@@ -276,19 +305,51 @@ readKittiPoses(const std::string& path)
                            ": expected 12 numbers (row-major 3x4 matrix [R | t])");
     if (fields >> extra)
       throw InputError(path + ":" + std::to_string(line_no) + ": more than 12 numbers");
-    if (!m.allFinite())
-      throw InputError(path + ":" + std::to_string(line_no) + ": non-finite value");
-    const Eigen::Matrix3d r = m.leftCols<3>();
-    // KITTI writes 6-9 significant digits: allow that much deviation from a rotation.
-    if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || r.determinant() < 0.0)
-      throw InputError(path + ":" + std::to_string(line_no) + ": the 3x3 part is not a rotation");
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
-    pose.translation() = m.col(3);
-    poses.emplace_back(index++, pose);
+    poses.emplace_back(index++, rigidFrom3x4(m, path + ":" + std::to_string(line_no)));
   }
   if (in.bad())
     throw IoError(path + ": read error");
   return poses;
+}
+
+Eigen::Isometry3d
+readKittiVelodyneToCamera(const std::string& calib_path)
+{
+  std::error_code ec;
+  if (fs::is_directory(calib_path, ec))
+    throw IoError(calib_path + ": is a directory, expected a KITTI calib.txt");
+  std::ifstream in(calib_path);
+  if (!in)
+    throw IoError(calib_path + ": cannot open calibration file");
+  std::string line;
+  for (int line_no = 1; std::getline(in, line); ++line_no) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos)
+      continue;
+    const auto first = line.find_first_not_of(" \t");
+    const std::string key = line.substr(first, colon - first);
+    if (key != "Tr" && key != "Tr_velo_to_cam")
+      continue;
+    const std::string where = calib_path + ":" + std::to_string(line_no);
+    std::istringstream fields(line.substr(colon + 1));
+    Eigen::Matrix<double, 3, 4> m;
+    if (!read3x4(fields, m))
+      throw InputError(where + ": " + key + " needs 12 numbers (row-major 3x4 [R | t], Velodyne -> cam0)");
+    return rigidFrom3x4(m, where);
+  }
+  if (in.bad())
+    throw IoError(calib_path + ": read error");
+  throw InputError(calib_path + ": no 'Tr:' line (Velodyne -> cam0 calibration)");
+}
+
+PoseList
+cameraPosesToVelodyne(const PoseList& camera_poses, const Eigen::Isometry3d& velodyne_to_camera)
+{
+  const Eigen::Isometry3d camera_to_velodyne = velodyne_to_camera.inverse();
+  PoseList velodyne_poses;
+  velodyne_poses.reserve(camera_poses.size());
+  for (const auto& [index, camera_pose] : camera_poses)
+    velodyne_poses.emplace_back(index, camera_to_velodyne * camera_pose * velodyne_to_camera);
+  return velodyne_poses;
 }
 } // namespace pcl_semantic

@@ -171,19 +171,32 @@ readUosScan(const std::string& path, const UosReadOptions& options)
       last_pitch = pitch_deg[k];
   }
   result.line_lengths.push_back(n - line_start);
-  const std::size_t width = line + 1;
-  const std::size_t height =
+  const std::size_t lines = line + 1;
+  const std::size_t points_per_line =
       options.points_per_line > 0 ? static_cast<std::size_t>(options.points_per_line)
                                   : static_cast<std::size_t>(max_index + 1);
+  // DESIGN.md's layout: one column per vertical profile (fan index), one row per raw line.
+  const std::size_t width = points_per_line;
+  const std::size_t height = lines;
+
+  // Row 0 must be the lowest beam: if the scanner nodded from high to low, the last raw line
+  // is the lowest and the rows run in reverse line order.
+  std::vector<std::vector<double>> pitch_of_line(2);
+  for (std::size_t k = 0; k < n; ++k)
+    if (!std::isnan(pitch_deg[k]) && (line_of[k] == 0 || line_of[k] == lines - 1))
+      pitch_of_line[line_of[k] == 0 ? 0 : 1].push_back(pitch_deg[k]);
+  result.lines_top_down = lines > 1 && !pitch_of_line[0].empty() && !pitch_of_line[1].empty() &&
+                          median(pitch_of_line[0]) > median(pitch_of_line[1]);
 
   // A grid far larger than the points it holds means the fan step came out wrong (corrupt or
   // unusual file); refuse it before allocating (PCL also counts width·height in 32 bits).
   if (width * height > 64 * n + 4096 || width * height > std::numeric_limits<std::uint32_t>::max())
-    throw InputError(path + ": cannot recover the scan layout (" + std::to_string(width) + " lines x " +
-                     std::to_string(height) + " points per line for " + std::to_string(n) +
+    throw InputError(path + ": cannot recover the scan layout (" + std::to_string(lines) + " lines x " +
+                     std::to_string(points_per_line) + " points per line for " + std::to_string(n) +
                      " points; fan step " + std::to_string(step) + " deg)");
 
-  // 4. Fill the organized cloud: column = raw line, row = fan index; NaN where nothing landed.
+  // 4. Fill the organized cloud: column = fan index, row = raw line (lowest pitch first); NaN
+  //    where nothing landed.
   pcl::PointXYZ nan_point;
   nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(width, height, nan_point);
@@ -192,11 +205,12 @@ readUosScan(const std::string& path, const UosReadOptions& options)
     const bool max_range = raw[k].norm() >= options.max_range_cm;
     if (max_range)
       ++result.max_range_points;
-    if (index_of[k] < 0 || static_cast<std::size_t>(index_of[k]) >= height) {
+    if (index_of[k] < 0 || static_cast<std::size_t>(index_of[k]) >= width) {
       ++result.unplaced_points;
       continue;
     }
-    const std::size_t cell = static_cast<std::size_t>(index_of[k]) * width + line_of[k];
+    const std::size_t row = result.lines_top_down ? lines - 1 - line_of[k] : line_of[k];
+    const std::size_t cell = row * width + static_cast<std::size_t>(index_of[k]);
     if (occupied[cell]) {
       ++result.unplaced_points;
       continue;

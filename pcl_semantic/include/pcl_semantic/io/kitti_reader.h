@@ -88,4 +88,20 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep,
 /// not 12 finite numbers, R not a rotation).
 PoseList
 readKittiPoses(const std::string& path);
+
+/// Reads `Tr` from a KITTI odometry calib.txt (lines "KEY: 12 numbers"; `Tr_velo_to_cam` is
+/// accepted too): the row-major 3x4 rigid transform Velodyne -> left camera (cam0),
+/// p_cam = Tr p_velo. R is re-orthonormalized. Throws IoError (cannot open) or InputError
+/// (naming the file: no Tr line, not 12 finite numbers, not a rotation).
+Eigen::Isometry3d
+readKittiVelodyneToCamera(const std::string& calib_path);
+
+/// KITTI's ground truth gives P_k, the pose of cam0 of frame k in cam0 of frame 0. The pose
+/// of the Velodyne of frame k in the Velodyne frame of frame 0 is
+///
+///     T_velo_k = Tr^-1 · P_k · Tr
+///
+/// (p_velo_k -> Tr -> cam0_k -> P_k -> cam0_0 -> Tr^-1 -> velo_0). Indices are kept.
+PoseList
+cameraPosesToVelodyne(const PoseList& camera_poses, const Eigen::Isometry3d& velodyne_to_camera);
 } // namespace pcl_semantic

@@ -22,19 +22,21 @@
 /// (C is improper, so each elementary rotation keeps its axis image but flips its angle:
 /// R_ours = Ry(θx) Rz(-θy) Rx(-θz) in project axes).
 ///
-/// Organized layout produced by readUosScan(): the samples come from a pitching ("nodding")
-/// 2D scanner. Each raw 2D scan line is a horizontal 180° fan; raw line i becomes column i of
-/// the cloud, fan index j (0 = 3DTK +x = our -y, i.e. right; the middle = forward) becomes row
-/// j. So width = number of raw lines (226 for the 3DTK samples), height = points per line (360).
+/// Organized layout produced by readUosScan(), DESIGN.md's (width = profiles, height = points
+/// per profile, row 0 = the lowest beam), so no later step needs to be told about 3DTK: the
+/// samples come from a pitching ("nodding") 2D scanner. Each raw 2D scan line is a horizontal
+/// 180° fan at one pitch; successive lines pitch further. A fixed fan index j sees one vertical
+/// profile across the raw lines, so fan index j (0 = 3DTK +x = our -y, i.e. right; the middle =
+/// forward) becomes column j, and raw line i becomes row i, lowest pitch first (if the scanner
+/// nodded from high to low, the lines are taken in reverse: UosScan::lines_top_down). So width =
+/// points per line (360 for the 3DTK samples), height = raw lines (226); cloud.at(j, i).
+/// Row 0 of the samples looks 48.7° down (the floor about 0.4 m below the scanner), the top row
+/// 67.6° up towards the ceiling. Columns near j = 0 and j = width-1 lie on the pitch axis
+/// (left/right) and degenerate to almost a single point. Points on the robot itself (ranges of
+/// about 10 cm) are kept as points, not removed.
 ///
-/// NOTE FOR THE CLASSIFIER: in this pitching scan a *vertical* profile does not run along a
-/// column but ACROSS the raw lines: along a row j with increasing column index i the pitch of
-/// the fan increases. Column 0 is the lowest pitch (-48.7° in the samples: it looks down at
-/// the floor about 0.4 m below the scanner), the last column the highest (+67.6°, up towards
-/// the ceiling). So "bottom-up along a row" matches the project's "row 0 = lowest beam" rule
-/// for profiles, with the axes swapped. Rows near j = 0 and j = height-1 lie on the pitch axis
-/// (left/right) and degenerate to almost a single point per row. Points on the robot itself
-/// (ranges of about 10 cm) are kept as points, not removed.
+/// (Version 0.2.0 and earlier made the raw lines the columns, so the classifier needed
+/// --profile-axis rows for 3DTK scans.)
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -53,7 +55,7 @@ struct UosReadOptions
   /// become NaN. The samples store no-returns at 3275.9-3276.7 cm (32767 mm, the largest
   /// 16-bit range); the closest genuine returns are below 3240 cm.
   double max_range_cm = 3275.0;
-  /// Points per raw line (rows of the result); 0 = from the data (largest fan index seen + 1).
+  /// Points per raw line (columns of the result); 0 = from the data (largest fan index seen + 1).
   int points_per_line = 0;
   /// A change of the fan plane's pitch larger than this (degrees) between consecutive points
   /// also starts a new raw line (catches a line that ends early followed by one that starts
@@ -68,14 +70,15 @@ struct UosScan
   std::size_t raw_points = 0;                 ///< points in the .3d file
   std::size_t max_range_points = 0;           ///< no-return points (now NaN in the cloud)
   std::size_t unplaced_points = 0;            ///< points that fell on an occupied or out-of-range cell
-  std::vector<std::size_t> line_lengths;      ///< raw points of each detected raw line
+  std::vector<std::size_t> line_lengths;      ///< raw points of each detected raw line, file order
+  bool lines_top_down = false;                ///< raw lines ran from high to low pitch: row 0 = last line
   double fan_step_deg = 0.0;                  ///< angular step between fan indices, from the data
 };
 
 /// Reads a 3DTK .3d file and recovers the organized layout from the point order: a raw line
 /// ends where the fan angle (angle from 3DTK's +x axis, 0..180°) falls back or the pitch of
-/// the fan plane jumps; each point goes to row round(fan angle / fan step); short lines are
-/// padded with NaN. Throws IoError (missing file, a directory, unreadable) or InputError
+/// the fan plane jumps; each point goes to column round(fan angle / fan step) of its line's row;
+/// short lines are padded with NaN. Throws IoError (missing file, a directory, unreadable) or InputError
 /// (non-numeric or truncated line, naming file and line; empty file; no usable points).
 UosScan
 readUosScan(const std::string& path, const UosReadOptions& options = UosReadOptions());
