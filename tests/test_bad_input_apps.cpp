@@ -349,8 +349,7 @@ TEST_F(BadInputApps, MapRejectsBadSequenceDirectoriesAndPoseFiles)
   const std::string seq = dir_ / "seq";
   makeSequence(seq);
   const std::string odometry = seq + "/odometry.txt";
-  fs::remove(odometry);
-  expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
+  // A missing odometry.txt is allowed (the mapper predicts); a broken one is an error.
   writeText(odometry, "0 0 0 0 0 0 0 1\n1 0 0 zero 0 0 0 1\n");
   expectError("map", runTool("map", {seq, "--out", out}, cwd), odometry);
   writeText(odometry, "0 0 0 0 0 0 0 1\n");  // no pose for scan001
