@@ -210,11 +210,25 @@ TEST(GradientClassifier, ArtefactRegionLabelsTheRobotAndCanBeSwitchedOff)
   c.setInputCloud(room.makeShared());
   pcl::PointCloud<PointXYZSemantic> out;
   c.filter(out);
+  // Default: no robot is assumed, so nothing is an artefact.
+  EXPECT_TRUE(c.getArtefactRegion().empty());
+  EXPECT_EQ(c.getLabelCounts()[4], 0u);
+  // A robot box around the hit.
+  c.setRobotBox({-0.2f, -0.2f, -0.4f}, {0.2f, 0.2f, -0.2f});
+  c.filter(out);
   EXPECT_EQ(out.at(2, 10).label, 4u);
   EXPECT_EQ(out.at(2, 10).g, 255);
+  EXPECT_EQ(c.getLabelCounts()[4], 1u); // the floor 0.5 m down is outside the box
   c.setArtefactRegionEnabled(false);
   c.filter(out);
   EXPECT_NE(out.at(2, 10).label, 4u);
+  // The cylinder setter of before still works, beside the box.
+  Classifier cylinder;
+  cylinder.setArtefactRegion(0.40, -1.0, 0.20);
+  EXPECT_DOUBLE_EQ(cylinder.getArtefactRadius(), 0.40);
+  cylinder.setInputCloud(room.makeShared());
+  cylinder.filter(out);
+  EXPECT_EQ(out.at(2, 10).label, 4u);
 }
 
 TEST(GradientClassifier, BadInputGetsClearErrors)

@@ -5,6 +5,7 @@
 /// recovered, the slope of the local surface where it cannot.
 
 #include <pcl_semantic/classification/local_surface_classifier.h>
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/common/point_types.h>
 
 #include <pcl/pcl_base.h>
@@ -60,11 +61,15 @@ namespace pcl_semantic
 ///    One-sided at segment ends; segments too short for 2·d_min fall back to d_min.
 /// Points of a segment in which no partner beyond d_min exists get label unknown.
 ///
-/// Artefact region: points inside a cylinder about the up axis through the sensor (robot
-/// body and scanner mount) get label artefact. Default: radius 0.40 m, −1.0 m ≤ z ≤ 0.20 m
-/// relative to the sensor: a Kurt3D (45 × 33 cm, half diagonal 0.28 m) under the scanner plus
-/// a margin of 3σ; switch off with setArtefactRegionEnabled(false). The local-surface method
-/// applies it only where the sensor position is known (see LocalSurfaceClassifier).
+/// Artefact region (label artefact: the robot's own body and scanner mount): a SelfHitRegion
+/// in the sensor frame, empty by default, so that no robot loses real floor to a region
+/// measured on another one (the former fixed Kurt3D cylinder, radius 0.40 m, −1.0…0.2 m,
+/// labelled the floor around a lower scanner artefact). Learn it from the scans of a
+/// sequence (SelfHitRegion::learn) or give the robot's box (setRobotBox), then
+/// setArtefactRegion(region); setArtefactRegion(radius, z_min, z_max) still sets a cylinder
+/// about the up axis. setArtefactRegionEnabled(false) switches the region off. Points in it are
+/// labelled artefact and take no part in any gradient. The local-surface method applies it
+/// only where the sensor position is known (see LocalSurfaceClassifier).
 ///
 /// Sensor and up axis: the sensor is setSensorOrigin(), else the cloud's sensor_origin_ (the
 /// PCD VIEWPOINT; (0,0,0), the sensor frame, when the file does not say); the up axis is +z
@@ -124,14 +129,21 @@ public:
   /// True (default) if the index along a profile grows upwards.
   void setProfileIndexGrowsUp(bool up) { index_grows_up_ = up; }
   bool getProfileIndexGrowsUp() const { return index_grows_up_; }
+  /// Whether the artefact region is applied (default true; the default region is empty).
   void setArtefactRegionEnabled(bool enabled) { artefact_enabled_ = enabled; }
   bool getArtefactRegionEnabled() const { return artefact_enabled_; }
+  /// The self-hit region (sensor frame), learned or given; replaces the current one.
+  void setArtefactRegion(const SelfHitRegion& region) { artefact_region_ = region; }
+  const SelfHitRegion& getArtefactRegion() const { return artefact_region_; }
+  /// Adds a robot box (sensor frame, min < max per axis) to the region.
+  void setRobotBox(const Eigen::Vector3f& min, const Eigen::Vector3f& max);
   /// Artefact cylinder about the scanner axis: radius > 0, z_min < z_max (heights along the
-  /// up axis relative to the sensor).
+  /// up axis relative to the sensor); kept beside the region's other parts.
   void setArtefactRegion(double radius, double z_min, double z_max);
-  double getArtefactRadius() const { return artefact_radius_; }
-  double getArtefactZMin() const { return artefact_z_min_; }
-  double getArtefactZMax() const { return artefact_z_max_; }
+  /// The cylinder's parameters (radius 0 and NaN heights when none is set).
+  double getArtefactRadius() const { return artefact_region_.getCylinderRadius(); }
+  double getArtefactZMin() const { return artefact_region_.getCylinderZMin(); }
+  double getArtefactZMax() const { return artefact_region_.getCylinderZMax(); }
 
   /// Up axis in the cloud's frame (non-zero, normalized here; default +z).
   void setUpAxis(const Eigen::Vector3f& up) { local_.setUpAxis(up); }
@@ -204,9 +216,7 @@ private:
   ProfileAxis profile_axis_ = ProfileAxis::Columns;
   bool index_grows_up_ = true;
   bool artefact_enabled_ = true;
-  double artefact_radius_ = 0.40;
-  double artefact_z_min_ = -1.0;
-  double artefact_z_max_ = 0.20;
+  SelfHitRegion artefact_region_; ///< empty by default: no robot assumed
   bool grid_recovery_ = true;
   LocalSurfaceClassifier<PointIn, PointOut> local_;
   Method method_ = Method::None;

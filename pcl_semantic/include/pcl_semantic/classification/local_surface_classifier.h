@@ -4,6 +4,7 @@
 /// sub-sampled) from the slope of the local surface: the paper's gradient rule (Nüchter et
 /// al. 2005, section 2) on a plane fitted to each point's neighbourhood instead of a profile.
 
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/common/point_types.h>
 
 #include <pcl/pcl_base.h>
@@ -64,9 +65,10 @@ namespace pcl_semantic
 /// that lies above the sensor's height but below mid-height is labelled floor although the
 /// sensor saw its underside (ceiling). Give the sensor position where it is known.
 ///
-/// Artefact region: as in GradientClassifier, a cylinder about the up axis through the
-/// sensor (radius 0.40 m, −1.0 ≤ (p − o)·u ≤ 0.20 m): points inside get label artefact and
-/// are left out of every neighbourhood. Applied only where the sensor position is used.
+/// Artefact region: as in GradientClassifier, a SelfHitRegion in the sensor frame (empty by
+/// default; learned, a robot box, or a cylinder about the up axis through the sensor): points
+/// inside get label artefact and are left out of every neighbourhood. Applied only where the
+/// sensor position is used.
 ///
 /// Output: the input's size and layout (organized stays organized); x, y, z copied, label and
 /// colour set. NaN points, points outside setIndices() and points whose neighbourhood has
@@ -118,14 +120,19 @@ public:
   /// Fixed neighbourhood radius in metres (> 0), or 0 (default) for the adaptive radius.
   void setRadiusSearch(double radius);
   double getRadiusSearch() const { return radius_; }
+  /// Whether the artefact region is applied (default true; the default region is empty).
   void setArtefactRegionEnabled(bool enabled) { artefact_enabled_ = enabled; }
   bool getArtefactRegionEnabled() const { return artefact_enabled_; }
+  /// The self-hit region (sensor frame), learned or given; replaces the current one.
+  void setArtefactRegion(const SelfHitRegion& region) { artefact_region_ = region; }
+  const SelfHitRegion& getArtefactRegion() const { return artefact_region_; }
   /// Artefact cylinder about the up axis through the sensor: radius > 0, z_min < z_max
-  /// (heights along the up axis relative to the sensor).
+  /// (heights along the up axis relative to the sensor), beside the region's other parts.
   void setArtefactRegion(double radius, double z_min, double z_max);
-  double getArtefactRadius() const { return artefact_radius_; }
-  double getArtefactZMin() const { return artefact_z_min_; }
-  double getArtefactZMax() const { return artefact_z_max_; }
+  /// The cylinder's parameters (radius 0 and NaN heights when none is set).
+  double getArtefactRadius() const { return artefact_region_.getCylinderRadius(); }
+  double getArtefactZMin() const { return artefact_region_.getCylinderZMin(); }
+  double getArtefactZMax() const { return artefact_region_.getCylinderZMax(); }
 
   /// Labels the input cloud into output (the input's size and layout).
   void filter(PointCloudOut& output);
@@ -187,9 +194,7 @@ private:
   int k_ = 20;
   double radius_ = 0.0;
   bool artefact_enabled_ = true;
-  double artefact_radius_ = 0.40;
-  double artefact_z_min_ = -1.0;
-  double artefact_z_max_ = 0.20;
+  SelfHitRegion artefact_region_; ///< empty by default: no robot assumed
 
   std::array<std::size_t, kNumLabels> label_counts_{};
   SensorSource sensor_source_ = SensorSource::Unknown;

@@ -54,12 +54,24 @@ template <typename PointIn, typename PointOut>
 void
 GradientClassifier<PointIn, PointOut>::setArtefactRegion(double radius, double z_min, double z_max)
 {
-  if (!(radius > 0.0 && std::isfinite(radius)) || !(z_min < z_max) || !std::isfinite(z_min) ||
-      !std::isfinite(z_max))
-    throw InputError("GradientClassifier: artefact region needs radius > 0 and z_min < z_max");
-  artefact_radius_ = radius;
-  artefact_z_min_ = z_min;
-  artefact_z_max_ = z_max;
+  try {
+    artefact_region_.setCylinder(radius, z_min, z_max);
+  }
+  catch (const InputError& e) {
+    throw InputError(std::string("GradientClassifier: ") + e.what());
+  }
+}
+
+template <typename PointIn, typename PointOut>
+void
+GradientClassifier<PointIn, PointOut>::setRobotBox(const Eigen::Vector3f& min, const Eigen::Vector3f& max)
+{
+  try {
+    artefact_region_.setBox(min, max);
+  }
+  catch (const InputError& e) {
+    throw InputError(std::string("GradientClassifier: ") + e.what());
+  }
 }
 
 template <typename PointIn, typename PointOut>
@@ -191,7 +203,7 @@ GradientClassifier<PointIn, PointOut>::collectProfile(int profile, const std::ve
   const bool by_columns = profile_axis_ == ProfileAxis::Columns;
   const int profile_length = static_cast<int>(by_columns ? in.height : in.width);
   const Eigen::Vector3d up = local_.getUpAxis().template cast<double>();
-  const double r_art_sq = artefact_radius_ * artefact_radius_;
+  const bool use_region = artefact_enabled_ && !artefact_region_.empty();
   work.cloud_index.clear(); work.position.clear(); work.r.clear(); work.z.clear();
   for (int j = 0; j < profile_length; ++j) {
     const int along = index_grows_up_ ? j : profile_length - 1 - j;
@@ -204,7 +216,7 @@ GradientClassifier<PointIn, PointOut>::collectProfile(int profile, const std::ve
     const double height = d.dot(up);
     const Eigen::Vector3d across = d - height * up;
     const double rr = std::sqrt(across.x() * across.x() + across.y() * across.y() + across.z() * across.z());
-    if (artefact_enabled_ && rr * rr <= r_art_sq && height >= artefact_z_min_ && height <= artefact_z_max_) {
+    if (use_region && artefact_region_.contains(d, up)) {
       setSemanticLabel(output[idx], SemanticLabel::Artefact);
       continue;
     }
@@ -366,11 +378,18 @@ GradientClassifier<PointIn, PointOut>::classifyRecovered(const std::vector<char>
   if (local_.getSensorOriginUnknown() && !local_.hasSensorOrigin())
     return false;
   const Eigen::Vector3f origin = profileOrigin().template cast<float>();
+  const Eigen::Vector3d up = local_.getUpAxis().template cast<double>();
+  const bool use_region = artefact_enabled_ && !artefact_region_.empty();
   pcl::PointCloud<pcl::PointXYZ> points;
-  std::vector<int> source;
+  std::vector<int> source, artefacts;
   for (std::size_t i = 0; i < input_->size(); ++i) {
     const PointIn& p = (*input_)[i];
     if (selected[i] && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+      // Self-hits take no part in the grid, as NaNs; labelled once a grid is found.
+      if (use_region && artefact_region_.contains((p.getVector3fMap() - origin).template cast<double>(), up)) {
+        artefacts.push_back(static_cast<int>(i));
+        continue;
+      }
       points.push_back(pcl::PointXYZ(p.x, p.y, p.z));
       source.push_back(static_cast<int>(i));
     }
@@ -388,8 +407,7 @@ GradientClassifier<PointIn, PointOut>::classifyRecovered(const std::vector<char>
   profiles.setMode(mode_ == Mode::Paper ? GridClassifier::Mode::Paper : GridClassifier::Mode::Central);
   profiles.setRangeSmoothing(smoothing_);
   profiles.setJumpEdgeThreshold(jump_abs_, jump_rel_);
-  profiles.setArtefactRegionEnabled(artefact_enabled_);
-  profiles.setArtefactRegion(artefact_radius_, artefact_z_min_, artefact_z_max_);
+  profiles.setArtefactRegionEnabled(false); // marked on the original points above
   profiles.setInputCloud(grid.cloud.makeShared());
   PointCloudOut labelled;
   profiles.filter(labelled);
@@ -402,23 +420,19 @@ GradientClassifier<PointIn, PointOut>::classifyRecovered(const std::vector<char>
       placed->push_back(points[grid.cell_source[cell]]);
       placed_label.push_back(labelled[cell].label);
     }
-  // The few points without a cell (on the axis, or sharing a cell): artefact region, else
-  // the label of the nearest placed point.
+  for (const int idx : artefacts)
+    setSemanticLabel(output[idx], SemanticLabel::Artefact);
+  // The few points without a cell (on the axis, or sharing a cell): the label of the nearest
+  // placed point.
+  if (placed->empty())
+    return true;
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(placed);
   pcl::Indices nn(1);
   std::vector<float> dist_sq(1);
-  const Eigen::Vector3d up = local_.getUpAxis().template cast<double>();
-  for (const int k : grid.unplaced) {
-    const Eigen::Vector3d d = (points[k].getVector3fMap() - origin).template cast<double>();
-    const double h = d.dot(up);
-    const bool artefact = artefact_enabled_ && (d - h * up).squaredNorm() <= artefact_radius_ * artefact_radius_ &&
-                          h >= artefact_z_min_ && h <= artefact_z_max_;
-    if (artefact)
-      setSemanticLabel(output[source[k]], SemanticLabel::Artefact);
-    else if (tree.nearestKSearch(points[k], 1, nn, dist_sq) == 1)
+  for (const int k : grid.unplaced)
+    if (tree.nearestKSearch(points[k], 1, nn, dist_sq) == 1)
       setSemanticLabel(output[source[k]], static_cast<SemanticLabel>(placed_label[nn[0]]));
-  }
   return true;
 }
 
@@ -429,7 +443,7 @@ GradientClassifier<PointIn, PointOut>::classifyLocalSurface(PointCloudOut& outpu
   local_.setTau(tau_);
   local_.setMinDistance(min_distance_);
   local_.setArtefactRegionEnabled(artefact_enabled_);
-  local_.setArtefactRegion(artefact_radius_, artefact_z_min_, artefact_z_max_);
+  local_.setArtefactRegion(artefact_region_);
   local_.setInputCloud(input_);
   local_.setIndices(indices_);
   local_.filter(output);

@@ -80,12 +80,12 @@ template <typename PointIn, typename PointOut>
 void
 LocalSurfaceClassifier<PointIn, PointOut>::setArtefactRegion(double radius, double z_min, double z_max)
 {
-  if (!(radius > 0.0 && std::isfinite(radius)) || !(z_min < z_max) || !std::isfinite(z_min) ||
-      !std::isfinite(z_max))
-    throw InputError("LocalSurfaceClassifier: artefact region needs radius > 0 and z_min < z_max");
-  artefact_radius_ = radius;
-  artefact_z_min_ = z_min;
-  artefact_z_max_ = z_max;
+  try {
+    artefact_region_.setCylinder(radius, z_min, z_max);
+  }
+  catch (const InputError& e) {
+    throw InputError(std::string("LocalSurfaceClassifier: ") + e.what());
+  }
 }
 
 template <typename PointIn, typename PointOut>
@@ -108,20 +108,17 @@ LocalSurfaceClassifier<PointIn, PointOut>::collectPoints(PointCloudOut& output, 
 {
   cloud.clear();
   source.clear();
-  const double r_art_sq = artefact_radius_ * artefact_radius_;
+  const bool use_region = origin && artefact_enabled_ && !artefact_region_.empty();
   for (const auto idx : *indices_) {
     const PointIn& p = (*input_)[idx];
     setSemanticLabel(output[idx], SemanticLabel::Unknown);
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       continue;
-    if (origin && artefact_enabled_) {
-      // The cylinder about the up axis through the sensor, as on the organized path.
-      const Eigen::Vector3d d = (p.getVector3fMap() - *origin).template cast<double>();
-      const double h = d.dot(up_.cast<double>());
-      if ((d - h * up_.cast<double>()).squaredNorm() <= r_art_sq && h >= artefact_z_min_ && h <= artefact_z_max_) {
-        setSemanticLabel(output[idx], SemanticLabel::Artefact);
-        continue;
-      }
+    // The self-hit region about the sensor, as on the organized path.
+    if (use_region &&
+        artefact_region_.contains((p.getVector3fMap() - *origin).template cast<double>(), up_.cast<double>())) {
+      setSemanticLabel(output[idx], SemanticLabel::Artefact);
+      continue;
     }
     cloud.push_back(pcl::PointXYZ(p.x, p.y, p.z));
     source.push_back(static_cast<int>(idx));
@@ -394,7 +391,7 @@ LocalSurfaceClassifier<PointIn, PointOut>::filter(PointCloudOut& output)
   computeNormals(cloud, normals);
   findLevels(cloud, normals);
   if (use_origin && !origin_given_ && !isPlausibleOrigin(origin)) {
-    use_origin = false; // again without the artefact cylinder placed about that origin
+    use_origin = false; // again without the artefact region placed about that origin
     collectPoints(output, nullptr, cloud, source);
     computeNormals(cloud, normals);
     findLevels(cloud, normals);

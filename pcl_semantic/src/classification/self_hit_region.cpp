@@ -1,0 +1,366 @@
+#include <pcl_semantic/classification/self_hit_region.h>
+#include <pcl_semantic/common/errors.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+#include <unordered_map>
+
+namespace pcl_semantic
+{
+namespace
+{
+/// The far shell R … kFarFactor·R: beyond any robot, used for the motion check and the
+/// compactness test.
+constexpr double kFarFactor = 4.0;
+/// Floor / ceiling planes: points at least this far from the sensor's axis (beyond most robots'
+/// footprint, so that a robot's top does not outnumber the floor), normal within 15° of the
+/// vertical (3° tilt of uneven ground and margin), inliers within 5 cm (1.7σ at σ = 30 mm).
+constexpr double kPlaneMinHorizontal = 1.0;
+constexpr double kMaxPlaneTilt = 15.0 * M_PI / 180.0;
+constexpr double kPlaneTolerance = 0.05;
+constexpr int kPlaneTrials = 100;
+constexpr int kMinPlanePoints = 50;
+/// More persistent far voxels than this share: the scans did not move.
+constexpr double kMaxStaticFraction = 0.5;
+
+std::string
+number(double x)
+{
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", x);
+  return buf;
+}
+
+/// Horizontal plane z = a·x + b·y + c (sensor frame) of a floor or ceiling seen in one scan.
+struct HorizontalPlane
+{
+  bool found = false;
+  double a = 0.0, b = 0.0, c = 0.0;
+  double offset(const Eigen::Vector3d& p) const { return p.z() - (a * p.x() + b * p.y() + c); }
+};
+
+/// RANSAC for the plane with a normal within kMaxPlaneTilt of the vertical holding the most of
+/// `points` within `tolerance`, refined by least squares on those points. Deterministic (fixed
+/// seed); not found with fewer than kMinPlanePoints inliers.
+HorizontalPlane
+fitHorizontalPlane(const std::vector<Eigen::Vector3d>& points, double tolerance)
+{
+  HorizontalPlane plane;
+  if (points.size() < static_cast<std::size_t>(kMinPlanePoints))
+    return plane;
+  // Candidates are scored on at most 4000 points, evenly taken.
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 4000);
+  std::mt19937 random(12345);
+  std::uniform_int_distribution<std::size_t> pick(0, points.size() - 1);
+  const double min_cos = std::cos(kMaxPlaneTilt);
+  Eigen::Vector3d best_normal = Eigen::Vector3d::UnitZ();
+  double best_d = 0.0;
+  std::size_t best_count = 0;
+  for (int trial = 0; trial < kPlaneTrials; ++trial) {
+    const Eigen::Vector3d& p0 = points[pick(random)];
+    const Eigen::Vector3d& p1 = points[pick(random)];
+    const Eigen::Vector3d& p2 = points[pick(random)];
+    Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
+    if (n.norm() < 1e-9)
+      continue;
+    n.normalize();
+    if (n.z() < 0)
+      n = -n;
+    if (n.z() < min_cos)
+      continue;
+    const double d = -n.dot(p0);
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < points.size(); k += stride)
+      count += std::abs(n.dot(points[k]) + d) <= tolerance;
+    if (count > best_count) {
+      best_count = count;
+      best_normal = n;
+      best_d = d;
+    }
+  }
+  // Least squares z = a·x + b·y + c on the inliers of the best candidate.
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atz = Eigen::Vector3d::Zero();
+  std::size_t inliers = 0;
+  for (const auto& p : points)
+    if (std::abs(best_normal.dot(p) + best_d) <= tolerance) {
+      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+      ata += row * row.transpose();
+      atz += row * p.z();
+      ++inliers;
+    }
+  if (inliers < static_cast<std::size_t>(kMinPlanePoints) || std::abs(ata.determinant()) < 1e-12)
+    return plane;
+  const Eigen::Vector3d abc = ata.ldlt().solve(atz);
+  plane.found = abc.allFinite();
+  plane.a = abc.x();
+  plane.b = abc.y();
+  plane.c = abc.z();
+  return plane;
+}
+
+double
+median(std::vector<double> values)
+{
+  if (values.empty())
+    return std::nan("");
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+} // namespace
+
+void
+SelfHitRegion::setBox(const Eigen::Vector3f& min, const Eigen::Vector3f& max)
+{
+  if (!min.allFinite() || !max.allFinite())
+    throw InputError("SelfHitRegion: robot box corners must be finite");
+  const char* axis[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    if (!(min[k] < max[k]))
+      throw InputError(std::string("SelfHitRegion: robot box needs min < max on every axis, got ") + axis[k] +
+                       "min " + number(min[k]) + " >= " + axis[k] + "max " + number(max[k]));
+  box_min_ = min;
+  box_max_ = max;
+  has_box_ = true;
+}
+
+void
+SelfHitRegion::setCylinder(double radius, double z_min, double z_max)
+{
+  if (!(radius > 0.0 && std::isfinite(radius)) || !std::isfinite(z_min) || !std::isfinite(z_max) ||
+      !(z_min < z_max))
+    throw InputError("artefact region needs radius > 0 and z_min < z_max (finite), got radius " + number(radius) +
+                     ", z " + number(z_min) + " .. " + number(z_max));
+  cylinder_radius_ = radius;
+  cylinder_z_min_ = z_min;
+  cylinder_z_max_ = z_max;
+  has_cylinder_ = true;
+}
+
+void
+SelfHitRegion::setVoxelSize(double size)
+{
+  if (!(size > 0.0 && size <= 1.0))
+    throw InputError("SelfHitRegion: voxel size must lie in (0, 1] m, got " + number(size));
+  voxel_size_ = size;
+}
+
+void
+SelfHitRegion::setPersistence(double fraction)
+{
+  if (!(fraction > 0.0 && fraction <= 1.0))
+    throw InputError("SelfHitRegion: persistence must lie in (0, 1], got " + number(fraction));
+  persistence_ = fraction;
+}
+
+void
+SelfHitRegion::setMaxRange(double range)
+{
+  if (!(range > 0.0 && range <= 100.0))
+    throw InputError("SelfHitRegion: max range must lie in (0, 100] m, got " + number(range));
+  max_range_ = range;
+}
+
+void
+SelfHitRegion::setFloorMargin(double margin)
+{
+  if (!(margin >= 0.0 && margin <= 10.0))
+    throw InputError("SelfHitRegion: floor margin must lie in [0, 10] m, got " + number(margin));
+  floor_margin_ = margin;
+}
+
+std::int64_t
+SelfHitRegion::voxelKey(const Eigen::Vector3d& d) const
+{
+  // 21 bits per axis, offset so that negative cells pack too (|d| ≤ 400 m at 1 cm voxels).
+  const auto cell = [&](double x) { return static_cast<std::int64_t>(std::floor(x / voxel_size_)) + (1 << 20); };
+  return (cell(d.x()) << 42) | (cell(d.y()) << 21) | cell(d.z());
+}
+
+bool
+SelfHitRegion::inFloorOrCeilingBand(double height) const
+{
+  return (std::isfinite(floor_level_) && std::abs(height - floor_level_) <= floor_margin_) ||
+         (std::isfinite(ceiling_level_) && std::abs(height - ceiling_level_) <= floor_margin_);
+}
+
+void
+SelfHitRegion::clearLearned()
+{
+  learned_.clear();
+  persistent_count_ = 0;
+  floor_level_ = ceiling_level_ = std::nan("");
+  static_fraction_ = 0.0;
+  learn_message_ = "nothing learned";
+}
+
+bool
+SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
+{
+  for (std::size_t k = 0; k < scans.size(); ++k)
+    if (!scans[k])
+      throw InputError("SelfHitRegion::learn: scan " + std::to_string(k) + " of " + std::to_string(scans.size()) +
+                       " is null");
+  clearLearned();
+  const double far = kFarFactor * max_range_;
+  // Per scan: its floor and ceiling planes (fixed in the sensor frame only because the floor
+  // is level, so never self-hits), then the voxels its other points occupy within 4R.
+  std::vector<std::unordered_set<std::int64_t>> voxels;
+  std::vector<double> floor_heights, ceiling_heights;
+  const double plane_min_horizontal = std::min(kPlaneMinHorizontal, max_range_);
+  for (const auto& scan : scans) {
+    const Eigen::Vector3d origin = scan->sensor_origin_.head<3>().cast<double>();
+    std::vector<Eigen::Vector3d> points, below, above;
+    for (const auto& p : *scan) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        continue;
+      const Eigen::Vector3d d = p.getVector3fMap().cast<double>() - origin;
+      if (d.norm() > far)
+        continue;
+      points.push_back(d);
+      if (std::hypot(d.x(), d.y()) >= plane_min_horizontal) {
+        if (d.z() < -floor_margin_)
+          below.push_back(d);
+        else if (d.z() > floor_margin_)
+          above.push_back(d);
+      }
+    }
+    if (points.empty())
+      continue; // a scan without points near the sensor says nothing
+    const HorizontalPlane floor_plane = fitHorizontalPlane(below, kPlaneTolerance);
+    const HorizontalPlane ceiling_plane = fitHorizontalPlane(above, kPlaneTolerance);
+    if (floor_plane.found)
+      floor_heights.push_back(floor_plane.c);
+    if (ceiling_plane.found)
+      ceiling_heights.push_back(ceiling_plane.c);
+    std::unordered_set<std::int64_t> occupied;
+    for (const auto& d : points)
+      if (!(floor_plane.found && std::abs(floor_plane.offset(d)) <= floor_margin_) &&
+          !(ceiling_plane.found && std::abs(ceiling_plane.offset(d)) <= floor_margin_))
+        occupied.insert(voxelKey(d));
+    voxels.push_back(std::move(occupied));
+  }
+  const std::size_t n = voxels.size();
+  if (n < 2) {
+    learn_message_ = n == 0 ? "no scan with points: nothing learned"
+                            : "one scan has nothing to learn from (a self-hit is what stays fixed while the robot "
+                              "moves): nothing learned";
+    return false;
+  }
+  // The levels under and over the sensor's axis, for the points marked later.
+  floor_level_ = median(floor_heights);
+  ceiling_level_ = median(ceiling_heights);
+
+  // Persistent: occupied by at least ⌈f·N⌉ scans.
+  const int required = std::max(2, static_cast<int>(std::ceil(persistence_ * n - 1e-9)));
+  std::unordered_map<std::int64_t, int> counts;
+  for (const auto& set : voxels)
+    for (const auto key : set)
+      ++counts[key];
+  const std::int64_t cell_mask = (std::int64_t(1) << 21) - 1;
+  const auto centre = [&](std::int64_t key) -> Eigen::Vector3d { // a value, not an Eigen expression
+    return Eigen::Vector3d(double(((key >> 42) & cell_mask) - (1 << 20)) + 0.5,
+                           double(((key >> 21) & cell_mask) - (1 << 20)) + 0.5,
+                           double((key & cell_mask) - (1 << 20)) + 0.5) * voxel_size_;
+  };
+  std::unordered_set<std::int64_t> persistent;
+  std::size_t far_occupied = 0, far_persistent = 0;
+  for (const auto& [key, count] : counts) {
+    const bool is_far = centre(key).norm() > max_range_;
+    far_occupied += is_far;
+    if (count >= required) {
+      persistent.insert(key);
+      far_persistent += is_far;
+    }
+  }
+  // Motion check: beyond any robot, the world must change between the scans.
+  static_fraction_ = far_occupied ? double(far_persistent) / far_occupied : 0.0;
+  if (static_fraction_ > kMaxStaticFraction) {
+    learn_message_ = number(100.0 * static_fraction_) + " % of the voxels " + number(max_range_) + " .. " +
+                     number(far) + " m from the sensor are the same in " + std::to_string(required) + " of " +
+                     std::to_string(n) + " scans: the scans did not move, nothing learned";
+    floor_level_ = ceiling_level_ = std::nan("");
+    return false;
+  }
+  // A robot is compact: a connected piece of persistent voxels that reaches beyond R is
+  // scenery that happened to stay put (a wall beside a robot driving along it).
+  const std::int64_t dx = std::int64_t(1) << 42, dy = std::int64_t(1) << 21, dz = 1;
+  std::unordered_set<std::int64_t> visited, kept;
+  std::size_t pieces_dropped = 0;
+  for (const auto seed : persistent) {
+    if (!visited.insert(seed).second)
+      continue;
+    std::vector<std::int64_t> piece{seed}, stack{seed};
+    bool reaches_far = false;
+    while (!stack.empty()) {
+      const std::int64_t key = stack.back();
+      stack.pop_back();
+      reaches_far |= centre(key).norm() > max_range_;
+      for (int i = -1; i <= 1; ++i)
+        for (int j = -1; j <= 1; ++j)
+          for (int k = -1; k <= 1; ++k) {
+            const std::int64_t next = key + i * dx + j * dy + k * dz;
+            if (persistent.count(next) && visited.insert(next).second) {
+              piece.push_back(next);
+              stack.push_back(next);
+            }
+          }
+    }
+    if (reaches_far)
+      ++pieces_dropped;
+    else
+      kept.insert(piece.begin(), piece.end());
+  }
+  persistent_count_ = kept.size();
+  // Grown by one voxel: the ±3σ noise tails of the robot's surfaces reach the next voxel.
+  for (const auto key : kept)
+    for (int i = -1; i <= 1; ++i)
+      for (int j = -1; j <= 1; ++j)
+        for (int k = -1; k <= 1; ++k)
+          learned_.insert(key + i * dx + j * dy + k * dz);
+  learn_message_ = std::to_string(persistent_count_) + " voxels of " + number(voxel_size_) + " m within " +
+                   number(max_range_) + " m fixed in " + std::to_string(required) + " of " + std::to_string(n) +
+                   " scans; " + std::to_string(pieces_dropped) + " fixed piece(s) reaching beyond " +
+                   number(max_range_) + " m left out as scenery (floor level " +
+                   (std::isfinite(floor_level_) ? number(floor_level_) + " m" : "none") + ", ceiling level " +
+                   (std::isfinite(ceiling_level_) ? number(ceiling_level_) + " m" : "none") + ", " +
+                   number(100.0 * static_fraction_) + " % of the far voxels fixed)";
+  return true;
+}
+
+bool
+SelfHitRegion::contains(const Eigen::Vector3d& d, const Eigen::Vector3d& up) const
+{
+  if (has_box_ && (d.cast<float>().array() >= box_min_.array()).all() &&
+      (d.cast<float>().array() <= box_max_.array()).all())
+    return true;
+  if (has_cylinder_) {
+    const double h = d.dot(up);
+    if ((d - h * up).squaredNorm() <= cylinder_radius_ * cylinder_radius_ && h >= cylinder_z_min_ &&
+        h <= cylinder_z_max_)
+      return true;
+  }
+  if (learned_.empty() || d.cwiseAbs().maxCoeff() > max_range_ + voxel_size_ || inFloorOrCeilingBand(d.z()))
+    return false;
+  return learned_.count(voxelKey(d)) > 0;
+}
+
+std::size_t
+SelfHitRegion::markArtefacts(pcl::PointCloud<PointXYZSemantic>& labelled) const
+{
+  if (empty())
+    return 0;
+  const Eigen::Vector3d origin = labelled.sensor_origin_.head<3>().cast<double>();
+  std::size_t marked = 0;
+  for (auto& p : labelled) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    if (contains(p.getVector3fMap().cast<double>() - origin)) {
+      setSemanticLabel(p, SemanticLabel::Artefact);
+      ++marked;
+    }
+  }
+  return marked;
+}
+} // namespace pcl_semantic
