@@ -1,14 +1,17 @@
 // pcl_semantic_classify: label a scan or any point cloud (floor / object / ceiling / artefact).
+#include <tool_support/classify_scan.h>
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/io/sequence_io.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 using namespace pcl_semantic;
 using Classifier = GradientClassifier<pcl::PointXYZ, PointXYZSemantic>;
@@ -28,8 +31,15 @@ const char* kUsage =
     "  --mode central|paper   profile gradient rule (default central)\n"
     "  --profile-axis columns|rows   profiles along columns (default) or rows (3DTK pitching scans)\n"
     "  --top-down             the profile index grows downwards\n"
-    "  --no-artefacts         no robot artefact cylinder\n"
-    "  --artefact-radius M    artefact cylinder radius (default 0.40)\n"
+    "  Self-hits (label artefact): none by default, since one scan has nothing to learn from\n"
+    "  and a region fixed for one robot removes real floor on another:\n"
+    "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   the robot's box in the sensor frame (m)\n"
+    "  --learn-from A.pcd[,B.pcd...]   learn the self-hit region from these scans of the same\n"
+    "                         robot and IN.pcd: what stays fixed in the sensor frame while the\n"
+    "                         robot moves (floor and ceiling excepted)\n"
+    "  --artefact-radius M    a cylinder of radius M about the scanner axis, -1.0..0.2 m about\n"
+    "                         the sensor (the former fixed Kurt3D region)\n"
+    "  --no-artefacts         no self-hit handling at all\n"
     "  --up x|y|z|-x|-y|-z|X,Y,Z   up axis of the cloud's frame (default z)\n"
     "  --sensor X,Y,Z|unknown sensor position (default: the file's VIEWPOINT if plausible, i.e.\n"
     "                         above the floor and below the ceiling it sees; else unknown).\n"
@@ -82,7 +92,6 @@ configure(const CommandLine& cl, Classifier& c)
   c.setProfileAxis(axis == "rows" ? Classifier::ProfileAxis::Rows : Classifier::ProfileAxis::Columns);
   c.setProfileIndexGrowsUp(!cl.has("--top-down"));
   c.setArtefactRegionEnabled(!cl.has("--no-artefacts"));
-  c.setArtefactRegion(cl.getNumber("--artefact-radius", 0.40, 1e-3, 100.0), c.getArtefactZMin(), c.getArtefactZMax());
   if (cl.has("--up"))
     c.setUpAxis(parseUpAxis(cl.get("--up", "z")));
   if (cl.has("--sensor")) {
@@ -134,6 +143,25 @@ run(const CommandLine& cl)
     finite += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
   if (finite == 0)
     throw InputError(in + ": has no finite points (every return is NaN)");
+  // Self-hits: the box, plus what IN and the --learn-from scans teach.
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from{scan};
+  if (cl.has("--learn-from")) {
+    const std::string list = cl.get("--learn-from", "");
+    for (std::size_t start = 0; start <= list.size();) {
+      const std::size_t end = std::min(list.find(',', start), list.size());
+      if (end == start)
+        throw UsageError("--learn-from expects A.pcd[,B.pcd...], got '" + list + "'");
+      learn_from.push_back(loadScan(list.substr(start, end - start)));
+      start = end + 1;
+    }
+  }
+  std::string self_hit_note;
+  SelfHitRegion region = selfHitRegion(cl, learn_from, self_hit_note);
+  if (cl.has("--artefact-radius") && !cl.has("--no-artefacts")) {
+    region.setCylinder(cl.getNumber("--artefact-radius", 0.40, 1e-3, 100.0), -1.0, 0.20);
+    self_hit_note = "cylinder of radius " + cl.get("--artefact-radius", "") + " m, -1.0..0.2 m";
+  }
+  c.setArtefactRegion(region);
   c.setInputCloud(scan);
   pcl::PointCloud<PointXYZSemantic> labelled;
   c.filter(labelled);
@@ -141,6 +169,7 @@ run(const CommandLine& cl)
   const auto& counts = c.getLabelCounts();
   std::printf("%s: %u x %u points -> %s\n", in.c_str(), scan->width, scan->height, out.c_str());
   printMethod(c);
+  std::printf("  self-hits: %s\n", self_hit_note.c_str());
   for (std::uint32_t l = 0; l < kNumLabels; ++l)
     std::printf("  %-8s %zu\n", labelName(l), counts[l]);
   return 0;
@@ -150,7 +179,7 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_classify", kUsage, run, argc, argv, {"--top-down", "--no-artefacts", "--no-grid"},
+  return runTool("pcl_semantic_classify", kUsage, run, argc, argv, {"--top-down", "--no-artefacts", "--no-grid", "--no-learn-self-hits"},
                  {"--tau", "--sigma", "--mode", "--profile-axis", "--artefact-radius", "--up", "--sensor", "--k",
-                  "--radius"});
+                  "--radius", "--robot-box", "--learn-from"});
 }

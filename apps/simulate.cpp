@@ -30,7 +30,7 @@ const char* const kName = "pcl_semantic_simulate";
 
 const char* const kUsage =
     "usage: pcl_semantic_simulate OUTDIR [--scene NAME] [--scans N] [--seed S] [--sigma M]\n"
-    "                             [--profiles W] [--points H] [--multibeam]\n"
+    "                             [--profiles W] [--points H] [--multibeam] [--robot NAME]\n"
     "\n"
     "Simulates a robot driving through a scene and taking 360 deg scans; writes\n"
     "OUTDIR/scanNNN.pcd (organized PointXYZ, sensor frame, NaN = no return, binary),\n"
@@ -47,6 +47,10 @@ const char* const kUsage =
     "  --points H      points per profile = cloud height (default 181)\n"
     "  --multibeam     Velodyne HDL-64E-like scanner (2000 x 64, -24.8..+2 deg)\n"
     "                  instead of the paper's yawing SICK scanner\n"
+    "  --robot NAME    the robot the scanner sits on (its self-hits are labelled artefact):\n"
+    "                  kurt3d (default; scanner 0.50 m above the floor), wheeled (large base,\n"
+    "                  scanner on a mast at 1.20 m), compact (small tracked robot, 0.30 m),\n"
+    "                  none (no robot, scanner at 0.50 m)\n"
     "  --help          this text\n";
 
 struct Options
@@ -60,6 +64,7 @@ struct Options
   int profiles = -1;  ///< -1: the scanner model's default
   int points = -1;
   bool multibeam = false;
+  std::string robot;
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -97,6 +102,14 @@ parseOptions(const CommandLine& cl)
   o.profiles = cl.getInteger("--profiles", -1, 1, 100000);
   o.points = cl.getInteger("--points", -1, 2, 100000);
   o.multibeam = cl.has("--multibeam");
+  o.robot = cl.get("--robot", "kurt3d");
+  const std::vector<std::string> robots = RobotModel::knownNames();
+  if (std::find(robots.begin(), robots.end(), o.robot) == robots.end()) {
+    std::string names;
+    for (const std::string& n : robots)
+      names += (names.empty() ? "" : ", ") + n;
+    throw UsageError("--robot: unknown robot '" + o.robot + "' (known robots: " + names + ")");
+  }
   return o;
 }
 
@@ -145,6 +158,7 @@ run(const Options& o)
     scanner.setRangeNoiseSigma(o.sigma);
 
   ScanSimulator simulator(Scene::byName(o.scene), scanner);
+  simulator.setRobot(RobotModel::byName(o.robot));
 
   // Every file goes into a temporary directory that replaces OUTDIR as a whole at the end:
   // no scans of an earlier, longer run survive, and a failed run leaves the old set intact.
@@ -153,9 +167,9 @@ run(const Options& o)
   const std::vector<Eigen::Isometry3d> groundtruth = simulator.groundTruthPath(o.scans, o.seed);
   const std::vector<Eigen::Isometry3d> odometry = simulator.odometryFromPath(groundtruth, o.seed);
 
-  std::printf("scene %s, scanner %s (%d profiles x %d points, sigma %.4g m, max range %.4g m), "
+  std::printf("scene %s, robot %s, scanner %s (%d profiles x %d points, sigma %.4g m, max range %.4g m), "
               "%d scans, seed %u\n",
-              o.scene.c_str(), scanner.getName().c_str(), scanner.getNumProfiles(),
+              o.scene.c_str(), o.robot.c_str(), scanner.getName().c_str(), scanner.getNumProfiles(),
               scanner.getPointsPerProfile(), scanner.getRangeNoiseSigma(), scanner.getMaxRange(),
               o.scans, o.seed);
 
@@ -198,5 +212,5 @@ int
 main(int argc, char** argv)
 {
   return runTool(kName, kUsage, simulateTool, argc, argv, {"--multibeam"},
-                 {"--scene", "--scans", "--seed", "--sigma", "--profiles", "--points"});
+                 {"--scene", "--scans", "--seed", "--sigma", "--profiles", "--points", "--robot"});
 }

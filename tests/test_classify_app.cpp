@@ -28,34 +28,12 @@ namespace
 {
 const std::string kBinDir = PCL_SEMANTIC_BIN_DIR;
 
-struct ToolRun
-{
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string
-quote(const std::string& arg)
-{
-  std::string q = "'";
-  for (char c : arg)
-    q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using test_support::ToolRun;
 
 ToolRun
 classify(const std::vector<std::string>& args)
 {
-  test_support::TempDir logs("classify_app_logs");
-  std::string command = "timeout 120 " + quote(kBinDir + "/pcl_semantic_classify");
-  for (const auto& a : args)
-    command += " " + quote(a);
-  const int status = std::system((command + " >" + (logs / "out") + " 2>" + (logs / "err")).c_str());
-  ToolRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = test_support::slurp(logs / "out");
-  r.err = test_support::slurp(logs / "err");
-  return r;
+  return test_support::runTool("classify", args);
 }
 
 class ClassifyApp : public ::testing::Test
@@ -181,7 +159,9 @@ TEST_F(ClassifyApp, BadFlagValuesExit2NamingTheFlag)
   const std::vector<std::vector<std::string>> cases = {
       {"--up", "w"},       {"--up", "0,0,0"},   {"--up", "1,2"},       {"--sensor", "1,2"},
       {"--sensor", "abc"}, {"--sensor", "1,2,3,4"}, {"--sensor", "nan,0,0"}, {"--k", "2"},
-      {"--k", "many"},     {"--radius", "-1"},  {"--radius", "0"},     {"--up"}};
+      {"--k", "many"},     {"--radius", "-1"},  {"--radius", "0"},     {"--up"},
+      {"--robot-box", "1,2,3"}, {"--robot-box", "0,0,0,-1,1,1"}, {"--robot-box", "0,0,nan,1,1,1"},
+      {"--robot-box", "0,0,0,1,1,1,1"}, {"--learn-from", ""}};
   for (const auto& flags : cases) {
     std::vector<std::string> args = {in, out};
     args.insert(args.end(), flags.begin(), flags.end());
@@ -199,6 +179,66 @@ TEST_F(ClassifyApp, HelpDocumentsTheNewFlags)
 {
   const ToolRun r = classify({"--help"});
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* flag : {"--up", "--sensor", "--k", "--radius", "--no-grid", "unorganized"})
+  for (const char* flag : {"--up", "--sensor", "--k", "--radius", "--no-grid", "unorganized", "--robot-box",
+                           "--learn-from", "--no-artefacts"})
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+}
+
+// Self-hits: none by default for one scan; a robot box; a region learned from more scans of
+// the same robot (the compact robot, on which the former fixed cylinder removed floor).
+TEST_F(ClassifyApp, SelfHitsFromARobotBoxOrLearnedFromMoreScans)
+{
+  ScannerModel scanner;
+  scanner.setRangeNoiseSigma(0.03);
+  ScanSimulator sim(Scene::byName("corridor"), scanner);
+  sim.setRobot(RobotModel::compact());
+  const auto scans = sim.simulateSequence(6, 3);
+  std::vector<std::string> files;
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    files.push_back(dir_ / ("compact" + std::to_string(k) + ".pcd"));
+    saveScan(files.back(), *scans[k].cloud);
+  }
+  // Counts of (truth robot, marked) and (truth floor, marked) in an output file.
+  const auto marked = [&](const std::string& path, std::size_t& robot, std::size_t& floor) {
+    const auto labelled = loadLabelledScan(path);
+    robot = floor = 0;
+    for (std::size_t i = 0; i < labelled->size(); ++i) {
+      robot += (*labelled)[i].label == 4 && (*scans[0].labels)[i].label == 4;
+      floor += (*labelled)[i].label == 4 && (*scans[0].labels)[i].label == 1;
+    }
+  };
+  std::size_t truth_robot = 0;
+  for (const auto& p : *scans[0].labels)
+    truth_robot += p.label == 4;
+  std::size_t robot = 0, floor = 0;
+
+  const ToolRun single = classify({files[0], dir_ / "single.pcd"});
+  ASSERT_EQ(single.exit_code, 0) << single.err;
+  EXPECT_NE(single.out.find("self-hits: none (one scan"), std::string::npos) << single.out;
+  marked(dir_ / "single.pcd", robot, floor);
+  EXPECT_EQ(robot + floor, 0u);
+
+  // The robot's box (x ±0.15, y ±0.12, z −0.26 … −0.07) plus 10 cm, the range noise's 3σ,
+  // to the sides and up (the mount's top is 7 cm from the scanner), 1 cm down (the floor).
+  const ToolRun box = classify({files[0], dir_ / "box.pcd", "--robot-box", "-0.25,-0.22,-0.27,0.25,0.22,0.05"});
+  ASSERT_EQ(box.exit_code, 0) << box.err;
+  EXPECT_NE(box.out.find("self-hits: robot box"), std::string::npos) << box.out;
+  marked(dir_ / "box.pcd", robot, floor);
+  EXPECT_GE(double(robot), 0.9 * truth_robot);
+  EXPECT_LE(double(floor), 0.001 * scans[0].cloud->size()); // noise tails of the floor's edge only
+
+  std::string others = files[1];
+  for (std::size_t k = 2; k < files.size(); ++k)
+    others += "," + files[k];
+  const ToolRun learned = classify({files[0], dir_ / "learned.pcd", "--learn-from", others});
+  ASSERT_EQ(learned.exit_code, 0) << learned.err;
+  EXPECT_NE(learned.out.find("self-hits: learned:"), std::string::npos) << learned.out;
+  marked(dir_ / "learned.pcd", robot, floor);
+  EXPECT_GE(double(robot), 0.8 * truth_robot);
+  EXPECT_LE(double(floor), 0.002 * scans[0].cloud->size());
+
+  const ToolRun off = classify({files[0], dir_ / "off.pcd", "--learn-from", others, "--no-artefacts"});
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  marked(dir_ / "off.pcd", robot, floor);
+  EXPECT_EQ(robot + floor, 0u);
 }

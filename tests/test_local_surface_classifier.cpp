@@ -182,6 +182,7 @@ TEST(LocalSurfaceClassifier, AnImplausibleViewpointFallsBackToTheHeightRule)
   // turn floor and ceiling around (both face away from it... the floor faces down from it).
   room.sensor_origin_ = Eigen::Vector4f(0.0f, 0.0f, -3.0f, 0.0f);
   Local c;
+  c.setArtefactRegion(0.40, -1.0, 0.20); // the former Kurt3D cylinder: where it is placed shows
   c.setInputCloud(room.makeShared());
   pcl::PointCloud<PointXYZSemantic> out;
   c.filter(out);
@@ -196,6 +197,13 @@ TEST(LocalSurfaceClassifier, AnImplausibleViewpointFallsBackToTheHeightRule)
   EXPECT_EQ(c.getSensorSource(), Local::SensorSource::Cloud);
   EXPECT_GT(c.getLabelCounts()[4], 0u); // the floor under the sensor, within 0.4 m and 1 m down
   EXPECT_GT(agreement(out, truth), 0.93);
+
+  // The default region is empty: no robot is assumed.
+  Local plain;
+  plain.setInputCloud(room.makeShared());
+  plain.filter(out);
+  EXPECT_TRUE(plain.getArtefactRegion().empty());
+  EXPECT_EQ(plain.getLabelCounts()[4], 0u);
 }
 
 TEST(LocalSurfaceClassifier, SetIndicesLabelsOnlyTheIndexedPointsAndUsesOnlyThemAsNeighbours)

@@ -2,27 +2,76 @@
 /// \file classify_scan.h
 /// The one "label an unlabelled scan with the default classifier" of the tools and benchmarks.
 
+#include <tool_support/command_line.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/common/point_types.h>
+#include <pcl_semantic/registration/paper_preset.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include <string>
+#include <vector>
 
 namespace pcl_semantic
 {
 /// Labels `scan` with a default GradientClassifier (organized: the paper's profile gradient,
 /// profiles along the columns or, with `profiles_along_rows`, the rows as in a 3DTK pitching
-/// scan; unorganized: recovered scan grid or local surfaces). Throws what the classifier throws.
+/// scan; unorganized: recovered scan grid or local surfaces); `paper_rule`: the paper's
+/// gradient rule (setPaperPreset) instead of the default Central mode; `self_hits`: the
+/// artefact region (default none: no robot assumed). Throws what the classifier throws.
 inline pcl::PointCloud<PointXYZSemantic>::Ptr
-classifyScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, bool profiles_along_rows = false)
+classifyScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, bool profiles_along_rows = false,
+             bool paper_rule = false, const SelfHitRegion& self_hits = SelfHitRegion())
 {
   using Classifier = GradientClassifier<pcl::PointXYZ, PointXYZSemantic>;
   Classifier classifier;
   if (profiles_along_rows)
     classifier.setProfileAxis(Classifier::ProfileAxis::Rows);
+  if (paper_rule)
+    setPaperPreset(classifier);
+  classifier.setArtefactRegion(self_hits);
   classifier.setInputCloud(scan);
   pcl::PointCloud<PointXYZSemantic>::Ptr labelled(new pcl::PointCloud<PointXYZSemantic>);
   classifier.filter(*labelled);
   return labelled;
+}
+
+/// The tools' self-hit usage lines (--robot-box, --no-artefacts, --no-learn-self-hits).
+constexpr const char* kSelfHitUsage =
+    "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   the robot's box in the sensor frame (m): its\n"
+    "                        points are labelled artefact (self-hits)\n"
+    "  --no-learn-self-hits  do not learn the self-hit region from the scans (default: learned\n"
+    "                        from two or more scans: what stays fixed in the sensor frame while\n"
+    "                        the robot moves, floor and ceiling excepted; one scan: none)\n"
+    "  --no-artefacts        no self-hit handling at all (neither box nor learned region)\n";
+
+/// The self-hit region a tool uses (flags --robot-box, --no-learn-self-hits, --no-artefacts):
+/// the box if given, plus what `learn_from` teaches where it holds two or more scans. `note`
+/// gets one line saying what was used.
+inline SelfHitRegion
+selfHitRegion(const CommandLine& cl, const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& learn_from,
+              std::string& note)
+{
+  SelfHitRegion region;
+  if (cl.has("--no-artefacts")) {
+    note = "off (--no-artefacts)";
+    return region;
+  }
+  if (cl.has("--robot-box")) {
+    const auto b = parseRobotBox("--robot-box", cl.get("--robot-box", ""));
+    region.setBox(Eigen::Vector3f(float(b[0]), float(b[1]), float(b[2])),
+                  Eigen::Vector3f(float(b[3]), float(b[4]), float(b[5])));
+    note = "robot box " + cl.get("--robot-box", "");
+  }
+  if (!cl.has("--no-learn-self-hits") && learn_from.size() >= 2) {
+    const bool learned = region.learn(learn_from);
+    note += std::string(note.empty() ? "" : "; ") + (learned ? "learned: " : "") + region.getLearnMessage();
+  }
+  if (note.empty())
+    note = learn_from.size() < 2 ? "none (one scan has nothing to learn from; no robot assumed: --robot-box)"
+                                 : "none (--no-learn-self-hits)";
+  return region;
 }
 } // namespace pcl_semantic

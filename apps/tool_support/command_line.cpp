@@ -101,6 +101,29 @@ parseDistanceSchedule(const std::string& flag, const std::string& text)
   return steps;
 }
 
+std::array<double, 6>
+parseRobotBox(const std::string& flag, const std::string& text)
+{
+  std::array<double, 6> box{};
+  std::size_t start = 0;
+  for (int k = 0; k < 6; ++k) {
+    const std::size_t end = k < 5 ? text.find(',', start) : text.size();
+    if (end == std::string::npos)
+      throw UsageError(flag + " expects six numbers XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX, got '" + text + "'");
+    const std::string item = text.substr(start, end - start);
+    char* stop = nullptr;
+    box[k] = std::strtod(item.c_str(), &stop);
+    if (item.empty() || *stop != '\0' || !std::isfinite(box[k]))
+      throw UsageError(flag + " expects six finite numbers XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX, got '" + text + "'");
+    start = end + 1;
+  }
+  const char* axis[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    if (!(box[k] < box[k + 3]))
+      throw UsageError(flag + ": " + axis[k] + "min must be less than " + axis[k] + "max, got '" + text + "'");
+  return box;
+}
+
 int
 runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), int argc,
         const char* const* argv, const std::set<std::string>& switches,

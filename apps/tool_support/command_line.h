@@ -3,6 +3,7 @@
 /// The flag parser shared by the pcl_semantic_* tools: declared switches and valued options,
 /// positional arguments, range-checked numbers; anything else is a usage error.
 
+#include <array>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -46,6 +47,10 @@ private:
 /// Parses a d_max schedule "ITER:METRES,ITER:METRES,..." (e.g. "0:0.15,15:0.05"); UsageError
 /// names the flag on a malformed entry. Ordering and ranges are checked by the ICP itself.
 std::vector<std::pair<int, double>> parseDistanceSchedule(const std::string& flag, const std::string& text);
+
+/// Parses a robot box "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX" (metres, sensor frame); UsageError
+/// naming the flag for anything but six finite numbers with min < max on every axis.
+std::array<double, 6> parseRobotBox(const std::string& flag, const std::string& text);
 
 /// Runs a tool's body: prints "<tool>: error: <message>" for exceptions, and the usage for
 /// UsageError; returns the exit code (0 ok, 1 error, 2 usage).
