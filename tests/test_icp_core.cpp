@@ -88,6 +88,48 @@ TEST(DistanceSchedule, IsThePapersByDefaultAndValidated)
   EXPECT_THROW(DistanceSchedule::constant(std::numeric_limits<double>::infinity()), InputError);
 }
 
+TEST(DistanceSchedule, CoarseToFineHalvesDownToTheFinalDistance)
+{
+  // The paper's schedule is the two-step case.
+  const DistanceSchedule paper = DistanceSchedule::coarseToFine(0.15, 0.05, 15);
+  ASSERT_EQ(paper.size(), 2u);
+  EXPECT_EQ(paper.steps()[1].first_iteration, 15);
+  EXPECT_DOUBLE_EQ(paper.maxDistance(0), 0.15);
+  EXPECT_DOUBLE_EQ(paper.finalMaxDistance(), 0.05);
+  const DistanceSchedule wide = DistanceSchedule::coarseToFine(1.0, 0.1, 10);
+  ASSERT_EQ(wide.size(), 4u);
+  const double expected[] = {1.0, 0.5, 0.25, 0.1}; // 0.125 is within 1.5 x 0.1: straight to 0.1
+  for (std::size_t i = 0; i < wide.size(); ++i) {
+    EXPECT_DOUBLE_EQ(wide.maxDistance(i), expected[i]) << "step " << i;
+    EXPECT_EQ(wide.steps()[i].first_iteration, int(10 * i));
+  }
+  EXPECT_EQ(DistanceSchedule::coarseToFine(0.05, 0.1, 10).size(), 1u) << "first <= final: one step";
+  EXPECT_DOUBLE_EQ(DistanceSchedule::coarseToFine(0.05, 0.1, 10).finalMaxDistance(), 0.1);
+  EXPECT_THROW(DistanceSchedule::coarseToFine(1.0, 0.0, 10), InputError);
+  EXPECT_THROW(DistanceSchedule::coarseToFine(NAN, 0.1, 10), InputError);
+  EXPECT_THROW(DistanceSchedule::coarseToFine(1.0, 0.1, 0), InputError);
+  const DistanceSchedule without_guess = DistanceSchedule::withoutGuess();
+  EXPECT_DOUBLE_EQ(without_guess.maxDistance(0), DistanceSchedule::kWithoutGuessFirst);
+  EXPECT_DOUBLE_EQ(without_guess.finalMaxDistance(), DistanceSchedule::kWithoutGuessFinal);
+}
+
+TEST(ConvergenceRule, SaysWhatTheLastStepChangedAgainstTheEpsilons)
+{
+  const ConvergenceRule rule;
+  const ConvergenceRule::Change change = ConvergenceRule::measure(pose(0.f, 4e-4f, 0.f, 0.f), 1.0e-4, 1.1e-4);
+  EXPECT_NEAR(change.translation, 4e-4, 1e-9);
+  EXPECT_NEAR(change.rotation, 0.0, 1e-6);
+  EXPECT_NEAR(change.mse_change, 1e-5, 1e-12);
+  EXPECT_FALSE(rule.settled(change));
+  const std::string text = rule.describe(change);
+  EXPECT_NE(text.find("moved 0.4 mm"), std::string::npos) << text;
+  EXPECT_NE(text.find("needs < 0.1 mm"), std::string::npos) << text;
+  EXPECT_NE(text.find("the MSE changed by 0.091 of itself (needs <= 1e-06)"), std::string::npos) << text;
+  const auto first = ConvergenceRule::measure(pose(0.f, 4e-4f, 0.f, 0.f), 1.0e-4, ConvergenceRule::kNoMse);
+  EXPECT_TRUE(std::isnan(first.mse_change));
+  EXPECT_NE(rule.describe(first).find("no MSE at this d_max before it"), std::string::npos);
+}
+
 TEST(ConvergenceRule, SettledAtTheLastStepConvergesEarlierItAdvances)
 {
   ConvergenceRule rule;
@@ -144,6 +186,7 @@ TEST(IcpCore, ConvergesToTheTruthUnderTheSchedule)
       core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
                  Eigen::Matrix4f::Identity(), estimate);
   EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.stop, StopReason::Converged);
   EXPECT_EQ(r.stop_reason, "converged");
   EXPECT_LT(translationError(estimate, problem.truth), 1e-4);
   ASSERT_EQ(r.per_iteration.size(), static_cast<std::size_t>(r.iterations));
@@ -166,14 +209,30 @@ TEST(IcpCore, StopsAtTheCapOnTooFewPairsAndRefinesWithExactSearch)
                                       Eigen::Matrix4f::Identity(), estimate);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.iterations, 2);
-  EXPECT_EQ(r.stop_reason, "iteration cap");
+  EXPECT_EQ(r.stop, StopReason::IterationCap);
+  // The cap came at the paper's first step: the reason says the final d_max was never used.
+  EXPECT_EQ(r.stop_reason, "iteration cap (2 iterations) before the last d_max: at step 1 of 2 (d_max 0.15 m), "
+                           "the final 0.05 m was never used");
   EXPECT_GT(r.cache_hit_rate, 0.0) << "cached search is the default";
+
+  // At the last step: still moving, with the numbers the test saw.
+  Core one_step;
+  one_step.schedule = DistanceSchedule::constant(0.15);
+  one_step.max_iterations = 2;
+  r = one_step.align(problem.pairer(), problem.estimator(), acceleration, Eigen::Matrix4f::Identity(), estimate);
+  EXPECT_EQ(r.stop, StopReason::IterationCap);
+  EXPECT_EQ(r.stop_reason.rfind("iteration cap (2 iterations), still moving: the last step moved ", 0), 0u)
+      << r.stop_reason;
+  EXPECT_GT(r.last_translation_change + r.last_rotation_change, 0.0);
+  EXPECT_GT(r.last_relative_mse_change, 1e-6) << "not settled by the MSE either";
 
   Core far;
   r = far.align(problem.pairer(), problem.estimator(), acceleration, pose(0.f, 5.f, 0.f, 0.f), estimate);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.iterations, 1);
-  EXPECT_EQ(r.stop_reason.rfind("too few pairs (", 0), 0u) << r.stop_reason;
+  EXPECT_EQ(r.stop, StopReason::TooFewPairs);
+  EXPECT_EQ(r.stop_reason.rfind("too few pairs: 0 within d_max 0.15 m at iteration 1, at least 3 needed (the guess "
+                                "is further off than d_max", 0), 0u) << r.stop_reason;
 
   Core refined;
   refined.search_mode = IcpSearchMode::Approximate;

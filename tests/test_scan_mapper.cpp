@@ -2,9 +2,12 @@
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 #include <pcl_semantic/io/sequence_io.h>
+#include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
 
 #include <gtest/gtest.h>
+
+#include "test_support.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -185,4 +188,137 @@ TEST(MapApp, MapsASimulatedSequenceEndToEnd)
   EXPECT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string()), 2); // --out missing
   EXPECT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out x --bogus"), 2);
   fs::remove_all(dir);
+}
+
+namespace
+{
+/// Scans of a simulated car lidar (multi-beam) sequence, written as a user without odometry
+/// has them: scanNNN.pcd and groundtruth.txt, no odometry.txt. Sweeps `step` metres apart
+/// along the route (1 m: 10 m/s at 10 Hz), headings within ±`yaw_jitter_deg` of it.
+void
+writeSequenceWithoutOdometry(const fs::path& dir, const std::string& scene, int scans, double step,
+                             double yaw_jitter_deg)
+{
+  ScanSimulator sim(Scene::byName(scene), ScannerModel::velodyneHdl64e());
+  RoutePerturbation route;
+  route.step_length = step;
+  route.max_yaw_offset_deg = yaw_jitter_deg;
+  sim.setRoutePerturbation(route);
+  fs::create_directories(dir);
+  PoseList truth;
+  const auto simulated = sim.simulateSequence(scans, 3);
+  for (int i = 0; i < scans; ++i) {
+    saveScan((dir / scanFileName(i)).string(), *simulated[i].cloud);
+    truth.emplace_back(i, simulated[i].groundtruth_pose);
+  }
+  writeTumPoses((dir / "groundtruth.txt").string(), truth);
+}
+
+bool
+isNear(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
+{
+  return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff() < 1e-9;
+}
+} // namespace
+
+TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementWithIt)
+{
+  ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
+  const auto scans = sim.simulateSequence(3, 4);
+  ScanMapper mapper;
+  ScanMapper::Prediction prediction;
+  EXPECT_TRUE(isNear(mapper.predictPose(nullptr, prediction), Eigen::Isometry3d::Identity()));
+  const auto& first = mapper.addScan(scans[0].cloud);
+  EXPECT_EQ(first.prediction, ScanMapper::Prediction::PreviousPose);
+  EXPECT_FALSE(first.has_odometry);
+  const Eigen::Isometry3d pose0 = first.pose;
+  const auto& second = mapper.addScan(scans[1].cloud); // no velocity known yet: from scan 0's pose
+  EXPECT_EQ(second.prediction, ScanMapper::Prediction::PreviousPose);
+  EXPECT_TRUE(isNear(second.initial_pose, pose0));
+  // d_max started at 3 sigma of the prior (no prediction error seen yet).
+  ASSERT_FALSE(second.registration.per_iteration.empty());
+  EXPECT_DOUBLE_EQ(second.registration.per_iteration.front().max_distance, 3 * second.predicted_sigma);
+  EXPECT_DOUBLE_EQ(second.predicted_sigma, ScanMapper::Options().adaptive.initial_sigma);
+  EXPECT_DOUBLE_EQ(second.registration.per_iteration.back().max_distance,
+                   ScanMapper::Options().adaptive.final_max_distance);
+  const Eigen::Isometry3d pose1 = second.pose;
+  const auto& third = mapper.addScan(scans[2].cloud);
+  EXPECT_EQ(third.prediction, ScanMapper::Prediction::ConstantVelocity);
+  EXPECT_TRUE(isNear(third.initial_pose, pose1 * (pose0.inverse() * pose1))); // pose_1 · (pose_0⁻¹ · pose_1)
+  EXPECT_NE(third.predicted_sigma, second.predicted_sigma) << "scan 1's prediction error was learnt";
+  const Eigen::Isometry3d pose2 = third.pose;
+  EXPECT_TRUE(isNear(mapper.predictPose(nullptr, prediction), pose2 * (pose1.inverse() * pose2)));
+  EXPECT_EQ(prediction, ScanMapper::Prediction::ConstantVelocity);
+
+  // With odometry: the odometry increment, and the fixed schedule.
+  ScanMapper with_odometry;
+  const auto& anchor = with_odometry.addScan(scans[0].cloud, scans[0].odometry_pose);
+  EXPECT_TRUE(isNear(anchor.pose, scans[0].odometry_pose));
+  EXPECT_EQ(anchor.prediction, ScanMapper::Prediction::Odometry);
+  const Eigen::Isometry3d anchor_pose = anchor.pose;
+  const auto& next = with_odometry.addScan(scans[1].cloud, scans[1].odometry_pose);
+  EXPECT_EQ(next.prediction, ScanMapper::Prediction::Odometry);
+  EXPECT_TRUE(isNear(next.initial_pose, anchor_pose * (scans[0].odometry_pose.inverse() * scans[1].odometry_pose)));
+  EXPECT_EQ(next.predicted_sigma, 0.0);
+  EXPECT_DOUBLE_EQ(next.registration.per_iteration.front().max_distance, ScanMapper::Options().schedule.front().max_distance);
+  // A scan without odometry after scans with it: constant velocity from the registered poses.
+  const Eigen::Isometry3d odometry_pose1 = next.pose;
+  with_odometry.predictPose(nullptr, prediction);
+  EXPECT_EQ(prediction, ScanMapper::Prediction::ConstantVelocity);
+  EXPECT_TRUE(isNear(with_odometry.predictPose(nullptr, prediction),
+                     odometry_pose1 * (anchor_pose.inverse() * odometry_pose1)));
+}
+
+TEST(ScanMapper, ASequenceWithoutOdometryMapsWithinTheBounds)
+{
+  test_support::TempDir dir("pcl_semantic_no_odometry");
+  const fs::path seq_dir = dir.path / "seq";
+  writeSequenceWithoutOdometry(seq_dir, "arena", 6, 1.0, 2.0);
+  const ScanSequence seq = readSequenceDirectory(seq_dir.string());
+  ASSERT_FALSE(seq.hasOdometry());
+  ScanMapper mapper;
+  ScanMapper::Options options;
+  options.metascan = true;
+  mapper.setOptions(options);
+  std::size_t warnings = 0;
+  for (const auto& file : seq.scan_files)
+    warnings += mapper.addScan(loadScan(file), fs::path(file).filename().string()).warnings.size();
+  const TrajectoryError e = compareTrajectories(mapper.getPoses(), seq.groundtruth);
+  RecordProperty("ate_cm", std::to_string(e.translation_rmse * 100));
+  RecordProperty("rotation_deg", std::to_string(e.rotation_rmse_deg));
+  EXPECT_LT(e.translation_rmse, 0.02); // measured 0.35 cm, 0.08°
+  EXPECT_LT(e.rotation_rmse_deg, 0.3);
+  EXPECT_EQ(warnings, 0u);
+  for (std::size_t i = 2; i < mapper.size(); ++i)
+    EXPECT_EQ(mapper.getRecords()[i].prediction, ScanMapper::Prediction::ConstantVelocity) << "scan " << i;
+
+  // The tool: accepted, predicted, reported.
+  const auto run = test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--metascan", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("has no odometry.txt: poses are predicted"), std::string::npos) << run.err;
+  EXPECT_NE(run.out.find("error vs ground truth"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("odometry alone"), std::string::npos) << "there is no odometry to compare";
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find("\"odometry\": false"), std::string::npos);
+  EXPECT_NE(report.find("\"prediction\": \"constant velocity\""), std::string::npos);
+  EXPECT_NE(report.find("\"stop_reason\": \"converged\""), std::string::npos);
+  EXPECT_EQ(report.find("\"odometry_ate_m\""), std::string::npos);
+  const std::size_t ate = report.find("\"ate_m\": ");
+  ASSERT_NE(ate, std::string::npos);
+  EXPECT_LT(std::atof(report.c_str() + ate + 9), 0.02);
+}
+
+TEST(MapApp, AScanAtTheIterationCapSaysWhyInTheReport)
+{
+  test_support::TempDir dir("pcl_semantic_cap");
+  const fs::path seq_dir = dir.path / "seq";
+  writeSequenceWithoutOdometry(seq_dir, "arena", 2, 1.0, 2.0);
+  const auto run =
+      test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--max-iterations", "3", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("scan001.pcd: registration did not converge (iteration cap (3 iterations) before the last "
+                         "d_max"), std::string::npos) << run.err;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find("\"stop_reason\": \"iteration cap (3 iterations) before the last d_max: at step 1"),
+            std::string::npos) << report;
 }

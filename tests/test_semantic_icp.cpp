@@ -147,7 +147,8 @@ TEST(SemanticIcp, IterationCapIsNotConvergence)
   icp.align(aligned, perturbedGuess(pair.truth));
   EXPECT_FALSE(icp.hasConverged());
   EXPECT_EQ(icp.getResult().iterations, 2);
-  EXPECT_EQ(icp.getResult().stop_reason, "iteration cap");
+  EXPECT_EQ(icp.getResult().stop, StopReason::IterationCap);
+  EXPECT_EQ(icp.getResult().stop_reason.rfind("iteration cap (2 iterations)", 0), 0u) << icp.getResult().stop_reason;
 }
 
 TEST(SemanticIcp, ReusesTheTargetTreesAcrossAlignCalls)
@@ -227,7 +228,7 @@ TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
   refined.setInputSource(pair.source);
   refined.setInputTarget(pair.target);
   refined.align(aligned, guess);
-  ASSERT_TRUE(refined.hasConverged());
+  ASSERT_TRUE(refined.hasConverged()) << refined.getResult().stop_reason;
   const auto& steps = refined.getResult().per_iteration;
   ASSERT_GT(steps.size(), plain.getResult().per_iteration.size());
   // The approximate iterations are those of the plain run; exact ones follow, none before.

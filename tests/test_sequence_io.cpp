@@ -60,6 +60,22 @@ TEST(SequenceDirectory, ListsScansInIndexOrderWithTheirPoses)
   EXPECT_TRUE(seq.groundtruth.empty());
 }
 
+TEST(SequenceDirectory, ASequenceWithoutOdometryIsAcceptedWithNone)
+{
+  TempDir dir("pcl_semantic_seq");
+  writeSequence(dir, {0, 1, 2});
+  fs::remove(dir / "odometry.txt");
+  const ScanSequence seq = readSequenceDirectory(dir.path.string());
+  EXPECT_EQ(seq.indices, (std::vector<int>{0, 1, 2}));
+  EXPECT_FALSE(seq.hasOdometry());
+  EXPECT_TRUE(seq.odometry.empty()) << "no odometry is not identity odometry";
+  EXPECT_TRUE(seq.groundtruth.empty());
+  // A pose file there must still be right: a directory of that name is named in the error.
+  fs::create_directories(dir / "odometry.txt");
+  const std::string message = messageOf<IoError>([&] { readSequenceDirectory(dir.path.string()); });
+  EXPECT_NE(message.find("odometry.txt: not a regular file"), std::string::npos) << message;
+}
+
 TEST(SequenceDirectory, AScanNameThatIsADirectoryIsAnError)
 {
   TempDir dir("pcl_semantic_seq");

@@ -34,6 +34,9 @@ indexedName(const char* pattern, int index)
 std::vector<Eigen::Isometry3d>
 posesForScans(const std::string& path, const std::vector<int>& indices, bool& by_order)
 {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw IoError(path + ": not a regular file");
   const TumPoseFile file = readTumPoseFile(path);
   by_order = by_order || file.by_order;
   return matchPosesToScans(file, path, indices);
@@ -183,10 +186,10 @@ readSequenceDirectory(const std::string& directory)
     seq.indices.push_back(index);
     seq.scan_files.push_back(file);
   }
+  // Both pose files are optional: without odometry the mapper predicts the poses.
   const std::string odometry = (fs::path(directory) / "odometry.txt").string();
-  if (!fs::exists(odometry, ec))
-    throw IoError(odometry + ": missing (a sequence needs initial pose guesses)");
-  seq.odometry = posesForScans(odometry, seq.indices, seq.poses_by_order);
+  if (fs::exists(odometry, ec))
+    seq.odometry = posesForScans(odometry, seq.indices, seq.poses_by_order);
   const std::string groundtruth = (fs::path(directory) / "groundtruth.txt").string();
   if (fs::exists(groundtruth, ec))
     seq.groundtruth = posesForScans(groundtruth, seq.indices, seq.poses_by_order);

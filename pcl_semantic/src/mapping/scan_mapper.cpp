@@ -1,6 +1,8 @@
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/median.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 
 #include <pcl/common/transforms.h>
@@ -11,11 +13,24 @@
 #include <cmath>
 #include <memory>
 #include <sstream>
+#include <utility>
 
 namespace pcl_semantic
 {
 namespace
 {
+
+/// Median distance of the finite points from the sensor (m): the lever of a rotation error.
+double
+medianRange(const pcl::PointCloud<PointXYZSemantic>& cloud)
+{
+  std::vector<double> ranges;
+  ranges.reserve(cloud.size());
+  for (const auto& p : cloud)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+      ranges.push_back(p.getVector3fMap().norm());
+  return median(std::move(ranges)); // 0 for no points
+}
 
 std::string
 fixed(double v, int digits)
@@ -30,6 +45,35 @@ fixed(double v, int digits)
 
 ScanMapper::ScanMapper() { setOptions(Options()); }
 
+ScanMapper::Options
+ScanMapper::Options::paper(bool forest)
+{
+  Options options;
+  options.semantic = forest;
+  options.search_mode = Icp::SearchMode::Approximate;
+  options.exact_refinement = false;
+  options.acceleration = false;
+  options.advance_on_convergence = false;
+  const auto schedule = paperDistanceSchedule();
+  options.schedule.assign(schedule.begin(), schedule.end());
+  options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
+  return options;
+}
+
+const char*
+ScanMapper::predictionName(Prediction prediction)
+{
+  switch (prediction) {
+  case Prediction::Odometry:
+    return "odometry";
+  case Prediction::ConstantVelocity:
+    return "constant velocity";
+  case Prediction::PreviousPose:
+    return "previous pose";
+  }
+  return "?";
+}
+
 void
 ScanMapper::setOptions(const Options& options)
 {
@@ -37,10 +81,19 @@ ScanMapper::setOptions(const Options& options)
     throw InputError("ScanMapper: the reduction voxel size must be >= 0");
   if (options.max_iterations < 1)
     throw InputError("ScanMapper: max_iterations must be >= 1");
+  if (options.adaptive.enabled) {
+    // Validates the adaptive settings now, not at the first scan without odometry.
+    DistanceSchedule::coarseToFine(3 * options.adaptive.initial_sigma, options.adaptive.final_max_distance,
+                                   options.adaptive.iterations_per_step);
+  }
+  // New options start the learnt prediction error afresh from its prior.
+  threshold_ = AdaptiveThreshold(options.adaptive.initial_sigma, options.adaptive.min_motion);
   options_ = options;
   icp_.setSemantic(options.semantic);
   icp_.setSearchMode(options.search_mode);
   icp_.setExactRefinement(options.exact_refinement);
+  icp_.setAcceleration(options.acceleration);
+  icp_.setAdvanceOnConvergence(options.advance_on_convergence);
   icp_.setMaximumIterations(options.max_iterations);
   icp_.setMaxDistanceSchedule(options.schedule);
   reduction_.setVoxelSize(options.voxel_size);
@@ -48,14 +101,63 @@ ScanMapper::setOptions(const Options& options)
   reduction_.setMedianFilter(options.voxel_size > 0);
 }
 
+Eigen::Isometry3d
+ScanMapper::predictPose(const Eigen::Isometry3d* odometry_pose, Prediction& prediction) const
+{
+  if (records_.empty()) {
+    prediction = odometry_pose ? Prediction::Odometry : Prediction::PreviousPose;
+    return odometry_pose ? *odometry_pose : Eigen::Isometry3d::Identity();
+  }
+  const ScanRecord& previous = records_.back();
+  if (odometry_pose && previous.has_odometry) {
+    prediction = Prediction::Odometry;
+    return previous.pose * (previous.odometry_pose.inverse() * *odometry_pose); // odometry increment
+  }
+  if (records_.size() < 2) {
+    prediction = Prediction::PreviousPose;
+    return previous.pose;
+  }
+  // Constant velocity: pose_i = pose_{i-1} · (pose_{i-2}⁻¹ · pose_{i-1}).
+  const ScanRecord& before = records_[records_.size() - 2];
+  prediction = Prediction::ConstantVelocity;
+  return previous.pose * (before.pose.inverse() * previous.pose);
+}
+
+std::vector<ScanMapper::Icp::DistanceStep>
+ScanMapper::scheduleFor(Prediction prediction, double& sigma) const
+{
+  sigma = 0.0;
+  if (prediction == Prediction::Odometry || !options_.adaptive.enabled)
+    return options_.schedule;
+  sigma = threshold_.sigma();
+  const AdaptiveDistance& adaptive = options_.adaptive;
+  return DistanceSchedule::coarseToFine(3 * sigma, adaptive.final_max_distance, adaptive.iterations_per_step).steps();
+}
+
 const ScanMapper::ScanRecord&
-ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
-                    const Eigen::Isometry3d& initial_pose, const std::string& name)
+ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const Eigen::Isometry3d& odometry_pose,
+                    const std::string& name)
+{
+  return addScan(scan, &odometry_pose, name);
+}
+
+const ScanMapper::ScanRecord&
+ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const std::string& name)
+{
+  return addScan(scan, nullptr, name);
+}
+
+const ScanMapper::ScanRecord&
+ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const Eigen::Isometry3d* odometry_pose,
+                    const std::string& name)
 {
   ScanRecord record;
   record.index = static_cast<int>(records_.size());
   record.name = name.empty() ? "scan " + std::to_string(record.index) : name;
-  record.initial_pose = initial_pose;
+  record.has_odometry = odometry_pose != nullptr;
+  if (odometry_pose)
+    record.odometry_pose = *odometry_pose;
+  record.initial_pose = predictPose(odometry_pose, record.prediction);
   if (!scan || scan->empty())
     throw InputError(record.name + ": the scan is empty");
 
@@ -82,13 +184,12 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
   record.reduced_points = reduced->size();
 
   if (records_.empty()) {
-    record.pose = initial_pose; // scan 0 anchors the map frame
+    record.pose = record.initial_pose; // scan 0 anchors the map frame
   }
   else {
     const ScanRecord& previous = records_.back();
-    // Odometry increment applied to the registered previous pose.
-    const Eigen::Isometry3d guess_pose =
-        previous.pose * (previous.initial_pose.inverse() * initial_pose);
+    const Eigen::Isometry3d& guess_pose = record.initial_pose;
+    icp_.setMaxDistanceSchedule(scheduleFor(record.prediction, record.predicted_sigma));
     icp_.setInputSource(reduced);
     Eigen::Matrix4f guess;
     if (options_.metascan) {
@@ -111,6 +212,9 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
     // Re-orthonormalise: float round-off must not accumulate along the sequence.
     result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
     record.pose = options_.metascan ? result : previous.pose * result;
+    // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range.
+    if (record.prediction != Prediction::Odometry)
+      threshold_.addDeviation(record.initial_pose.inverse() * record.pose, medianRange(*reduced));
 
     const RegistrationResult& r = record.registration;
     const double overlap = r.source_points ? double(r.pairs) / r.source_points : 0.0;

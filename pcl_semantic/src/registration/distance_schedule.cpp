@@ -27,4 +27,31 @@ DistanceSchedule::constant(double max_distance)
 {
   return DistanceSchedule({{0, max_distance}});
 }
+
+DistanceSchedule
+DistanceSchedule::coarseToFine(double first, double final, int iterations_per_step)
+{
+  if (!(first > 0.0) || !std::isfinite(first) || !(final > 0.0) || !std::isfinite(final))
+    throw InputError("DistanceSchedule: coarse-to-fine d_max must be finite and > 0, got first " +
+                     std::to_string(first) + ", final " + std::to_string(final));
+  if (iterations_per_step < 1)
+    throw InputError("DistanceSchedule: coarse-to-fine needs >= 1 iteration per step, got " +
+                     std::to_string(iterations_per_step));
+  std::vector<DistanceStep> steps;
+  double max_distance = first;
+  int iteration = 0;
+  while (max_distance > final) {
+    steps.push_back({iteration, max_distance});
+    iteration += iterations_per_step;
+    max_distance = max_distance / 2 <= 1.5 * final ? final : max_distance / 2;
+  }
+  steps.push_back({iteration, final});
+  return DistanceSchedule(std::move(steps));
+}
+
+DistanceSchedule
+DistanceSchedule::withoutGuess()
+{
+  return coarseToFine(kWithoutGuessFirst, kWithoutGuessFinal, kWithoutGuessIterationsPerStep);
+}
 } // namespace pcl_semantic

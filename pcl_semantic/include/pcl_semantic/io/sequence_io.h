@@ -3,9 +3,10 @@
 /// .pcd scan files and sequence directories.
 ///
 /// A sequence directory holds `scan000.pcd, scan001.pcd, ...` (organized pcl::PointXYZ,
-/// sensor frame, NaN = no return), `odometry.txt` (TUM, initial pose guesses, required; scan indices or timestamps in the first
-/// column, timestamps matched by order) and,
-/// where known, `groundtruth.txt` (TUM) and `scanNNN_labels.pcd` (PointXYZSemantic ground truth).
+/// sensor frame, NaN = no return) and, where known, `odometry.txt` (TUM, initial pose guesses;
+/// without it the mapper predicts the poses), `groundtruth.txt` (TUM) and `scanNNN_labels.pcd`
+/// (PointXYZSemantic ground truth). Pose files have scan indices or timestamps in the first
+/// column (timestamps are matched by order).
 
 #include <pcl_semantic/common/point_types.h>
 #include <pcl_semantic/io/tum_pose_file.h>
@@ -21,11 +22,14 @@ struct ScanSequence
   std::string directory;
   std::vector<int> indices;             ///< scan numbers, ascending (NNN of scanNNN.pcd)
   std::vector<std::string> scan_files;  ///< full paths, same order as indices
-  std::vector<Eigen::Isometry3d> odometry;     ///< one per scan
+  std::vector<Eigen::Isometry3d> odometry;     ///< one per scan, or empty if there is no odometry.txt
   std::vector<Eigen::Isometry3d> groundtruth;  ///< one per scan, or empty if not known
   /// A pose file has timestamps, not scan indices, in its first column: its poses were matched
   /// to the scans by order (tools say so; see byOrderNote in tum_pose_file.h).
   bool poses_by_order = false;
+
+  bool
+  hasOdometry() const { return !odometry.empty(); }
 };
 
 /// File name of scan `index` in a sequence directory: "scan%03d.pcd".
@@ -35,9 +39,10 @@ scanFileName(int index);
 std::string
 labelFileName(int index);
 
-/// Lists a sequence directory and reads its pose files. Throws IoError / InputError when the
-/// directory is missing, holds no scans, a scanNNN.pcd is not a regular file, two names give
-/// the same index (scan1.pcd and scan001.pcd), or a pose file misses a scan.
+/// Lists a sequence directory and reads its pose files (odometry.txt and groundtruth.txt are
+/// both optional). Throws IoError / InputError when the directory is missing, holds no scans, a
+/// scanNNN.pcd is not a regular file, two names give the same index (scan1.pcd and
+/// scan001.pcd), a pose file is not a regular file, or a pose file misses a scan.
 ScanSequence
 readSequenceDirectory(const std::string& directory);
 

@@ -5,6 +5,7 @@
 
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
+#include <pcl_semantic/mapping/adaptive_threshold.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 
@@ -17,26 +18,54 @@
 namespace pcl_semantic
 {
 /// Registers scans one at a time as they arrive (addScan), so it runs online on a robot, or
-/// a whole sequence. Scan 0 keeps its initial pose and anchors the map frame; scan i starts
-/// from the registered pose of scan i−1 composed with the odometry increment
-/// odo_{i−1}⁻¹ · odo_i. Every match is checked; a doubtful one (not converged, too few pairs,
-/// a large residual, or too little overlap: the paper's RoboCup 2004 problem) is reported in
-/// the scan's warnings, naming the scan, instead of being silently accepted.
+/// a whole sequence. Scan 0 keeps its odometry pose (or the identity) and anchors the map
+/// frame. Scan i starts from a predicted pose:
+/// - with odometry for scans i−1 and i: the registered pose of scan i−1 composed with the
+///   odometry increment, pose_{i−1} · (odo_{i−1}⁻¹ · odo_i);
+/// - without: constant velocity, pose_{i−1} · (pose_{i−2}⁻¹ · pose_{i−1}) (scan 1: pose_0).
+/// d_max follows Options::schedule where odometry is given; a predicted pose gets
+/// Options::adaptive: a first d_max of 3σ of the prediction errors seen so far (KISS-ICP's
+/// AdaptiveThreshold), halved down to its final d_max. Every match is checked; a doubtful one
+/// (not converged, too few pairs, a large residual, or too little overlap: the paper's
+/// RoboCup 2004 problem) is reported in the scan's warnings, naming the scan, instead of being
+/// silently accepted.
 class ScanMapper
 {
 public:
   using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
   using LabelledCloud = pcl::PointCloud<PointXYZSemantic>;
 
+  /// d_max for a scan whose pose is predicted, not measured: coarse to fine
+  /// (DistanceSchedule::coarseToFine) from 3σ of AdaptiveThreshold to final_max_distance.
+  struct AdaptiveDistance
+  {
+    bool enabled = true;              ///< false: Options::schedule for every scan
+    /// Prior σ before any prediction error was seen (m). 3σ = 1 m: the first prediction
+    /// knows no velocity yet, and a car at 10 m/s moves 1 m per 10 Hz sweep.
+    double initial_sigma = 1.0 / 3.0;
+    double min_motion = 0.1;          ///< m: smaller prediction errors are not counted (KISS-ICP's)
+    /// m, the last step: the paper's, as DistanceSchedule::withoutGuess (measured there).
+    double final_max_distance = DistanceSchedule::kWithoutGuessFinal;
+    /// Before halving d_max (earlier when a step converges).
+    int iterations_per_step = DistanceSchedule::kWithoutGuessIterationsPerStep;
+  };
+
   struct Options
   {
     bool semantic = true;                       ///< forest of trees (false: one tree)
     Icp::SearchMode search_mode = Icp::SearchMode::Cached; ///< approximate answers, leaf cache
     bool exact_refinement = false;              ///< exact search after approximate convergence
+    bool acceleration = true;                   ///< Besl–McKay acceleration (not the paper's)
+    /// Drop to the next d_max when a stage converges early (not the paper's, which keeps
+    /// d_max 0.15 m for all of the first 15 iterations).
+    bool advance_on_convergence = true;
     bool metascan = false;                      ///< register against all scans so far
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
     int max_iterations = 50;
+    /// d_max where odometry gives the guess (the paper's).
     std::vector<Icp::DistanceStep> schedule{{0, 0.15}, {15, 0.05}};
+    /// d_max where the guess is predicted (no odometry): see AdaptiveDistance.
+    AdaptiveDistance adaptive;
     bool global_relaxation = false;             ///< pcl::registration::LUM after the sequence
     int relaxation_iterations = 5;
     double relaxation_pair_distance = 0.05;     ///< LUM pairs this close or closer (m)
@@ -44,14 +73,35 @@ public:
     std::size_t min_pairs = 200;
     double max_rms = 0.04;                      ///< m
     double min_overlap = 0.25;                  ///< pairs / source points taking part
+
+    /// The paper's method exactly (as setPaperPreset for the ICP): approximate forest
+    /// (`forest`) or single tree by plain descent, 0.15 m for 15 iterations then 0.05 m, no
+    /// acceleration, no early drop, no refinement. The classifier's paper rule is set apart,
+    /// on classifier().
+    static Options paper(bool forest = true);
   };
+
+  /// Where a scan's initial pose came from.
+  enum class Prediction
+  {
+    Odometry,         ///< the odometry increment (or, for scan 0, its odometry pose)
+    ConstantVelocity, ///< the last registered increment repeated
+    PreviousPose,     ///< no motion known yet (scan 1 without odometry), or scan 0 at the identity
+  };
+  static const char*
+  predictionName(Prediction prediction);
 
   struct ScanRecord
   {
     int index = 0;
     std::string name;
-    Eigen::Isometry3d initial_pose = Eigen::Isometry3d::Identity(); ///< from odometry
+    Eigen::Isometry3d initial_pose = Eigen::Isometry3d::Identity(); ///< predicted: where the ICP started
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();         ///< registered
+    bool has_odometry = false;                                       ///< odometry_pose given
+    Eigen::Isometry3d odometry_pose = Eigen::Isometry3d::Identity(); ///< as given
+    Prediction prediction = Prediction::Odometry;                    ///< how initial_pose came about
+    /// σ of AdaptiveThreshold (m) the first d_max came from; 0 where Options::schedule was used.
+    double predicted_sigma = 0.0;
     std::size_t points = 0;          ///< valid points of the scan
     std::size_t reduced_points = 0;  ///< points used for matching
     std::array<std::size_t, kNumLabels> label_counts{};
@@ -67,11 +117,18 @@ public:
   /// The classifier used on every scan (configure tau, sigma, profile axis, ...).
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic>& classifier() { return classifier_; }
 
-  /// Classifies, reduces and registers one scan (sensor frame) given its initial pose guess
-  /// (odometry, map frame). Returns its record. Throws InputError for an empty scan or one
-  /// without finite points.
+  /// Classifies, reduces and registers one scan (sensor frame) given its odometry pose (map
+  /// frame). Returns its record. Throws InputError for an empty scan or one without finite
+  /// points.
   const ScanRecord& addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
-                            const Eigen::Isometry3d& initial_pose, const std::string& name = "");
+                            const Eigen::Isometry3d& odometry_pose, const std::string& name = "");
+  /// The same without odometry: the pose is predicted (constant velocity) and d_max adapted.
+  const ScanRecord& addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const std::string& name = "");
+  /// The pose the next scan would start from, with its odometry pose or without (nullptr),
+  /// and how it is predicted.
+  Eigen::Isometry3d predictPose(const Eigen::Isometry3d* odometry_pose, Prediction& prediction) const;
+  /// σ of the prediction errors so far (m), see AdaptiveThreshold.
+  double getPredictionSigma() const { return threshold_.sigma(); }
   /// Global relaxation with pcl::registration::LUM over all overlapping scan pairs, if
   /// enabled. The edges are pairSameLabel's: each point's nearest point of its own label in
   /// the other scan within relaxation_pair_distance (exact search, artefacts never paired).
@@ -90,7 +147,13 @@ public:
   int getTotalIterations() const;
 
 private:
+  const ScanRecord& addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
+                            const Eigen::Isometry3d* odometry_pose, const std::string& name);
+  /// The d_max schedule for a scan predicted by `prediction`, and the σ it came from (0: none).
+  std::vector<Icp::DistanceStep> scheduleFor(Prediction prediction, double& sigma) const;
+
   Options options_;
+  AdaptiveThreshold threshold_;
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier_;
   LabelPreservingReduction reduction_;
   Icp icp_;

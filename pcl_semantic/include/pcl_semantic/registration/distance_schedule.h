@@ -27,6 +27,25 @@ public:
   /// One step: d_max for every iteration (what pcl::Registration::setMaxCorrespondenceDistance means).
   static DistanceSchedule
   constant(double max_distance);
+  /// Coarse to fine for a guess of unknown quality: d_max `first` (m), halved every
+  /// `iterations_per_step` iterations (or earlier, when a step converges and the ICP advances
+  /// on convergence) down to `final`. A halving that would land within 1.5 · final goes to
+  /// final directly, so no step is almost the last: coarseToFine(0.15, 0.05, 15) is the
+  /// paper's {0: 0.15, 15: 0.05}, coarseToFine(1, 0.1, 10) is {0: 1, 10: 0.5, 20: 0.25, 30: 0.1}.
+  /// first <= final gives the one step {0: final}. Throws InputError for d_max not finite > 0
+  /// or iterations_per_step < 1.
+  static DistanceSchedule
+  coarseToFine(double first, double final, int iterations_per_step);
+  /// For a guess of unknown quality (none given: the identity), e.g. two sweeps of a car:
+  /// coarseToFine(kWithoutGuessFirst, kWithoutGuessFinal, kWithoutGuessIterationsPerStep) =
+  /// {0: 1, 5: 0.5, 10: 0.25, 15: 0.125, 20: 0.05}. Measured (README, "Convergence without a
+  /// good guess"): KITTI 0.57 cm / 0.05° from ground truth, simulated car-lidar pairs 0.44 cm;
+  /// a final 0.1 m ended 0.65 / 0.70 cm, 0.25 m 1.3 / 2.7 cm.
+  static DistanceSchedule
+  withoutGuess();
+  static constexpr double kWithoutGuessFirst = 1.0;           ///< m: a car at 10 m/s moves 1 m per 10 Hz sweep
+  static constexpr double kWithoutGuessFinal = 0.05;          ///< m: the paper's final d_max
+  static constexpr int kWithoutGuessIterationsPerStep = 5;    ///< coarse steps need not converge
 
   const std::vector<DistanceStep>&
   steps() const { return steps_; }

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cstddef>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace pcl_semantic
@@ -94,6 +95,12 @@ private:
 
   PairingQuery
   queryFor(State& state) const;
+  /// stop_reason texts: how many pairs, at which d_max; where the cap came (which step, what
+  /// the last iteration still changed).
+  static std::string
+  tooFewPairsReason(std::size_t pairs, std::size_t needed, double max_distance, int iteration);
+  std::string
+  iterationCapReason(const State& state, const ConvergenceRule::Change* change) const;
   /// The iteration's statistics; `mse` the mean squared pair distance (eq. 2 at pairing time).
   static RegistrationIteration
   statistics(const LabelPairs& pairs, const PairingQuery& query, double search_ms, double& mse);

@@ -22,11 +22,27 @@ struct RegistrationIteration
   double rms = 0.0;           ///< sqrt(mean squared pair distance) at pairing time (m)
 };
 
+/// Why an align() call stopped.
+enum class StopReason
+{
+  Converged,   ///< the convergence test passed at the last d_max step
+  IterationCap, ///< the iteration cap came first: still moving, or the last d_max never reached
+  TooFewPairs  ///< fewer pairs within d_max than the estimate needs
+};
+
 /// Summary of one align() call.
 struct RegistrationResult
 {
   bool converged = false;       ///< the convergence test passed (never "ran out of iterations")
-  std::string stop_reason;      ///< "converged", "iteration cap", "too few pairs", ...
+  StopReason stop = StopReason::IterationCap;
+  /// Starts with "converged", "iteration cap" or "too few pairs", then says why in numbers,
+  /// e.g. "iteration cap (50 iterations), still moving: the last step moved 0.42 mm ...".
+  std::string stop_reason;
+  /// What the last iteration changed (what the convergence test saw): m, rad, and the change
+  /// of the MSE relative to the previous one at the same d_max (NaN: none to compare with).
+  double last_translation_change = 0.0;
+  double last_rotation_change = 0.0;
+  double last_relative_mse_change = 0.0;
   int iterations = 0;
   std::size_t source_points = 0; ///< source points taking part (finite, label matched)
   std::size_t target_points = 0; ///< target points in the search trees

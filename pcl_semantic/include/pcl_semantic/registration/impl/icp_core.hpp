@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <string>
 
 namespace pcl_semantic
@@ -16,10 +18,11 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
 {
   convergence.validate();
   RegistrationResult result;
-  result.stop_reason = "iteration cap";
   State state;
   estimate = guess;
   acceleration.start(guess);
+  ConvergenceRule::Change change;
+  bool have_change = false;
   int iteration = 0;
   for (; iteration < max_iterations; ++iteration) {
     const std::size_t step = schedule.stepAt(iteration, state.step);
@@ -38,9 +41,10 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     result.search_ms += search_ms;
     state.cache_queries += pairs.cache_queries;
     state.cache_hits += pairs.cache_hits;
-    if (pairs.pairs.size() < std::max<std::size_t>(3, min_pairs)) {
-      result.stop_reason = "too few pairs (" + std::to_string(pairs.pairs.size()) + ") within d_max " +
-                           std::to_string(query.max_distance) + " m";
+    const std::size_t needed = std::max<std::size_t>(3, min_pairs);
+    if (pairs.pairs.size() < needed) {
+      result.stop = StopReason::TooFewPairs;
+      result.stop_reason = tooFewPairsReason(pairs.pairs.size(), needed, query.max_distance, iteration);
       ++iteration;
       break;
     }
@@ -55,7 +59,9 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     if (callbacks.observe)
       callbacks.observe(estimate, pairs.pairs);
 
-    const auto verdict = convergence.check(increment, mse, state.previous_mse, schedule.isLast(state.step));
+    change = ConvergenceRule::measure(increment, mse, state.previous_mse);
+    have_change = true;
+    const auto verdict = convergence.check(change, schedule.isLast(state.step));
     state.previous_mse = mse;
     if (verdict == ConvergenceRule::Verdict::Converged && exact_refinement && !state.refining &&
         search_mode != IcpSearchMode::Exact) {
@@ -68,6 +74,7 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     }
     if (verdict == ConvergenceRule::Verdict::Converged) {
       result.converged = true;
+      result.stop = StopReason::Converged;
       result.stop_reason = state.refining ? "converged (exact refinement)" : "converged";
       ++iteration;
       break;
@@ -77,8 +84,49 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
       state.previous_mse = ConvergenceRule::kNoMse;
     }
   }
+  if (have_change) {
+    result.last_translation_change = change.translation;
+    result.last_rotation_change = change.rotation;
+    result.last_relative_mse_change =
+        change.previous_mse > 0 && change.previous_mse != ConvergenceRule::kNoMse ? change.mse_change / change.previous_mse
+                                                                                  : std::numeric_limits<double>::quiet_NaN();
+  }
+  if (result.stop == StopReason::IterationCap)
+    result.stop_reason = iterationCapReason(state, have_change ? &change : nullptr);
   summarise(result, iteration, state);
   return result;
+}
+
+template <typename Scalar>
+std::string
+IcpCore<Scalar>::tooFewPairsReason(std::size_t pairs, std::size_t needed, double max_distance, int iteration)
+{
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "too few pairs: %zu within d_max %.3g m at iteration %d, at least %zu needed (%s)", pairs,
+                max_distance, iteration + 1, needed,
+                iteration == 0 ? "the guess is further off than d_max, or the scans do not overlap"
+                               : "the estimate moved away from the overlap");
+  return buf;
+}
+
+template <typename Scalar>
+std::string
+IcpCore<Scalar>::iterationCapReason(const State& state, const ConvergenceRule::Change* change) const
+{
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "iteration cap (%d iterations)", max_iterations);
+  std::string text = buf;
+  if (!schedule.isLast(state.step)) {
+    std::snprintf(buf, sizeof(buf), " before the last d_max: at step %zu of %zu (d_max %.3g m), the final %.3g m "
+                  "was never used", state.step + 1, schedule.size(), schedule.maxDistance(state.step),
+                  schedule.finalMaxDistance());
+    return text + buf;
+  }
+  if (!change)
+    return text;
+  return text + ", still moving: " + convergence.describe(*change) +
+         (state.refining ? " (in the exact-search refinement)" : "");
 }
 
 template <typename Scalar>
