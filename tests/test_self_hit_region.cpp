@@ -161,10 +161,30 @@ TEST(SelfHitRegion, ASingleScanLearnsNothingAndTheDefaultMarksNothing)
   EXPECT_TRUE(c.getArtefactRegionEnabled());
 }
 
+// Two or four scans are too few: scenery that stays put in them would be learned too
+// (measured: 5-20 % of the scenery with 2 scans, 0.4-1 % with 4, none with 6).
+TEST(SelfHitRegion, FewerThanSixScansLearnNothing)
+{
+  const auto clouds = cloudsOf(simulate("kurt3d", 6));
+  const auto first = [&](std::size_t n) {
+    return std::vector<SelfHitRegion::Cloud::ConstPtr>(clouds.begin(), clouds.begin() + n);
+  };
+  SelfHitRegion region;
+  for (std::size_t n : {2, 5}) {
+    EXPECT_FALSE(region.learn(first(n)));
+    EXPECT_TRUE(region.empty());
+    EXPECT_NE(region.getLearnMessage().find("too few"), std::string::npos) << region.getLearnMessage();
+  }
+  EXPECT_TRUE(region.learn(clouds));
+  region.setMinScans(2);
+  EXPECT_TRUE(region.learn(first(2)));
+  EXPECT_THROW(region.setMinScans(1), InputError);
+}
+
 TEST(SelfHitRegion, ScansThatDoNotMoveLearnNothing)
 {
   auto scans = simulate("kurt3d", 1);
-  std::vector<SelfHitRegion::Cloud::ConstPtr> same(4, scans[0].cloud);
+  std::vector<SelfHitRegion::Cloud::ConstPtr> same(6, scans[0].cloud);
   SelfHitRegion region;
   EXPECT_FALSE(region.learn(same));
   EXPECT_FALSE(region.hasLearned());
@@ -248,10 +268,10 @@ TEST(SelfHitRegion, LearnedRegionAlsoLabelsUnorganizedCopies)
 
 TEST(SelfHitRegion, MarkArtefactsLabelsALabelledScan)
 {
-  auto scans = simulate("compact", 5);
+  auto scans = simulate("compact", 6);
   SelfHitRegion region;
   ASSERT_TRUE(region.learn(cloudsOf(scans)));
-  pcl::PointCloud<PointXYZSemantic> labelled = *scans[4].labels;
+  pcl::PointCloud<PointXYZSemantic> labelled = *scans[5].labels;
   std::size_t robot = 0;
   for (auto& p : labelled) {
     robot += p.label == kArtefact;

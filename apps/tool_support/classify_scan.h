@@ -43,12 +43,13 @@ constexpr const char* kSelfHitUsage =
     "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   the robot's box in the sensor frame (m): its\n"
     "                        points are labelled artefact (self-hits)\n"
     "  --no-learn-self-hits  do not learn the self-hit region from the scans (default: learned\n"
-    "                        from two or more scans: what stays fixed in the sensor frame while\n"
-    "                        the robot moves, floor and ceiling excepted; one scan: none)\n"
+    "                        from 6 or more scans: what stays fixed in the sensor frame while\n"
+    "                        the robot moves, floor and ceiling excepted; fewer: none)\n"
     "  --no-artefacts        no self-hit handling at all (neither box nor learned region)\n";
 
 /// The self-hit region a tool uses (flags --robot-box, --no-learn-self-hits, --no-artefacts):
-/// the box if given, plus what `learn_from` teaches where it holds two or more scans. `note`
+/// the box if given, plus what `learn_from` teaches (SelfHitRegion::learn: 6 or more scans of
+/// one robot). `note`
 /// gets one line saying what was used.
 inline SelfHitRegion
 selfHitRegion(const CommandLine& cl, const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& learn_from,
@@ -65,13 +66,12 @@ selfHitRegion(const CommandLine& cl, const std::vector<pcl::PointCloud<pcl::Poin
                   Eigen::Vector3f(float(b[3]), float(b[4]), float(b[5])));
     note = "robot box " + cl.get("--robot-box", "");
   }
-  if (!cl.has("--no-learn-self-hits") && learn_from.size() >= 2) {
+  if (!cl.has("--no-learn-self-hits") && !learn_from.empty()) {
     const bool learned = region.learn(learn_from);
-    note += std::string(note.empty() ? "" : "; ") + (learned ? "learned: " : "") + region.getLearnMessage();
+    note += std::string(note.empty() ? "" : "; ") + (learned ? "learned: " : "none: ") + region.getLearnMessage();
   }
   if (note.empty())
-    note = learn_from.size() < 2 ? "none (one scan has nothing to learn from; no robot assumed: --robot-box)"
-                                 : "none (--no-learn-self-hits)";
+    note = "none (no robot assumed: --robot-box)";
   return region;
 }
 } // namespace pcl_semantic

@@ -170,6 +170,14 @@ SelfHitRegion::setFloorMargin(double margin)
   floor_margin_ = margin;
 }
 
+void
+SelfHitRegion::setMinScans(int scans)
+{
+  if (scans < 2)
+    throw InputError("SelfHitRegion: min scans must be at least 2, got " + std::to_string(scans));
+  min_scans_ = scans;
+}
+
 std::int64_t
 SelfHitRegion::voxelKey(const Eigen::Vector3d& d) const
 {
@@ -242,10 +250,12 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
     voxels.push_back(std::move(occupied));
   }
   const std::size_t n = voxels.size();
-  if (n < 2) {
-    learn_message_ = n == 0 ? "no scan with points: nothing learned"
-                            : "one scan has nothing to learn from (a self-hit is what stays fixed while the robot "
-                              "moves): nothing learned";
+  if (n < static_cast<std::size_t>(min_scans_)) {
+    learn_message_ = n == 0   ? "no scan with points: nothing learned"
+                     : n == 1 ? "one scan has nothing to learn from (a self-hit is what stays fixed while the "
+                                "robot moves): nothing learned"
+                              : std::to_string(n) + " scans are too few to tell the robot from scenery that stayed "
+                                "put (" + std::to_string(min_scans_) + " needed): nothing learned";
     return false;
   }
   // The levels under and over the sensor's axis, for the points marked later.
