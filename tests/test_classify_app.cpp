@@ -214,7 +214,7 @@ TEST_F(ClassifyApp, SelfHitsFromARobotBoxOrLearnedFromMoreScans)
 
   const ToolRun single = classify({files[0], dir_ / "single.pcd"});
   ASSERT_EQ(single.exit_code, 0) << single.err;
-  EXPECT_NE(single.out.find("self-hits: none (one scan"), std::string::npos) << single.out;
+  EXPECT_NE(single.out.find("self-hits: none: one scan has nothing to learn from"), std::string::npos) << single.out;
   marked(dir_ / "single.pcd", robot, floor);
   EXPECT_EQ(robot + floor, 0u);
 
