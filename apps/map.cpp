@@ -5,6 +5,8 @@
 #include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/io/json_writer.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <tool_support/classify_scan.h>
+#include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/visualization/projection_image.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
@@ -27,7 +29,9 @@ namespace
 {
 const char* kUsage =
     "usage: pcl_semantic_map SEQDIR --out OUTDIR [options]\n"
-    "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) + odometry.txt [+ groundtruth.txt]\n"
+    "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) [+ odometry.txt] [+ groundtruth.txt];\n"
+    "          without odometry.txt each pose is predicted (constant velocity) and d_max starts\n"
+    "          at 3 sigma of the prediction errors so far (KISS-ICP), halving to 0.05 m\n"
     "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, report.json go;\n"
     "                        written together: an older set there is replaced as a whole, and\n"
     "                        a directory holding other files is refused\n"
@@ -37,13 +41,24 @@ const char* kUsage =
     "  --exact | --uncached  exact nearest neighbours / approximate without the leaf cache\n"
     "                        (default --cached: the paper's approximate answers, leaf cache)\n"
     "  --refine              after approximate convergence, iterate on with exact search\n"
+    "  --paper               the paper's method exactly (ScanMapper::Options::paper and the\n"
+    "                        paper's gradient rule): approximate forest (or tree, --no-semantic)\n"
+    "                        by plain descent, 0.15 m for 15 iterations then 0.05 m, no\n"
+    "                        acceleration, no early drop, no refinement, SVD; excludes --exact,\n"
+    "                        --cached, --uncached and --refine (--schedule still applies)\n"
     "  --global              global relaxation with pcl::registration::LUM afterwards\n"
     "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
     "  --max-iterations N    ICP iteration cap (default 50)\n"
     "  --floor-height M      floor plan height above the floor (default 1.25)\n"
     "  --band M              floor plan half band (default 0.15)\n"
     "  --profile-axis rows|columns   profile layout of the scans (default columns)\n"
-    "  --quiet               no progress bar\n";
+    "  --quiet               no progress bar\n"
+    "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   the robot's box in the sensor frame (m): its\n"
+    "                        points are labelled artefact (self-hits)\n"
+    "  --no-learn-self-hits  do not learn the self-hit region from the sequence (default: learned\n"
+    "                        from up to 16 scans spread over it: what stays fixed in the sensor\n"
+    "                        frame while the robot moves, floor and ceiling excepted)\n"
+    "  --no-artefacts        no self-hit handling at all\n";
 
 std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
@@ -72,6 +87,11 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
       .member("iterations", r.registration.iterations)
       .member("exact_search_iterations", exact_iterations)
       .member("converged", first || r.registration.converged)
+      .member("stop_reason", first ? std::string("first scan: anchors the map") : r.registration.stop_reason)
+      .member("prediction", ScanMapper::predictionName(r.prediction))
+      .member("first_max_distance_m", r.registration.per_iteration.empty() ? 0.0
+                                                                           : r.registration.per_iteration.front().max_distance)
+      .member("prediction_sigma_m", r.predicted_sigma)
       .member("pairs", r.registration.pairs)
       .member("rms_m", r.registration.rms)
       .member("registration_ms", r.registration.time_ms)
@@ -88,12 +108,13 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
 
 void
 writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequence& seq,
-            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error)
+            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error, bool paper)
 {
   writeFileAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp);
     JsonWriter json(out);
-    json.beginObject().member("sequence", seq.directory).key("scans").beginArray();
+    json.beginObject().member("sequence", seq.directory).member("paper", paper).member("odometry", seq.hasOdometry());
+    json.key("scans").beginArray();
     const auto& records = mapper.getRecords();
     for (std::size_t i = 0; i < records.size(); ++i)
       writeScanRecord(json, records[i], seq.indices[i], seq.scan_files[i], i == 0);
@@ -102,9 +123,9 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
         .member("registration_ms", mapper.getTotalRegistrationMs())
         .member("iterations", mapper.getTotalIterations());
     if (error)
-      json.member("ate_m", error->translation_rmse)
-          .member("rotation_error_deg", error->rotation_rmse_deg)
-          .member("odometry_ate_m", odometry_error->translation_rmse)
+      json.member("ate_m", error->translation_rmse).member("rotation_error_deg", error->rotation_rmse_deg);
+    if (odometry_error)
+      json.member("odometry_ate_m", odometry_error->translation_rmse)
           .member("odometry_rotation_error_deg", odometry_error->rotation_rmse_deg);
     json.endObject();
     out << "\n";
@@ -120,6 +141,7 @@ struct MapSettings
   double floor_height = 1.25, band = 0.15;
   std::string axis;
   bool quiet = false;
+  bool paper = false;  ///< also the paper's gradient rule for the classifier
 };
 
 MapSettings
@@ -131,7 +153,10 @@ parseSettings(const CommandLine& cl)
     throw UsageError("--out OUTDIR is required");
   if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
     throw UsageError("--exact, --cached and --uncached exclude each other");
-  ScanMapper::Options options;
+  const bool paper = cl.has("--paper");
+  if (paper && (cl.has("--exact") || cl.has("--cached") || cl.has("--uncached") || cl.has("--refine")))
+    throw UsageError("--paper excludes --exact, --cached, --uncached and --refine (the paper's search is fixed)");
+  ScanMapper::Options options = paper ? ScanMapper::Options::paper(!cl.has("--no-semantic")) : ScanMapper::Options();
   options.metascan = cl.has("--metascan");
   options.semantic = !cl.has("--no-semantic");
   options.voxel_size = cl.getNumber("--reduce", 0.0, 0.0, 10.0);
@@ -146,13 +171,13 @@ parseSettings(const CommandLine& cl)
     options.search_mode = ScanMapper::Icp::SearchMode::Exact;
   if (cl.has("--uncached"))
     options.search_mode = ScanMapper::Icp::SearchMode::Approximate;
-  options.exact_refinement = cl.has("--refine");
+  options.exact_refinement = cl.has("--refine") && !paper;
   const double floor_height = cl.getNumber("--floor-height", 1.25, -100.0, 100.0);
   const double band = cl.getNumber("--band", 0.15, 0.0, 100.0);
   const std::string axis = cl.get("--profile-axis", "columns");
   if (axis != "columns" && axis != "rows")
     throw UsageError("--profile-axis must be rows or columns, got '" + axis + "'");
-  return {out_dir, options, floor_height, band, axis, cl.has("--quiet")};
+  return {out_dir, options, floor_height, band, axis, cl.has("--quiet"), paper};
 }
 
 /// Registers every scan of the sequence, with a progress bar; false if interrupted.
@@ -164,7 +189,8 @@ addScans(ScanMapper& mapper, const ScanSequence& seq, bool quiet)
     if (g_interrupted)
       return false;
     const auto scan = loadScan(seq.scan_files[i]);
-    const auto& record = mapper.addScan(scan, seq.odometry[i], fs::path(seq.scan_files[i]).filename().string());
+    const std::string name = fs::path(seq.scan_files[i]).filename().string();
+    const auto& record = seq.hasOdometry() ? mapper.addScan(scan, seq.odometry[i], name) : mapper.addScan(scan, name);
     if (!quiet) {
       const int filled = static_cast<int>(30.0 * (i + 1) / n);
       std::cerr << "\r[" << std::string(filled, '#') << std::string(30 - filled, '.') << "] " << (i + 1) << "/" << n
@@ -209,7 +235,8 @@ writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSeq
   saveLabelledScan(dir.file("map.pcd"), *map);
   plan.save(dir.file("floorplan.png"));
   top.save(dir.file("map_top.png"));
-  writeReport(dir.file("report.json"), mapper, seq, total_ms, accuracy.estimated.get(), accuracy.odometry.get());
+  writeReport(dir.file("report.json"), mapper, seq, total_ms, accuracy.estimated.get(), accuracy.odometry.get(),
+              settings.paper);
   return map->size();
 }
 
@@ -225,11 +252,14 @@ printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t 
             << mapper.getTotalIterations() << " iterations; " << warnings << " warning(s)\n";
   if (settings.options.global_relaxation)
     std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100 << " cm on average\n";
-  if (const TrajectoryError* error = accuracy.estimated.get())
+  if (const TrajectoryError* error = accuracy.estimated.get()) {
     std::cout << std::setprecision(2) << "error vs ground truth: " << error->translation_rmse * 100 << " cm, "
-              << std::setprecision(3) << error->rotation_rmse_deg << " deg (odometry alone: " << std::setprecision(2)
-              << accuracy.odometry->translation_rmse * 100 << " cm, " << std::setprecision(3)
-              << accuracy.odometry->rotation_rmse_deg << " deg)\n";
+              << std::setprecision(3) << error->rotation_rmse_deg << " deg";
+    if (accuracy.odometry)
+      std::cout << " (odometry alone: " << std::setprecision(2) << accuracy.odometry->translation_rmse * 100
+                << " cm, " << std::setprecision(3) << accuracy.odometry->rotation_rmse_deg << " deg)";
+    std::cout << "\n";
+  }
   const fs::path out(settings.out_dir);
   std::cout << "wrote " << (out / "poses.txt").string() << ", map.pcd (pcl_viewer " << (out / "map.pcd").string()
             << "), floorplan.png, map_top.png, report.json\n";
@@ -244,6 +274,9 @@ run(const CommandLine& cl)
   const ScanSequence seq = readSequenceDirectory(cl.positional()[0]);
   if (seq.poses_by_order)
     std::cerr << "pcl_semantic_map: note: " << byOrderNote(seq.directory + "/odometry.txt or groundtruth.txt") << "\n";
+  if (!seq.hasOdometry() && seq.scan_files.size() > 1)
+    std::cerr << "pcl_semantic_map: note: " << seq.directory << " has no odometry.txt: poses are predicted "
+              << "(constant velocity), d_max adapted to the prediction errors\n";
   ScanMapper mapper;
   try {
     mapper.setOptions(options);
@@ -253,6 +286,20 @@ run(const CommandLine& cl)
   }
   if (axis == "rows")
     mapper.classifier().setProfileAxis(GradientClassifier<pcl::PointXYZ>::ProfileAxis::Rows);
+  if (settings.paper)
+    setPaperPreset(mapper.classifier());
+  // Self-hits: the robot box, plus what up to 16 scans spread over the sequence teach; set
+  // on the mapper's classifier before any scan is classified.
+  {
+    std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from;
+    const std::size_t n = seq.scan_files.size(), step = std::max<std::size_t>(1, (n + 15) / 16);
+    if (!cl.has("--no-artefacts") && !cl.has("--no-learn-self-hits") && n >= 2)
+      for (std::size_t i = 0; i < n; i += step)
+        learn_from.push_back(loadScan(seq.scan_files[i]));
+    std::string note;
+    mapper.classifier().setArtefactRegion(selfHitRegion(cl, learn_from, note));
+    std::cerr << "pcl_semantic_map: self-hits: " << note << "\n";
+  }
   // All outputs go into a temporary directory beside OUTDIR and replace it together at the
   // end: a failed or interrupted run leaves an older output set as it was.
   AtomicDirectory out(settings.out_dir, isMapOutput);
@@ -272,7 +319,8 @@ run(const CommandLine& cl)
   Accuracy accuracy;
   if (!seq.groundtruth.empty() && seq.scan_files.size() >= 2) {
     accuracy.estimated.reset(new TrajectoryError(compareTrajectories(mapper.getPoses(), seq.groundtruth)));
-    accuracy.odometry.reset(new TrajectoryError(compareTrajectories(seq.odometry, seq.groundtruth)));
+    if (seq.hasOdometry())
+      accuracy.odometry.reset(new TrajectoryError(compareTrajectories(seq.odometry, seq.groundtruth)));
   }
   std::size_t map_points = 0;
   try {
@@ -291,6 +339,8 @@ int
 main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
-                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet"},
-                 {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule"});
+                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
+                  "--no-learn-self-hits", "--no-artefacts", "--paper"},
+                 {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
+                  "--robot-box"});
 }

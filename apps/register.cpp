@@ -4,6 +4,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/pcd_header_check.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/io/sequence_io.h>
 
@@ -32,12 +33,24 @@ const char* kUsage =
     "  --exact | --uncached   exact nearest neighbours / approximate without the leaf cache\n"
     "                         (default --cached: the paper's approximate answers, leaf cache)\n"
     "  --refine               after approximate convergence, iterate on with exact search\n"
-    "  --schedule LIST     d_max steps ITER:METRES,... (default 0:0.15,15:0.05, the paper's)\n"
-    "  --max-iterations N     iteration cap (default 50)\n"
-    "  --profile-axis columns|rows   layout for classifying unlabelled scans\n";
+    "  --paper                the paper's method exactly (setPaperPreset): approximate forest (or\n"
+    "                         tree, --no-semantic) by plain descent, no acceleration, d_max 0.15 m\n"
+    "                         for all of the first 15 iterations then 0.05 m, no refinement, SVD;\n"
+    "                         the paper's gradient rule for unlabelled scans; excludes --exact,\n"
+    "                         --cached, --uncached and --refine (--schedule still applies)\n"
+    "  --schedule LIST        d_max steps ITER:METRES,... (default with --guess: 0:0.15,15:0.05,\n"
+    "                         the paper's; without: 0:1,5:0.5,10:0.25,15:0.125,20:0.05, coarse to\n"
+    "                         fine from the identity, a step ending early when it converges)\n"
+    "  --max-iterations N     iteration cap (default 50; reaching it is reported with the reason:\n"
+    "                         the last d_max never reached, or still moving by how much)\n"
+    "  --profile-axis columns|rows   layout for classifying unlabelled scans\n"
+    "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   unlabelled scans: the robot's box in the\n"
+    "                         sensor frame (m), labelled artefact (self-hits; default none: two\n"
+    "                         scans are too few to learn the robot from)\n"
+    "  --no-artefacts         unlabelled scans: no self-hit handling at all\n";
 
 Cloud::Ptr
-loadLabelledOrClassify(const std::string& path, bool rows)
+loadLabelledOrClassify(const std::string& path, bool rows, bool paper, const SelfHitRegion& self_hits)
 {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) // also keeps readHeader off directories
@@ -50,7 +63,7 @@ loadLabelledOrClassify(const std::string& path, bool rows)
     labelled = loadLabelledScan(path); // validates header and points, naming the file
   else {
     // Unorganized scans too: the classifier recovers the scan grid or uses local surfaces.
-    labelled = classifyScan(loadScan(path), rows);
+    labelled = classifyScan(loadScan(path), rows, paper, self_hits);
   }
   std::size_t finite = 0;
   for (const auto& p : *labelled)
@@ -128,22 +141,40 @@ readGuess(const std::string& path)
   return m.cast<float>();
 }
 
+/// A d_max schedule as --schedule takes it: ITER:METRES,...
+std::string
+scheduleText(const std::vector<DistanceStep>& schedule)
+{
+  std::string text;
+  for (const auto& step : schedule) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%s%d:%g", text.empty() ? "" : ",", step.first_iteration, step.max_distance);
+    text += buf;
+  }
+  return text;
+}
+
 int
 run(const CommandLine& cl)
 {
   cl.requirePositional(2, 2);
   if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
     throw UsageError("--exact, --cached and --uncached exclude each other");
+  const bool paper = cl.has("--paper");
+  if (paper && (cl.has("--exact") || cl.has("--cached") || cl.has("--uncached") || cl.has("--refine")))
+    throw UsageError("--paper excludes --exact, --cached, --uncached and --refine (the paper's search is fixed)");
   const std::string axis = cl.get("--profile-axis", "columns");
   if (axis != "columns" && axis != "rows")
     throw UsageError("--profile-axis must be columns or rows, got '" + axis + "'");
   Icp icp;
+  if (paper)
+    setPaperPreset(icp, !cl.has("--no-semantic"));
   icp.setSemantic(!cl.has("--no-semantic"));
   if (cl.has("--exact"))
     icp.setSearchMode(Icp::SearchMode::Exact);
   if (cl.has("--uncached"))
     icp.setSearchMode(Icp::SearchMode::Approximate);
-  icp.setExactRefinement(cl.has("--refine"));
+  icp.setExactRefinement(cl.has("--refine") && !paper);
   icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
   if (cl.has("--schedule")) {
     std::vector<Icp::DistanceStep> schedule;
@@ -156,17 +187,29 @@ run(const CommandLine& cl)
       throw UsageError(std::string("--schedule: ") + e.what());
     }
   }
+  else if (!paper && !cl.has("--guess")) {
+    // No guess: the identity may be as far off as a car's sweep-to-sweep motion, so start wide.
+    icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess().steps());
+  }
+  const std::string schedule_used = scheduleText(icp.getMaxDistanceSchedule());
   const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
   const std::string out = cl.get("--out", "aligned.pcd");
 
-  const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows");
-  const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows");
+  // Self-hits of unlabelled scans: the robot box only. Two scans are too few to learn from
+  // (SelfHitRegion needs 6: with 2, scenery that stays put is learned too).
+  std::string self_hit_note;
+  const SelfHitRegion self_hits = selfHitRegion(cl, {}, self_hit_note);
+  const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows", paper, self_hits);
+  const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows", paper, self_hits);
+  std::printf("self-hits: %s\n", self_hit_note.c_str());
   icp.setInputSource(source);
   icp.setInputTarget(target);
   Cloud aligned;
   icp.align(aligned, guess);
   const auto& r = icp.getResult();
   const Eigen::Matrix4f t = icp.getFinalTransformation();
+  std::printf("d_max schedule (%s): %s\n", cl.has("--schedule") ? "--schedule" : paper ? "--paper" : cl.has("--guess") ? "--guess given: the paper's" : "no --guess",
+              schedule_used.c_str());
   std::printf("transform (source -> target):\n");
   for (int i = 0; i < 4; ++i)
     std::printf("  %12.6f %12.6f %12.6f %12.6f\n", t(i, 0), t(i, 1), t(i, 2), t(i, 3));
@@ -192,6 +235,7 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine"},
-                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial"});
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--paper",
+                  "--no-artefacts"},
+                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial", "--robot-box"});
 }
