@@ -34,6 +34,9 @@ Cloud::Ptr
 classify(const pcl::PointCloud<pcl::PointXYZ>::Ptr& scan)
 {
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
+  // The simulated robot is a Kurt3D: its self-hits as artefacts (the classifier assumes no
+  // robot by default), so these pairs are the ones the tests were written for.
+  c.setArtefactRegion(0.40, -1.0, 0.20);
   c.setInputCloud(scan);
   Cloud::Ptr out(new Cloud);
   c.filter(*out);
