@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -609,6 +610,7 @@ TEST(SimulateApp, BadFlagsFail)
   EXPECT_EQ(runCommand(app + " " + out + " --scans many" + quiet), 2);
   EXPECT_EQ(runCommand(app + " " + out + " --sigma -0.1" + quiet), 2);
   EXPECT_EQ(runCommand(app + " " + out + " --scene moon" + quiet), 2);
+  EXPECT_EQ(runCommand(app + " " + out + " --robot r2d2" + quiet), 2);
   EXPECT_EQ(runCommand(app + " " + out + " --seed -1" + quiet), 2);
   EXPECT_EQ(runCommand(app + " " + out + " --points 1" + quiet), 2);
   EXPECT_EQ(runCommand(app + " " + out + " --bogus" + quiet), 2);
@@ -618,4 +620,76 @@ TEST(SimulateApp, BadFlagsFail)
   fs::create_directories(dir.path);
   std::ofstream(dir.path / "file") << "x";
   EXPECT_EQ(runCommand(app + " " + (dir.path / "file").string() + " --scans 1" + quiet), 1);
+}
+
+// The two robots beside Kurt3D: their scanner heights, parts inside their bounding boxes, and
+// self-hits that lie on their parts only (sigma 0), in a sequence placed in free space.
+TEST(RobotModel, WheeledAndCompactRobotsDifferInSizeAndScannerHeight)
+{
+  EXPECT_DOUBLE_EQ(RobotModel::wheeled().sensor_height, 1.20);
+  EXPECT_DOUBLE_EQ(RobotModel::compact().sensor_height, 0.30);
+  EXPECT_DOUBLE_EQ(RobotModel::byName("kurt3d").sensor_height, 0.50);
+  EXPECT_TRUE(RobotModel::byName("none").parts.empty());
+  EXPECT_THROW(RobotModel::byName("r2d2"), InputError);
+  for (const std::string name : {"wheeled", "compact"}) {
+    SCOPED_TRACE(name);
+    const RobotModel robot = RobotModel::byName(name);
+    Eigen::Vector3d lo, hi;
+    robot.boundingBox(lo, hi);
+    // The wheels stand on the ground: the lowest part is above it, by the ground clearance.
+    EXPECT_GT(lo.z(), -robot.sensor_height);
+    EXPECT_LT(lo.z(), -robot.sensor_height + 0.15);
+    EXPECT_LT(hi.z(), 0.0); // all below the scanner
+    ScannerModel scanner;
+    scanner.setRangeNoiseSigma(0.0);
+    ScanSimulator sim(Scene::byName("corridor"), scanner);
+    sim.setRobot(robot);
+    const auto path = sim.groundTruthPath(3, 4);
+    Scene parts("robot");
+    for (const OrientedBox& part : robot.parts)
+      parts.addBox(part);
+    std::size_t artefacts = 0;
+    for (const auto& pose : path) {
+      EXPECT_TRUE(sim.isInFreeSpace(pose));
+      EXPECT_NEAR(pose.translation().z(), robot.sensor_height, 0.03); // corridor floor at z = 0
+      const SimulatedScan scan = sim.simulate(pose, 2);
+      for (const auto& p : scan.labels->points)
+        if (std::isfinite(p.x) && p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact)) {
+          ++artefacts;
+          ASSERT_LT(parts.nearestSurface(Eigen::Vector3d(p.x, p.y, p.z)), 1e-4);
+        }
+    }
+    EXPECT_GT(artefacts, 3000u);
+  }
+}
+
+// pcl_semantic_simulate --robot: the wheeled robot's scans carry its self-hits, 1.20 m up.
+TEST(SimulateApp, RobotOptionPicksTheRobot)
+{
+  const std::string app = PCL_SEMANTIC_BIN_DIR "/pcl_semantic_simulate";
+  if (!fs::exists(app))
+    GTEST_SKIP() << app << " not built";
+  TempDir dir("robot");
+  const std::string out = (dir.path / "seq").string();
+  ASSERT_EQ(runCommand(app + " " + out + " --robot wheeled --scans 1 --sigma 0 > /dev/null 2>&1"), 0);
+  const auto labels = loadLabelledScan(out + "/scan000_labels.pcd");
+  Eigen::Vector3d lo, hi;
+  RobotModel::wheeled().boundingBox(lo, hi);
+  std::size_t artefacts = 0;
+  std::vector<double> floor_heights; // near the robot, where the ground's tilt matters little
+  for (const auto& p : labels->points) {
+    if (!std::isfinite(p.x))
+      continue;
+    if (p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact)) {
+      ++artefacts;
+      EXPECT_TRUE((p.getVector3fMap().cast<double>().array() >= lo.array() - 1e-3).all() &&
+                  (p.getVector3fMap().cast<double>().array() <= hi.array() + 1e-3).all());
+    }
+    if (p.label == static_cast<std::uint32_t>(SemanticLabel::Floor) && std::hypot(p.x, p.y) < 3.0)
+      floor_heights.push_back(p.z);
+  }
+  EXPECT_GT(artefacts, 3000u);
+  ASSERT_GT(floor_heights.size(), 500u);
+  std::nth_element(floor_heights.begin(), floor_heights.begin() + floor_heights.size() / 2, floor_heights.end());
+  EXPECT_NEAR(floor_heights[floor_heights.size() / 2], -1.20, 0.05); // the scanner 1.20 m up
 }
