@@ -294,6 +294,29 @@ TEST(ConvertApp, KittiSequenceFolderGivesVelodyneGroundTruthAndNoOdometry)
   EXPECT_NEAR(groundtruth[0].second.translation().y(), 5.26, 0.01);
 }
 
+TEST(ConvertApp, ConvertedKittiSequenceIsMappedAgainstItsGroundTruth)
+{
+  REQUIRE_APP();
+  const std::string input = kData + "/kitti00_frames_94_95";
+  if (!fs::exists(input + "/velodyne/000094.bin"))
+    GTEST_SKIP() << "KITTI frames not found in " << input;
+  if (!fs::exists(std::string(PCL_SEMANTIC_BIN_DIR) + "/pcl_semantic_map"))
+    GTEST_SKIP() << "pcl_semantic_map not built";
+  TempDir tmp;
+  ASSERT_EQ(runApp("--format kitti '" + input + "' '" + (tmp / "seq") + "'").exit_code, 0);
+  // The sequence has no odometry.txt; the map reads it and scores itself against groundtruth.txt.
+  const test_support::ToolRun map = test_support::runTool("map", {tmp / "seq", "--out", tmp / "map", "--quiet"});
+  ASSERT_EQ(map.exit_code, 0) << map.command << "\n" << map.err;
+  const std::string report = slurp(tmp / "map/report.json");
+  const std::size_t at = report.find("\"ate_m\": ");
+  ASSERT_NE(at, std::string::npos) << "no error vs ground truth in report.json:\n" << report;
+  const double ate_m = std::stod(report.substr(at + 9));
+  // Ground truth in the wrong frame (the camera's, or Tr applied the wrong way round) puts the
+  // 0.47 m step along another axis: an error of tens of centimetres. The map's own error here
+  // is below a centimetre; 5 cm leaves room for changes of its defaults.
+  EXPECT_LT(ate_m, 0.05) << report;
+}
+
 TEST(ConvertApp, KittiDatasetLayoutAndBadSequenceFolders)
 {
   REQUIRE_APP();
