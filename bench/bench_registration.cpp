@@ -1,56 +1,48 @@
-// bench_registration: the paper's Table 1 on a simulated sequence, beside PCL's registration.
+// bench_registration: the paper's Table 1 on a simulated sequence, in paper mode and with the
+// defaults, one row per setting that differs between them, and the peers, all in ONE run.
 //
 // Every consecutive scan pair of a simulated sequence is registered on its own (scan k is the
 // source, scan k-1 the target, the initial guess is the odometry increment between them), by
-// every method on the same points from the same guess:
-//  - our SemanticIterativeClosestPoint: one approximate kd-tree (setSemantic(false)), the
-//    forest of approximate kd-trees (default), exact single tree, exact forest, cached forest,
-//    on all points and on reduced points (LabelPreservingReduction, voxel 0.1 m);
-//  - pcl::IterativeClosestPoint with FLANN and our d_max schedule (0.15 m for 15 iterations,
-//    then 0.05 m, chained through the guess), the same with our ApproximateKdTree plugged in
-//    via setSearchMethodTarget, PCL ICP at its usual 0.25 m / 50 iterations, and
-//    pcl::GeneralizedIterativeClosestPoint.
-// Scans are classified once with the default GradientClassifier (timed separately); artefact
-// points (label 4) and non-finite points are removed for every method, PCL methods get the
-// same points as pcl::PointXYZ.  Times are the median over --repeat runs of the whole sequence
-// (methods interleaved, so load from other processes spreads over all of them).  Errors are
-// those of the relative pose of each pair against ground truth.
+// every method on the same points from the same guess, with the same d_max schedule (0.15 m
+// for 15 iterations, then 0.05 m), the same cap (50 iterations) and the same epsilons (0.1 mm,
+// 0.001 rad, relative MSE change 1e-6) as far as each method has them:
+//  - ours in paper mode (setPaperPreset: plain approximate descent, no acceleration, no early
+//    drop of d_max, no refinement, SVD), single tree and forest: Table 1's four rows;
+//  - ours with the defaults, and one row for each default that is not the paper's (2 vs 1
+//    thread, acceleration, early drop, leaf cache), changed alone;
+//  - pcl::IterativeClosestPoint (FLANN; and with our ApproximateKdTree), GICP (the schedule
+//    chained through align() calls), NDT (its own parameters), Open3D's point-to-point and
+//    point-to-plane ICP.
+// Scans are classified once (timed separately); artefact (label 4) and non-finite points are
+// removed for every method, the peers get the same points as pcl::PointXYZ.  Times are the
+// median over --repeat runs (methods interleaved, so load from other processes spreads over
+// all of them).  Errors are those of each pair's relative pose against ground truth.
 //
 // Also: a whole 5-scan map (classification, reduction, registration) with ScanMapper.
-#include <pcl_semantic/search/approximate_kd_tree.h>
-#include <pcl_semantic/io/atomic_file.h>
 #include "bench_support.h"
-#include <tool_support/command_line.h>
-#include <pcl_semantic/common/errors.h>
+#include "peers/open3d_icp.h"
+#include "peers/pcl_peers.h"
+
 #include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
-#include <pcl_semantic/simulation/scan_simulator.h>
-#include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/registration/paper_preset.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/search/approximate_kd_tree.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+#include <tool_support/command_line.h>
 
-#include <pcl/common/io.h>
 #include <pcl/console/print.h>
-#include <pcl/pcl_config.h>
-#include <pcl/registration/gicp.h>
-#include <pcl/registration/icp.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <functional>
 #include <iostream>
-#include <map>
+#include <memory>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
-
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 using namespace pcl_semantic;
 using namespace pcl_semantic::bench;
@@ -62,19 +54,27 @@ namespace
 {
 const char* kUsage =
     "usage: bench_registration [--scene corridor|arena] [--scans N] [--seed S] [--repeat R]\n"
-    "                          [--gicp-stride K] [--method-budget S] [--quick] [--ours-only]\n"
+    "                          [--method-budget S] [--quick] [--ours-only] [--wait-quiet LOAD]\n"
     "                          [--json FILE] [--md FILE] [--dat FILE]\n"
     "  Registers every consecutive pair of a simulated sequence (default corridor, 32 scans of\n"
-    "  240 x 181 points, seed 1) with every method and prints a markdown table.\n"
+    "  240 x 181 points, seed 1) with every method and prints markdown tables.\n"
     "  --repeat R       runs of the whole sequence per method, the median time is reported (5)\n"
-    "  --gicp-stride K  GICP on all points uses every K-th point (default 1: all of them)\n"
     "  --method-budget S  a method is not run again once its runs took S seconds (default 60),\n"
-    "                   so the slow PCL rows are timed once; the table gives the runs per row\n"
-    "  --quick          8 scans, 1 run, GICP on reduced points only\n"
-    "  --ours-only      skip the PCL methods\n"
+    "                   so the slow peers are timed once; the table gives the runs per row\n"
+    "  --quick          8 scans, 1 run\n"
+    "  --ours-only      skip the peers\n"
+    "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n"
     "  --json FILE      all numbers, per pair too\n"
     "  --md FILE        the tables as printed\n"
-    "  --dat FILE       time per pair and method (ms), gnuplot columns\n";
+    "  --dat FILE       one line per method (time per pair, errors), gnuplot columns\n";
+
+/// The command line, for the outputs' first line.
+std::string g_command;
+
+/// The schedule, cap and stopping rule every method gets as far as it has them.
+const DistanceSchedule kSchedule({{0, 0.15}, {15, 0.05}});
+constexpr int kMaxIterations = 50;
+const ConvergenceRule kRule; // 0.1 mm, 0.001 rad, relative MSE change 1e-6, early drop on
 
 /// One scan, ready for every method.
 struct PreparedScan
@@ -87,109 +87,702 @@ struct PreparedScan
 struct Pair
 {
   int source = 0, target = 0;
-  Eigen::Matrix4f guess;          ///< odometry increment: source frame -> target frame
-  Eigen::Isometry3d truth;        ///< ground-truth increment
+  Eigen::Matrix4f guess;   ///< odometry increment: source frame -> target frame
+  Eigen::Isometry3d truth; ///< ground-truth increment
 };
 
 /// What one method did on one pair.
 struct Outcome
 {
   Eigen::Matrix4f transform = Eigen::Matrix4f::Identity();
-  int iterations = 0;
-  bool converged = false; ///< the method's own convergence test passed (not its iteration cap)
-  double build_ms = 0.0;  ///< our ICP: search-tree build time (getResult().build_ms)
-  double search_ms = 0.0; ///< our ICP: correspondence search time
-  double estimation_ms = 0.0; ///< our ICP: transformation estimation time
+  int iterations = 0;     ///< -1: the method does not say
+  bool converged = false; ///< the convergence test passed (the iteration cap never counts)
+  double build_ms = 0.0, search_ms = 0.0, estimation_ms = 0.0; ///< ours: where the time went
+  double normals_ms = 0.0; ///< Open3D point-to-plane: the target's normals
 };
 
+/// One row of the table.
 struct Method
 {
   std::string points;  ///< "all" / "reduced"
-  std::string search;  ///< row label
+  std::string name;    ///< row label
+  std::string key;     ///< short id (plots, JSON)
+  std::string differs; ///< what differs from the paper's method
   bool ours = false;
-  std::string baseline; ///< key of the PCL ICP row to compare against ("" for none)
+  std::string not_built; ///< non-empty: the peer is missing, the row says so
   std::function<Outcome(const Pair&)> run;
+  /// Peers that do not count iterations in `run` (Open3D): an untimed run that does.
+  std::function<Outcome(const Pair&)> count;
   // Results.
-  std::vector<std::vector<double>> pair_ms; ///< [repeat][pair]
-  std::vector<Outcome> outcomes;            ///< of the first run (all runs are deterministic)
-  double build_ms = 0.0;                    ///< our ICP: search-tree builds of the first run
-  std::vector<double> search_ms, estimation_ms; ///< our ICP: per run, totals over all pairs
-  std::vector<double> t_err, r_err;         ///< per pair: m, degrees
-  double total_ms = 0.0;                    ///< median over runs
-  std::size_t mean_points = 0;
+  std::vector<std::vector<double>> pair_ms;   ///< [run][pair]
+  std::vector<std::vector<Outcome>> outcomes; ///< [run][pair]
+  std::vector<Outcome> counted;               ///< of `count`, per pair
+  double spent_ms = 0.0;
 };
 
-void
-relativeError(const Eigen::Matrix4f& estimate, const Eigen::Isometry3d& truth, double& t, double& r)
+/// The prepared points of one point set.
+struct PointSet
 {
-  Eigen::Isometry3d e(estimate.cast<double>());
-  const Eigen::Isometry3d err = truth.inverse() * e;
-  t = err.translation().norm();
-  r = angleDeg(err.linear());
+  std::string points; ///< "all" / "reduced"
+  std::vector<Labelled::Ptr> labelled;
+  std::vector<Xyz::Ptr> xyz;
+};
+
+/// Our ICP configured by `configure`, one object reused for all pairs.
+Method
+ourMethod(const PointSet& set, const std::string& name, const std::string& key, const std::string& differs,
+          const std::function<void(Icp&)>& configure)
+{
+  auto icp = std::make_shared<Icp>();
+  configure(*icp);
+  Method m;
+  m.points = set.points;
+  m.name = name;
+  m.key = key;
+  m.differs = differs;
+  m.ours = true;
+  m.run = [icp, &set](const Pair& p) {
+    icp->setInputSource(set.labelled[p.source]);
+    icp->setInputTarget(set.labelled[p.target]);
+    Labelled aligned;
+    icp->align(aligned, p.guess);
+    const RegistrationResult& r = icp->getResult();
+    Outcome o;
+    o.transform = icp->getFinalTransformation();
+    o.iterations = r.iterations;
+    o.converged = r.converged;
+    o.build_ms = r.build_ms;
+    o.search_ms = r.search_ms;
+    o.estimation_ms = r.estimation_ms;
+    return o;
+  };
+  return m;
 }
 
-/// pcl::IterativeClosestPoint that tells its iteration count and why it stopped.
-class CountingIcp : public pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>
-{
-public:
-  int iterations() const { return nr_iterations_; }
-  bool testPassed() const
-  {
-    using Criteria = pcl::registration::DefaultConvergenceCriteria<float>;
-    const auto state = convergence_criteria_->getConvergenceState();
-    return state == Criteria::CONVERGENCE_CRITERIA_TRANSFORM ||
-           state == Criteria::CONVERGENCE_CRITERIA_ABS_MSE ||
-           state == Criteria::CONVERGENCE_CRITERIA_REL_MSE;
-  }
-};
-
-class CountingGicp : public pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>
-{
-public:
-  int iterations() const { return nr_iterations_; }
-  int maxIterations() const { return max_iterations_; }
-};
-
-/// Our stopping rule, expressed in PCL's terms (see the table notes).
+/// Paper mode and defaults for one point set, and one row for each default that is not the
+/// paper's, changed alone.
 void
-setPclStoppingRule(CountingIcp& icp)
+addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet* paper_rule_labels)
 {
-  icp.setTransformationEpsilon(1e-4 * 1e-4);           // PCL compares the SQUARED translation
-  icp.setTransformationRotationEpsilon(std::cos(1e-3)); // PCL compares cos(angle)
-  icp.setEuclideanFitnessEpsilon(1e-6);                 // relative change of the MSE
+  const std::string defaults = "defaults: ";
+  auto paper = [](bool forest) { return [forest](Icp& icp) { setPaperPreset(icp, forest); }; };
+  const std::string two = "2 threads (the paper: one Pentium IV)";
+  methods.push_back(ourMethod(set, "paper mode: single approximate kd-tree", "paper-tree", two, paper(false)));
+  methods.push_back(ourMethod(set, "paper mode: forest of approximate kd-trees", "paper-forest", two, paper(true)));
+  methods.push_back(ourMethod(set, "paper mode: forest, 1 thread", "paper-forest-1t", "—", [](Icp& icp) {
+    setPaperPreset(icp, true);
+    icp.setNumberOfThreads(1);
+  }));
+  if (paper_rule_labels) // the paper exactly: its gradient rule too (the other rows share the default labels)
+    methods.push_back(ourMethod(*paper_rule_labels, "paper mode: forest, 1 thread, the paper's gradient rule",
+                                "paper-exact", "— (the paper's method: labels by its gradient rule too)", [](Icp& icp) {
+                                  setPaperPreset(icp, true);
+                                  icp.setNumberOfThreads(1);
+                                }));
+  const std::string all_extras = "leaf cache, acceleration, early drop, 2 threads";
+  methods.push_back(ourMethod(set, "defaults: forest", "default-forest", all_extras, [](Icp&) {}));
+  methods.push_back(ourMethod(set, "defaults: single tree", "default-tree", all_extras,
+                              [](Icp& icp) { icp.setSemantic(false); }));
+  methods.push_back(ourMethod(set, "defaults, 1 thread", "default-1t", "leaf cache, acceleration, early drop",
+                              [](Icp& icp) { icp.setNumberOfThreads(1); }));
+  methods.push_back(ourMethod(set, "defaults, acceleration off", "default-noaccel", "leaf cache, early drop, 2 threads",
+                              [](Icp& icp) { icp.setAcceleration(false); }));
+  methods.push_back(ourMethod(set, "defaults, early drop off", "default-nodrop", "leaf cache, acceleration, 2 threads",
+                              [](Icp& icp) { icp.setAdvanceOnConvergence(false); }));
+  methods.push_back(ourMethod(set, "defaults, plain descent (no leaf cache)", "default-plain",
+                              "acceleration, early drop, 2 threads",
+                              [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Approximate); }));
+  methods.push_back(ourMethod(set, "defaults, exact search", "default-exact", "exact search, acceleration, early drop, 2 threads",
+                              [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Exact); }));
+  methods.push_back(ourMethod(set, "defaults + exact refinement", "default-refine", all_extras + ", exact refinement",
+                              [](Icp& icp) { icp.setExactRefinement(true); }));
 }
 
-/// PCL ICP with our d_max schedule: 15 iterations at 0.15 m, then 0.05 m up to 50 in total.
-/// Like our ICP it moves on to 0.05 m early when the first stage converges.
+Method
+peer(const PointSet& set, const std::string& name, const std::string& key, const std::string& differs)
+{
+  Method m;
+  m.points = set.points;
+  m.name = name;
+  m.key = key;
+  m.differs = differs;
+  return m;
+}
+
 Outcome
-pclScheduled(CountingIcp& icp, const Xyz::Ptr& source, const Xyz::Ptr& target,
-             const Eigen::Matrix4f& guess)
+fromPeer(const PeerOutcome& r)
 {
-  Xyz aligned;
-  icp.setInputSource(source);
-  icp.setInputTarget(target);
-  icp.setMaxCorrespondenceDistance(0.15);
-  icp.setMaximumIterations(15);
-  icp.align(aligned, guess);
   Outcome o;
-  o.iterations = icp.iterations();
-  const Eigen::Matrix4f coarse = icp.getFinalTransformation();
-  icp.setMaxCorrespondenceDistance(0.05);
-  icp.setMaximumIterations(50 - o.iterations);
-  icp.align(aligned, coarse);
-  o.iterations += icp.iterations();
-  o.transform = icp.getFinalTransformation();
-  o.converged = icp.testPassed();
+  o.transform = r.transform;
+  o.iterations = r.iterations;
+  o.converged = r.converged;
   return o;
 }
 
-Xyz::Ptr
-toXyzEvery(const Labelled& in, int stride)
+/// pcl::IterativeClosestPoint with FLANN and with our tree, GICP and NDT.
+void
+addPclMethods(const PointSet& set, std::vector<Method>& methods)
 {
-  Xyz::Ptr out(new Xyz);
-  for (std::size_t i = 0; i < in.size(); i += stride)
-    out->push_back(pcl::PointXYZ(in[i].x, in[i].y, in[i].z));
-  return out;
+  auto scheduled = [&set](auto reg) {
+    return [reg, &set](const Pair& p) {
+      return fromPeer(pclScheduled(*reg, set.xyz[p.source], set.xyz[p.target], p.guess, kSchedule, kMaxIterations, kRule));
+    };
+  };
+  auto icp = std::make_shared<CountingIcp>();
+  setPclEpsilons(*icp, kRule);
+  Method m = peer(set, "pcl::IterativeClosestPoint, FLANN", "pcl-icp", "exact search (FLANN), 1 thread, no labels");
+  m.run = scheduled(icp);
+  methods.push_back(std::move(m));
+
+  auto ours_tree = std::make_shared<CountingIcp>();
+  setPclEpsilons(*ours_tree, kRule);
+  ours_tree->setSearchMethodTarget(std::make_shared<ApproximateKdTree<pcl::PointXYZ>>());
+  m = peer(set, "pcl::IterativeClosestPoint + our ApproximateKdTree", "pcl-icp-ours", "1 thread, no labels");
+  m.run = scheduled(ours_tree);
+  methods.push_back(std::move(m));
+
+  auto gicp = std::make_shared<CountingGicp>();
+  setGicpEpsilons(*gicp, kRule);
+  m = peer(set, "pcl::GeneralizedIterativeClosestPoint", "pcl-gicp",
+           "plane-to-plane (20-neighbour covariances), exact search, 1 thread, no labels");
+  m.run = scheduled(gicp);
+  methods.push_back(std::move(m));
+
+  auto ndt = std::make_shared<CountingNdt>();
+  setNdtParameters(*ndt, kRule, kMaxIterations);
+  m = peer(set, "pcl::NormalDistributionsTransform", "pcl-ndt",
+           "NDT: 1 m cells, step 0.1 (PCL tutorial), no d_max schedule, 1 thread, no labels");
+  m.run = [ndt, &set](const Pair& p) { return fromPeer(ndtAlign(*ndt, set.xyz[p.source], set.xyz[p.target], p.guess, kRule)); };
+  methods.push_back(std::move(m));
+}
+
+/// Open3D's ICP, timed as it is and counted one iteration per call.
+Method
+open3dMethod(const PointSet& set, Open3dIcp::Objective objective, int threads)
+{
+  const bool plane = objective == Open3dIcp::Objective::PointToPlane;
+  const std::string name = std::string("Open3D RegistrationICP, point-to-") + (plane ? "plane" : "point") +
+                           (threads == 1 ? ", 1 thread" : "");
+  Method m = peer(set, name, std::string("open3d-") + (plane ? "plane" : "point") + (threads == 1 ? "-1t" : ""),
+                  std::string(plane ? "point-to-plane (target normals, 20 neighbours within 0.15 m), " : "") +
+                      "exact search, stops on fitness / RMSE change < 1e-6, " +
+                      (threads == 1 ? "1 thread" : "2 OpenMP threads") + ", no labels");
+  if (!open3dAvailable()) {
+    m.not_built = open3dDescription();
+    return m;
+  }
+  auto icp = std::make_shared<Open3dIcp>(objective, threads);
+  for (std::size_t k = 0; k < set.xyz.size(); ++k)
+    icp->addCloud(static_cast<int>(k), *set.xyz[k]);
+  auto convert = [](const Open3dOutcome& r) {
+    Outcome o;
+    o.transform = r.transform;
+    o.iterations = r.iterations;
+    o.converged = r.converged;
+    o.normals_ms = r.normals_ms;
+    return o;
+  };
+  m.run = [icp, convert](const Pair& p) {
+    return convert(icp->align(p.source, p.target, p.guess, kSchedule, kMaxIterations));
+  };
+  m.count = [icp, convert](const Pair& p) {
+    return convert(icp->alignInstrumented(p.source, p.target, p.guess, kSchedule, kMaxIterations, kRule));
+  };
+  return m;
+}
+
+/// The simulated sequence, classified and reduced.
+struct Sequence
+{
+  std::vector<SimulatedScan> scans;
+  PointSet all{"all", {}, {}}, reduced{"reduced", {}, {}};
+  /// The same points as `all`, labelled by the paper's gradient rule (the paper-exact row).
+  PointSet all_paper_rule{"all", {}, {}};
+  SelfHitRegion self_hit_region; ///< learned from the sequence, as pcl_semantic_map does
+  std::string self_hits;     ///< what the learned self-hit region did
+  std::size_t self_hit_points = 0; ///< points it marked over the sequence
+  std::vector<Pair> pairs;
+  double simulate_ms = 0.0, classify_ms = 0.0, reduce_ms = 0.0;
+};
+
+Sequence
+makeSequence(const std::string& scene, int num_scans, int seed)
+{
+  Sequence seq;
+  ScanSimulator simulator(Scene::byName(scene), ScannerModel());
+  Stopwatch watch;
+  seq.scans = simulator.simulateSequence(num_scans, seed);
+  seq.simulate_ms = watch.elapsedMs();
+  // The robot's self-hits as pcl_semantic_map finds them: learned from up to 16 scans spread
+  // over the sequence (what stays fixed in the sensor frame while the robot moves).
+  SelfHitRegion& self_hits = seq.self_hit_region;
+  std::vector<Xyz::ConstPtr> learn_from;
+  const std::size_t stride = std::max<std::size_t>(1, (seq.scans.size() + 15) / 16);
+  for (std::size_t i = 0; i < seq.scans.size(); i += stride)
+    learn_from.push_back(seq.scans[i].cloud);
+  seq.self_hits = (self_hits.learn(learn_from) ? "learned: " : "none: ") + self_hits.getLearnMessage();
+  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier, paper_rule;
+  classifier.setArtefactRegion(self_hits);
+  paper_rule.setArtefactRegion(self_hits);
+  setPaperPreset(paper_rule);
+  LabelPreservingReduction reduction; // median filter on (default)
+  reduction.setVoxelSize(0.1);
+  for (const auto& scan : seq.scans) {
+    Labelled labelled, reduced, labelled_paper;
+    watch.restart();
+    classifier.setInputCloud(scan.cloud);
+    classifier.filter(labelled);
+    seq.classify_ms += watch.elapsedMs();
+    paper_rule.setInputCloud(scan.cloud);
+    paper_rule.filter(labelled_paper);
+    seq.all_paper_rule.labelled.push_back(withoutArtefacts(labelled_paper));
+    seq.all_paper_rule.xyz.push_back(toXyz(*seq.all_paper_rule.labelled.back()));
+    for (const auto& p : labelled)
+      seq.self_hit_points += p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact);
+    watch.restart();
+    reduction.reduce(labelled, reduced);
+    seq.reduce_ms += watch.elapsedMs();
+    seq.all.labelled.push_back(withoutArtefacts(labelled));
+    seq.reduced.labelled.push_back(withoutArtefacts(reduced));
+    seq.all.xyz.push_back(toXyz(*seq.all.labelled.back()));
+    seq.reduced.xyz.push_back(toXyz(*seq.reduced.labelled.back()));
+  }
+  for (int k = 1; k < num_scans; ++k) {
+    Pair p;
+    p.source = k;
+    p.target = k - 1;
+    const auto& a = seq.scans[k - 1];
+    const auto& b = seq.scans[k];
+    p.guess = (a.odometry_pose.inverse() * b.odometry_pose).matrix().cast<float>();
+    p.truth = a.groundtruth_pose.inverse() * b.groundtruth_pose;
+    seq.pairs.push_back(p);
+  }
+  return seq;
+}
+
+/// All runs, methods interleaved within each run; a method whose runs took the budget is
+/// not run again. Then the untimed counting runs (Open3D).
+void
+runMethods(std::vector<Method>& methods, const std::vector<Pair>& pairs, int repeat, double budget_ms)
+{
+  std::cerr << "bench_registration: " << pairs.size() << " pairs x " << methods.size() << " methods x up to "
+            << repeat << " runs\n";
+  for (int r = 0; r < repeat; ++r)
+    for (Method& m : methods) {
+      if (!m.not_built.empty() || (r > 0 && m.spent_ms >= budget_ms))
+        continue;
+      std::vector<double> times;
+      std::vector<Outcome> outcomes;
+      const Stopwatch run_watch;
+      for (const auto& p : pairs) {
+        const Stopwatch watch;
+        outcomes.push_back(m.run(p));
+        times.push_back(watch.elapsedMs());
+      }
+      m.pair_ms.push_back(times);
+      m.outcomes.push_back(outcomes);
+      m.spent_ms += run_watch.elapsedMs();
+      std::cerr << "  run " << r + 1 << "/" << repeat << "  " << m.points << "  " << m.name << ": "
+                << fmt(run_watch.elapsedMs(), 0) << " ms\n";
+    }
+  for (Method& m : methods)
+    if (m.count && m.not_built.empty())
+      for (const auto& p : pairs)
+        m.counted.push_back(m.count(p));
+}
+
+/// A method's numbers, per pair.
+struct Summary
+{
+  double ms = 0.0; ///< per pair: median over runs of the mean over pairs
+  double build = 0.0, search = 0.0, estimation = 0.0, normals = 0.0, other = 0.0;
+  int iterations = -1; ///< total over pairs; -1 unknown
+  int converged = 0;
+  std::vector<double> t_cm, r_deg; ///< per pair (first run)
+};
+
+Summary
+summarise(const Method& m, const std::vector<Pair>& pairs)
+{
+  Summary s;
+  if (m.pair_ms.empty())
+    return s;
+  const double n = static_cast<double>(pairs.size());
+  std::vector<double> total, build, search, estimation, normals;
+  for (std::size_t r = 0; r < m.pair_ms.size(); ++r) {
+    double t = 0, b = 0, se = 0, e = 0, no = 0;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const Outcome& o = m.outcomes[r][i];
+      t += m.pair_ms[r][i];
+      b += o.build_ms;
+      se += o.search_ms;
+      e += o.estimation_ms;
+      no += o.normals_ms;
+    }
+    total.push_back(t / n);
+    build.push_back(b / n);
+    search.push_back(se / n);
+    estimation.push_back(e / n);
+    normals.push_back(no / n);
+  }
+  s.ms = median(total);
+  s.build = median(build);
+  s.search = median(search);
+  s.estimation = median(estimation);
+  s.normals = median(normals);
+  s.other = s.ms - s.build - s.search - s.estimation - s.normals;
+  const std::vector<Outcome>& counted = m.counted.empty() ? m.outcomes.front() : m.counted;
+  s.iterations = 0;
+  for (const Outcome& o : counted) {
+    s.iterations = o.iterations < 0 || s.iterations < 0 ? -1 : s.iterations + o.iterations;
+    s.converged += o.converged ? 1 : 0;
+  }
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const PoseError e = relativePoseError(m.outcomes.front()[i].transform, pairs[i].truth);
+    s.t_cm.push_back(e.translation_cm);
+    s.r_deg.push_back(e.rotation_deg);
+  }
+  return s;
+}
+
+std::string
+meanMax(const std::vector<double>& v, int digits)
+{
+  return fmt(mean(v), digits) + " / " + fmt(maxOf(v), digits);
+}
+
+std::string
+pointsLabel(const std::string& points, std::size_t mean_points)
+{
+  return (points == "all" ? "all (" : "reduced, voxel 0.1 m (") + std::to_string(mean_points) + ")";
+}
+
+std::size_t
+meanSourcePoints(const PointSet& set, const std::vector<Pair>& pairs)
+{
+  std::size_t sum = 0;
+  for (const auto& p : pairs)
+    sum += set.xyz[p.source]->size();
+  return pairs.empty() ? 0 : sum / pairs.size();
+}
+
+/// The time split of a row: ours build / search / estimation / other, Open3D's normals.
+std::string
+splitCell(const Method& m, const Summary& s)
+{
+  if (m.ours)
+    return fmt(s.build, 1) + " / " + fmt(s.search, 1) + " / " + fmt(s.estimation, 1) + " / " + fmt(s.other, 1);
+  if (s.normals > 0)
+    return "normals " + fmt(s.normals, 1) + ", rest " + fmt(s.ms - s.normals, 1);
+  return "—";
+}
+
+/// Table 1 of the paper beside paper mode and the defaults.
+std::string
+tableOne(const std::vector<Method>& methods, const std::vector<Summary>& sums, std::size_t pairs)
+{
+  struct PaperRow { const char* points; const char* search; const char* paper_key; const char* default_key; const char* ms; int it; };
+  const PaperRow rows[] = {{"all", "kd-trees", "paper-tree", "default-tree", "17151.00", 49},
+                           {"reduced", "kd-trees", "paper-tree", "default-tree", "2811.21", 38},
+                           {"all", "forest of kd-trees", "paper-forest", "default-forest", "12151.50", 39},
+                           {"reduced", "forest of kd-trees", "paper-forest", "default-forest", "2417.19", 35}};
+  auto find = [&](const std::string& points, const std::string& key) -> int {
+    for (std::size_t j = 0; j < methods.size(); ++j)
+      if (methods[j].points == points && methods[j].key == key)
+        return static_cast<int>(j);
+    return -1;
+  };
+  MarkdownTable t({"used points", "search method", "paper: computing time (ms)", "paper: iterations",
+                   "paper mode: ms, all pairs / per pair", "paper mode: iterations per pair (total)",
+                   "paper mode: converged", "defaults: ms, all pairs / per pair", "defaults: iterations per pair (total)",
+                   "defaults: converged"},
+                  "llrrrrrrrr");
+  for (const PaperRow& row : rows) {
+    std::vector<std::string> cells = {row.points, row.search, row.ms, std::to_string(row.it)};
+    for (const char* key : {row.paper_key, row.default_key}) {
+      const int j = find(row.points, key);
+      if (j < 0 || sums[j].iterations < 0) {
+        cells.insert(cells.end(), {"—", "—", "—"});
+        continue;
+      }
+      const Summary& s = sums[j];
+      cells.push_back(fmt(s.ms * pairs, 0) + " / " + fmt(s.ms, 1));
+      cells.push_back(fmt(double(s.iterations) / pairs, 1) + " (" + std::to_string(s.iterations) + ")");
+      cells.push_back(std::to_string(s.converged) + "/" + std::to_string(pairs));
+    }
+    t.addRow(cells);
+  }
+  return t.str();
+}
+
+/// Every method's row.
+std::string
+mainTable(const std::vector<Method>& methods, const std::vector<Summary>& sums, const Sequence& seq)
+{
+  MarkdownTable t({"used points", "method", "differs from the paper's method", "ms per pair", "runs",
+                   "iterations per pair", "converged", "translation error mean / max (cm)",
+                   "rotation error mean / max (°)", "build / search / estimation / other (ms per pair)",
+                   "vs pcl ICP (same points)"},
+                  "lllrrrrrrrr");
+  std::vector<double> odo_t, odo_r;
+  for (const auto& p : seq.pairs) {
+    const PoseError e = relativePoseError(p.guess, p.truth);
+    odo_t.push_back(e.translation_cm);
+    odo_r.push_back(e.rotation_deg);
+  }
+  t.addRow({"—", "odometry guess (no registration)", "—", "—", "—", "—", "—", meanMax(odo_t, 2), meanMax(odo_r, 3), "—",
+            "—"});
+  const std::size_t n = seq.pairs.size();
+  for (std::size_t j = 0; j < methods.size(); ++j) {
+    const Method& m = methods[j];
+    const PointSet& set = m.points == "all" ? seq.all : seq.reduced;
+    const std::string used = pointsLabel(m.points, meanSourcePoints(set, seq.pairs));
+    const std::string name = (m.ours ? "ours, " : "") + m.name;
+    if (!m.not_built.empty()) {
+      t.addRow({used, name, m.differs, m.not_built});
+      continue;
+    }
+    const Summary& s = sums[j];
+    double pcl_ms = 0.0;
+    for (std::size_t k = 0; k < methods.size(); ++k)
+      if (methods[k].key == "pcl-icp" && methods[k].points == m.points)
+        pcl_ms = sums[k].ms;
+    const std::string iterations = s.iterations < 0 ? "—" : fmt(double(s.iterations) / n, 1);
+    t.addRow({used, name, m.differs, fmt(s.ms, 1), std::to_string(m.pair_ms.size()), iterations,
+              std::to_string(s.converged) + "/" + std::to_string(n), meanMax(s.t_cm, 2), meanMax(s.r_deg, 3),
+              splitCell(m, s), pcl_ms > 0 ? fmt(pcl_ms / s.ms, 1) + "×" : "—"});
+  }
+  return t.str();
+}
+
+/// Each setting that differs between paper mode and the defaults, changed alone.
+std::string
+confoundTable(const std::vector<Method>& methods, const std::vector<Summary>& sums, std::size_t pairs)
+{
+  struct Change { const char* what; const char* from; const char* to; };
+  const Change changes[] = {{"paper mode → defaults (forest)", "paper-forest", "default-forest"},
+                            {"paper mode: 2 threads → 1 thread", "paper-forest", "paper-forest-1t"},
+                            {"defaults: 2 threads → 1 thread", "default-forest", "default-1t"},
+                            {"defaults: acceleration on → off", "default-forest", "default-noaccel"},
+                            {"defaults: early drop on → off", "default-forest", "default-nodrop"},
+                            {"defaults: leaf cache → plain descent", "default-forest", "default-plain"},
+                            {"defaults: forest → single tree", "default-forest", "default-tree"},
+                            {"paper mode: forest → single tree", "paper-forest", "paper-tree"}};
+  auto find = [&](const std::string& points, const std::string& key) -> int {
+    for (std::size_t j = 0; j < methods.size(); ++j)
+      if (methods[j].points == points && methods[j].key == key && !methods[j].pair_ms.empty())
+        return static_cast<int>(j);
+    return -1;
+  };
+  MarkdownTable t({"changed alone", "all points: ms per pair", "all points: iterations per pair",
+                   "all points: translation error mean (cm)", "reduced: ms per pair", "reduced: iterations per pair",
+                   "reduced: translation error mean (cm)"},
+                  "lrrrrrr");
+  for (const Change& c : changes) {
+    std::vector<std::string> cells = {c.what};
+    for (const std::string points : {"all", "reduced"}) {
+      const int a = find(points, c.from), b = find(points, c.to);
+      if (a < 0 || b < 0) {
+        cells.insert(cells.end(), {"—", "—", "—"});
+        continue;
+      }
+      const Summary &x = sums[a], &y = sums[b];
+      cells.push_back(fmt(x.ms, 1) + " → " + fmt(y.ms, 1) + " (" + fmt(y.ms / x.ms, 2) + "×)");
+      cells.push_back(fmt(double(x.iterations) / pairs, 1) + " → " + fmt(double(y.iterations) / pairs, 1));
+      cells.push_back(fmt(mean(x.t_cm), 2) + " → " + fmt(mean(y.t_cm), 2));
+    }
+    t.addRow(cells);
+  }
+  return t.str();
+}
+
+/// A whole map of the first scans with ScanMapper.
+struct MapRun
+{
+  std::string name;
+  double voxel;
+  std::vector<double> wall_ms, reg_ms;
+  TrajectoryError error;
+  int iterations = 0;
+  std::size_t points = 0, warnings = 0;
+};
+
+std::vector<MapRun>
+runMaps(const Sequence& seq, int map_scans, int repeat)
+{
+  std::vector<MapRun> runs = {{"ScanMapper, all points", 0.0, {}, {}, {}}, {"ScanMapper, reduced points (voxel 0.1 m)", 0.1, {}, {}, {}}};
+  std::vector<Eigen::Isometry3d> truth;
+  for (int k = 0; k < map_scans; ++k)
+    truth.push_back(seq.scans[k].groundtruth_pose);
+  for (int r = 0; r < repeat; ++r)
+    for (auto& mr : runs) {
+      ScanMapper mapper;
+      ScanMapper::Options options;
+      options.voxel_size = mr.voxel;
+      const Stopwatch watch;
+      mapper.setOptions(options);
+      mapper.classifier().setArtefactRegion(seq.self_hit_region);
+      for (int k = 0; k < map_scans; ++k)
+        mapper.addScan(seq.scans[k].cloud, seq.scans[k].odometry_pose);
+      mapper.finish();
+      const std::vector<Eigen::Isometry3d> poses = mapper.getPoses();
+      mr.wall_ms.push_back(watch.elapsedMs());
+      mr.reg_ms.push_back(mapper.getTotalRegistrationMs());
+      mr.error = compareTrajectories(poses, truth);
+      mr.iterations = mapper.getTotalIterations();
+      mr.points = mr.warnings = 0;
+      for (const auto& rec : mapper.getRecords()) {
+        mr.points += seq.scans[rec.index].cloud->size();
+        mr.warnings += rec.warnings.size();
+      }
+    }
+  return runs;
+}
+
+std::string
+mapTable(const std::vector<MapRun>& runs)
+{
+  MarkdownTable t({"mapper", "wall time (ms)", "of which registration (ms)", "iterations",
+                   "trajectory error: translation RMSE / max (cm)", "rotation RMSE / max (°)", "warnings"},
+                  "lrrrrrr");
+  for (const auto& mr : runs)
+    t.addRow({mr.name, fmt(median(mr.wall_ms), 0), fmt(median(mr.reg_ms), 0), std::to_string(mr.iterations),
+              fmt(mr.error.translation_rmse * 100, 2) + " / " + fmt(mr.error.translation_max * 100, 2),
+              fmt(mr.error.rotation_rmse_deg, 3) + " / " + fmt(mr.error.rotation_max_deg, 3),
+              std::to_string(mr.warnings)});
+  return t.str();
+}
+
+const char* kSettings =
+    "Settings. Every method: the same points, the same guess, d_max 0.15 m for iterations 0..14 then 0.05 m, "
+    "at most 50 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
+    "them. Paper mode = setPaperPreset(): plain approximate descent (no leaf cache), no Besl-McKay "
+    "acceleration, d_max stays 0.15 m for all 15 first iterations (no early drop), no exact refinement, SVD "
+    "(Arun) estimate; the paper gives no iteration cap and no epsilons, so ours are used. Defaults = "
+    "SemanticIterativeClosestPoint as constructed: leaf-cached approximate search, acceleration on, d_max drops "
+    "to 0.05 m as soon as the first stage converges, 2 OpenMP threads. pcl::IterativeClosestPoint and GICP: "
+    "one align() per d_max step, chained through the guess, the first capped at 15 iterations (it stops earlier "
+    "when its test passes, like our early drop), the second at 50 minus those used; ICP: "
+    "setTransformationEpsilon(1e-8) (PCL compares the squared translation), "
+    "setTransformationRotationEpsilon(cos 0.001) (PCL compares the cosine), setEuclideanFitnessEpsilon(1e-6) "
+    "(relative MSE change); GICP: setTransformationEpsilon(1e-4), setRotationEpsilon(1e-3) (GICP compares "
+    "matrix entries), 20 neighbours for the covariances (default). NDT has no correspondence distance: its "
+    "own parameters (PCL tutorial: 1 m cells, line-search step 0.1), our translation and rotation epsilons, cap "
+    "50, one align(). Open3D 0.16: one RegistrationICP call per d_max step (15 iterations, then 35), its own "
+    "stopping rule (change of fitness and of inlier RMSE below 1e-6; it has no step epsilons) and no iteration "
+    "count, so the iterations and converged columns of its rows come from a second, untimed run of the same "
+    "method one iteration per call under our rule (inlier RMSE² as the MSE); its errors are those of the timed "
+    "run. \"Converged\" is computed the same way for every method: our rule passed at the last d_max step, "
+    "also on the last iteration before the cap; reaching the cap with it failing is not convergence (PCL's and "
+    "NDT's hasConverged() are true at the cap too and are not used). PCL's methods are single-threaded; ours "
+    "and Open3D use the OpenMP threads unless the row says 1 thread.";
+
+std::string
+jsonNumbers(const std::vector<double>& v, int digits)
+{
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i)
+    out += (i ? ", " : "") + fmt(v[i], digits);
+  return out + "]";
+}
+
+/// All numbers, per pair too.
+std::string
+toJson(const std::vector<Method>& methods, const std::vector<Summary>& sums, const Sequence& seq,
+       const std::string& load_start, const std::string& load_end)
+{
+  std::ostringstream js;
+  js << "{\n  \"command\": " << jsonString(g_command) << ",\n  \"machine\": {\"cpu\": " << jsonString(cpuModel())
+     << ", \"openmp_threads\": " << threadCount() << ", \"load_start\": " << jsonString(load_start)
+     << ", \"load_end\": " << jsonString(load_end) << "},\n  \"pairs\": " << seq.pairs.size()
+     << ",\n  \"methods\": [\n";
+  for (std::size_t j = 0; j < methods.size(); ++j) {
+    const Method& m = methods[j];
+    const Summary& s = sums[j];
+    js << "    {\"points\": " << jsonString(m.points) << ", \"key\": " << jsonString(m.key)
+       << ", \"name\": " << jsonString(m.name) << ", \"differs\": " << jsonString(m.differs)
+       << ", \"ours\": " << (m.ours ? "true" : "false");
+    if (!m.not_built.empty()) {
+      js << ", \"not_built\": " << jsonString(m.not_built) << "}" << (j + 1 < methods.size() ? "," : "") << "\n";
+      continue;
+    }
+    js << ", \"runs\": " << m.pair_ms.size() << ", \"ms_per_pair\": " << fmt(s.ms, 3) << ", \"build_ms\": "
+       << fmt(s.build, 3) << ", \"search_ms\": " << fmt(s.search, 3) << ", \"estimation_ms\": " << fmt(s.estimation, 3)
+       << ", \"normals_ms\": " << fmt(s.normals, 3) << ", \"other_ms\": " << fmt(s.other, 3)
+       << ", \"iterations_total\": " << s.iterations << ", \"converged\": " << s.converged
+       << ",\n     \"translation_error_cm\": " << jsonNumbers(s.t_cm, 4)
+       << ",\n     \"rotation_error_deg\": " << jsonNumbers(s.r_deg, 5);
+    std::vector<double> per_pair, iterations, counted_t;
+    for (std::size_t i = 0; i < seq.pairs.size(); ++i) {
+      std::vector<double> runs;
+      for (const auto& run : m.pair_ms)
+        runs.push_back(run[i]);
+      per_pair.push_back(median(runs));
+      const Outcome& o = m.counted.empty() ? m.outcomes.front()[i] : m.counted[i];
+      iterations.push_back(o.iterations);
+      if (!m.counted.empty())
+        counted_t.push_back(relativePoseError(o.transform, seq.pairs[i].truth).translation_cm);
+    }
+    js << ",\n     \"ms_per_pair_median\": " << jsonNumbers(per_pair, 3)
+       << ",\n     \"iterations\": " << jsonNumbers(iterations, 0);
+    if (!counted_t.empty())
+      js << ",\n     \"counting_run_translation_error_cm\": " << jsonNumbers(counted_t, 4);
+    js << "}" << (j + 1 < methods.size() ? "," : "") << "\n";
+  }
+  js << "  ]\n}\n";
+  return js.str();
+}
+
+/// One line per method for gnuplot, one block per point set (gnuplot's "index 0" = all
+/// points, "index 1" = reduced): index, ms per pair, error means, converged, key, label.
+std::string
+toDat(const std::vector<Method>& methods, const std::vector<Summary>& sums)
+{
+  std::ostringstream dat;
+  dat << "# bench_registration, one line per method: " << g_command << "\n"
+      << "# index points ms_per_pair translation_error_mean_cm rotation_error_mean_deg converged key \"label\"\n";
+  for (const std::string points : {"all", "reduced"}) {
+    int index = 0;
+    for (std::size_t j = 0; j < methods.size(); ++j) {
+      const Method& m = methods[j];
+      if (m.points != points || !m.not_built.empty() || m.pair_ms.empty())
+        continue;
+      const Summary& s = sums[j];
+      dat << index++ << " " << points << " " << fmt(s.ms, 3) << " " << fmt(mean(s.t_cm), 4) << " "
+          << fmt(mean(s.r_deg), 5) << " " << s.converged << " " << m.key << " \"" << (m.ours ? "ours, " : "")
+          << m.name << "\"\n";
+    }
+    dat << (points == "all" ? "\n\n" : "");
+  }
+  return dat.str();
+}
+
+std::string
+header(const Sequence& seq, const std::string& scene, int seed, int repeat, double budget_ms,
+       const std::string& load_start, const std::string& load_end)
+{
+  std::ostringstream md;
+  const auto& cloud = *seq.scans.front().cloud;
+  md << "# bench_registration\n\nCommand: `" << g_command << "`\n\n" << machineLine()
+     << " Load average at the start " << load_start << ", at the end " << load_end
+     << " (the machine is shared with other work).\n\n"
+     << "Sequence: scene `" << scene << "`, " << seq.scans.size() << " simulated scans of " << cloud.width << " x "
+     << cloud.height << " = " << cloud.size() << " points, seed " << seed << "; " << seq.pairs.size()
+     << " consecutive pairs, each registered from the odometry increment (scan k source, scan k-1 target). "
+     << "Classification (default GradientClassifier, not in the registration times): "
+     << fmt(seq.classify_ms / seq.scans.size(), 1) << " ms per scan; label-preserving reduction (voxel 0.1 m): "
+     << fmt(seq.reduce_ms / seq.scans.size(), 1) << " ms per scan. Self-hits (label artefact), as pcl_semantic_map finds them: " << seq.self_hits << " ("
+     << seq.self_hit_points << " points over the sequence). Artefact and non-finite points are removed for "
+     << "every method. Time = median over the runs (up to " << repeat << "; a method is not run again once its "
+     << "runs took " << fmt(budget_ms / 1000.0, 0) << " s) of the mean per pair, tree builds included; methods "
+     << "interleaved within each run. Errors: each pair's relative pose vs ground truth.\n\n"
+     << "What differs from the paper's Table 1: the scans are simulated (the paper's were real scans of the RTS "
+     << "corridor, Hannover), the machine is a shared 2-core " << cpuModel()
+     << " (the paper's a Pentium IV 3.2 GHz), the paper gives no iteration cap or epsilons (ours: 50, 0.1 mm, "
+     << "0.001 rad, 1e-6), and its caption says the times are for aligning all 32 scans while its text says "
+     << "for matching two scans: both our total over the " << seq.pairs.size()
+     << " pairs and the time per pair are given.\n\n";
+  return md.str();
 }
 
 int
@@ -197,475 +790,51 @@ body(const CommandLine& cl)
 {
   cl.requirePositional(0, 0);
   const bool quick = cl.has("--quick");
-  const std::string scene_name = cl.get("--scene", "corridor");
+  const std::string scene = cl.get("--scene", "corridor");
   const int num_scans = cl.getInteger("--scans", quick ? 8 : 32, 2, 10000);
   const int seed = cl.getInteger("--seed", 1, 0, 1 << 30);
   const int repeat = cl.getInteger("--repeat", quick ? 1 : 5, 1, 1000);
-  const int gicp_stride = cl.getInteger("--gicp-stride", 1, 1, 1000);
-  const double method_budget_ms = 1000.0 * cl.getNumber("--method-budget", 60.0, 0.0, 1e6);
-  const bool ours_only = cl.has("--ours-only");
-  const std::string load_before = loadAverage();
+  const double budget_ms = 1000.0 * cl.getNumber("--method-budget", 60.0, 0.0, 1e6);
   pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
 
-  // ---- simulate and classify ----
-  ScanSimulator simulator(Scene::byName(scene_name), ScannerModel());
-  Stopwatch t0;
-  const std::vector<SimulatedScan> scans = simulator.simulateSequence(num_scans, seed);
-  const double simulate_ms = t0.elapsedMs();
-
-  GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier;
-  LabelPreservingReduction reduction; // voxel 0.1 m, median filter on (defaults)
-  reduction.setVoxelSize(0.1);
-  std::vector<PreparedScan> prepared(scans.size());
-  double classify_ms = 0.0, reduce_ms = 0.0;
-  std::size_t raw_points = 0;
-  for (std::size_t k = 0; k < scans.size(); ++k) {
-    raw_points += scans[k].cloud->size();
-    Labelled labelled;
-    t0.restart();
-    classifier.setInputCloud(scans[k].cloud);
-    classifier.filter(labelled);
-    classify_ms += t0.elapsedMs();
-    t0.restart();
-    Labelled reduced;
-    reduction.reduce(labelled, reduced);
-    reduce_ms += t0.elapsedMs();
-    prepared[k].all = withoutArtefacts(labelled);
-    prepared[k].reduced = withoutArtefacts(reduced);
-    prepared[k].all_xyz = toXyz(*prepared[k].all);
-    prepared[k].reduced_xyz = toXyz(*prepared[k].reduced);
-  }
-
-  std::vector<Pair> pairs;
-  for (int k = 1; k < num_scans; ++k) {
-    Pair p;
-    p.source = k;
-    p.target = k - 1;
-    p.guess = (scans[k - 1].odometry_pose.inverse() * scans[k].odometry_pose).matrix().cast<float>();
-    p.truth = scans[k - 1].groundtruth_pose.inverse() * scans[k].groundtruth_pose;
-    pairs.push_back(p);
-  }
-
-  // GICP on all points may be subsampled (its row says so).
-  std::vector<Xyz::Ptr> gicp_all(scans.size());
-  for (std::size_t k = 0; k < scans.size(); ++k)
-    gicp_all[k] = gicp_stride == 1 ? prepared[k].all_xyz : toXyzEvery(*prepared[k].all, gicp_stride);
-
-  // ---- methods ----
+  const Sequence seq = makeSequence(scene, num_scans, seed);
   std::vector<Method> methods;
-  struct OurVariant { const char* name; bool semantic; Icp::SearchMode mode; int threads; bool refine; bool all_only; };
-  const std::vector<OurVariant> variants = {
-      {"single approximate kd-tree", false, Icp::SearchMode::Approximate, 0, false, false},
-      {"forest of approximate kd-trees", true, Icp::SearchMode::Approximate, 0, false, false},
-      {"exact single kd-tree", false, Icp::SearchMode::Exact, 0, false, false},
-      {"exact forest", true, Icp::SearchMode::Exact, 0, false, false},
-      {"cached single kd-tree", false, Icp::SearchMode::Cached, 0, false, false},
-      {"cached forest", true, Icp::SearchMode::Cached, 0, false, false},
-      {"single approximate kd-tree + exact refinement", false, Icp::SearchMode::Approximate, 0, true, true},
-      {"forest of approximate kd-trees + exact refinement", true, Icp::SearchMode::Approximate, 0, true, true},
-      {"forest of approximate kd-trees, 1 thread", true, Icp::SearchMode::Approximate, 1, false, true}};
-  for (const std::string points : {"all", "reduced"}) {
-    const bool all = points == "all";
-    for (const auto& v : variants) {
-      if (v.all_only && !all)
-        continue;
-      auto icp = std::make_shared<Icp>();
-      icp->setSemantic(v.semantic);
-      icp->setSearchMode(v.mode);
-      icp->setNumberOfThreads(v.threads);
-      icp->setExactRefinement(v.refine);
-      Method m;
-      m.points = points;
-      m.search = v.name;
-      m.ours = true;
-      m.baseline = "pcl-flann-" + points;
-      m.run = [icp, all, &prepared](const Pair& p) {
-        const auto& src = all ? prepared[p.source].all : prepared[p.source].reduced;
-        const auto& tgt = all ? prepared[p.target].all : prepared[p.target].reduced;
-        icp->setInputTarget(tgt);
-        icp->setInputSource(src);
-        Labelled aligned;
-        icp->align(aligned, p.guess);
-        Outcome o;
-        o.transform = icp->getFinalTransformation();
-        o.iterations = icp->getResult().iterations;
-        o.converged = icp->getResult().converged;
-        o.build_ms = icp->getResult().build_ms;
-        o.search_ms = icp->getResult().search_ms;
-        o.estimation_ms = icp->getResult().estimation_ms;
-        return o;
-      };
-      methods.push_back(std::move(m));
-    }
-    auto xyz = [all, &prepared](int k) { return all ? prepared[k].all_xyz : prepared[k].reduced_xyz; };
-    if (ours_only)
+  for (const PointSet* set : {&seq.all, &seq.reduced}) {
+    addOurMethods(*set, methods, set == &seq.all ? &seq.all_paper_rule : nullptr);
+    if (cl.has("--ours-only"))
       continue;
-    {
-      auto icp = std::make_shared<CountingIcp>();
-      setPclStoppingRule(*icp);
-      Method m;
-      m.points = points;
-      m.search = "pcl::IterativeClosestPoint, FLANN, d_max 0.15 -> 0.05 m";
-      m.baseline = "pcl-flann-" + points;
-      m.run = [icp, xyz](const Pair& p) { return pclScheduled(*icp, xyz(p.source), xyz(p.target), p.guess); };
-      methods.push_back(std::move(m));
-    }
-    {
-      auto icp = std::make_shared<CountingIcp>();
-      setPclStoppingRule(*icp);
-      icp->setSearchMethodTarget(std::make_shared<ApproximateKdTree<pcl::PointXYZ>>());
-      Method m;
-      m.points = points;
-      m.search = "pcl::IterativeClosestPoint + our ApproximateKdTree, d_max 0.15 -> 0.05 m";
-      m.baseline = "pcl-flann-" + points;
-      m.run = [icp, xyz](const Pair& p) { return pclScheduled(*icp, xyz(p.source), xyz(p.target), p.guess); };
-      methods.push_back(std::move(m));
-    }
-    {
-      auto icp = std::make_shared<CountingIcp>();
-      setPclStoppingRule(*icp);
-      icp->setMaxCorrespondenceDistance(0.25);
-      icp->setMaximumIterations(50);
-      Method m;
-      m.points = points;
-      m.search = "pcl::IterativeClosestPoint, FLANN, d_max 0.25 m";
-      m.baseline = "pcl-flann-" + points;
-      m.run = [icp, xyz](const Pair& p) {
-        Xyz aligned;
-        icp->setInputSource(xyz(p.source));
-        icp->setInputTarget(xyz(p.target));
-        icp->align(aligned, p.guess);
-        return Outcome{icp->getFinalTransformation(), icp->iterations(), icp->testPassed()};
-      };
-      methods.push_back(std::move(m));
-    }
-    if (!(quick && all)) {
-      auto gicp = std::make_shared<CountingGicp>();
-      gicp->setMaxCorrespondenceDistance(0.25);
-      gicp->setMaximumIterations(50);
-      gicp->setTransformationEpsilon(1e-4); // GICP compares each matrix entry: ~metres
-      gicp->setRotationEpsilon(1e-3);       // ~radians
-      Method m;
-      m.points = points;
-      m.search = "pcl::GeneralizedIterativeClosestPoint, d_max 0.25 m";
-      if (all && gicp_stride > 1)
-        m.search += " (every " + std::to_string(gicp_stride) + "th point)";
-      m.baseline = "pcl-flann-" + points;
-      m.run = [gicp, all, xyz, &gicp_all](const Pair& p) {
-        Xyz aligned;
-        gicp->setInputSource(all ? gicp_all[p.source] : xyz(p.source));
-        gicp->setInputTarget(all ? gicp_all[p.target] : xyz(p.target));
-        gicp->align(aligned, p.guess);
-        // GICP stops on its own test before the cap, or at the cap (not converged).
-        return Outcome{gicp->getFinalTransformation(), gicp->iterations(),
-                       gicp->iterations() < gicp->maxIterations()};
-      };
-      methods.push_back(std::move(m));
-    }
+    addPclMethods(*set, methods);
+    methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPoint, 0));
+    methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPlane, 0));
+    if (set == &seq.all)
+      methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPoint, 1));
   }
-  for (auto& m : methods) {
-    const bool all = m.points == "all";
-    std::size_t sum = 0;
-    for (const auto& p : pairs) {
-      if (m.search.rfind("pcl::Generalized", 0) == 0 && all)
-        sum += gicp_all[p.source]->size();
-      else
-        sum += all ? prepared[p.source].all->size() : prepared[p.source].reduced->size();
-    }
-    m.mean_points = sum / pairs.size();
-  }
-
-  // ---- run: methods interleaved within each repetition ----
-  std::cerr << "bench_registration: " << pairs.size() << " pairs x " << methods.size()
-            << " methods x " << repeat << " runs\n";
-  std::vector<double> spent_ms(methods.size(), 0.0);
-  for (int r = 0; r < repeat; ++r)
-    for (std::size_t j = 0; j < methods.size(); ++j) {
-      Method& m = methods[j];
-      if (r > 0 && spent_ms[j] >= method_budget_ms)
-        continue;
-      std::vector<double> times;
-      double search_ms = 0.0, estimation_ms = 0.0;
-      const Stopwatch run_start;
-      for (const auto& p : pairs) {
-        const Stopwatch t;
-        const Outcome o = m.run(p);
-        times.push_back(t.elapsedMs());
-        search_ms += o.search_ms;
-        estimation_ms += o.estimation_ms;
-        if (r == 0) {
-          m.outcomes.push_back(o);
-          m.build_ms += o.build_ms;
-        }
-      }
-      m.pair_ms.push_back(times);
-      m.search_ms.push_back(search_ms);
-      m.estimation_ms.push_back(estimation_ms);
-      spent_ms[j] += run_start.elapsedMs();
-      std::cerr << "  run " << r + 1 << "/" << repeat << "  " << m.points << "  " << m.search
-                << ": " << fmt(run_start.elapsedMs(), 0) << " ms\n";
-    }
-
-  // ---- results ----
-  std::map<std::string, double> baseline_ms;
-  for (auto& m : methods) {
-    std::vector<double> totals;
-    for (const auto& run : m.pair_ms) {
-      double s = 0.0;
-      for (const double t : run)
-        s += t;
-      totals.push_back(s);
-    }
-    m.total_ms = median(totals);
-    for (std::size_t i = 0; i < pairs.size(); ++i) {
-      double t, rot;
-      relativeError(m.outcomes[i].transform, pairs[i].truth, t, rot);
-      m.t_err.push_back(t);
-      m.r_err.push_back(rot);
-    }
-    if (m.search == "pcl::IterativeClosestPoint, FLANN, d_max 0.15 -> 0.05 m")
-      baseline_ms["pcl-flann-" + m.points] = m.total_ms;
-    if (m.search == "pcl::IterativeClosestPoint, FLANN, d_max 0.25 m")
-      baseline_ms["pcl-025-" + m.points] = m.total_ms;
-  }
-  // Odometry (the guess itself) for reference.
-  std::vector<double> odo_t, odo_r;
-  for (const auto& p : pairs) {
-    double t, r;
-    relativeError(p.guess, p.truth, t, r);
-    odo_t.push_back(t);
-    odo_r.push_back(r);
-  }
-  auto mean = [](const std::vector<double>& v) {
-    double s = 0;
-    for (const double x : v)
-      s += x;
-    return v.empty() ? 0.0 : s / v.size();
-  };
-  auto maxOf = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
-
-  // ---- whole-map number: 5 scans from scans to poses with ScanMapper ----
-  struct MapRun { std::string name; double voxel; std::vector<double> wall_ms, reg_ms; TrajectoryError error; int iterations = 0; std::size_t points = 0; std::size_t warnings = 0; };
-  std::vector<MapRun> map_runs = {{"ScanMapper, all points", 0.0}, {"ScanMapper, reduced points (voxel 0.1 m)", 0.1}};
+  if (cl.has("--wait-quiet"))
+    waitForQuiet(cl.getNumber("--wait-quiet", 1.0, 0.0, 1000.0), 600.0);
+  const std::string load_start = loadAverage();
+  runMethods(methods, seq.pairs, repeat, budget_ms);
+  std::vector<Summary> sums;
+  for (const Method& m : methods)
+    sums.push_back(summarise(m, seq.pairs));
   const int map_scans = std::min(5, num_scans);
-  for (int r = 0; r < repeat; ++r)
-    for (auto& mr : map_runs) {
-      ScanMapper mapper;
-      ScanMapper::Options options;
-      options.voxel_size = mr.voxel;
-      const Stopwatch start;
-      mapper.setOptions(options);
-      for (int k = 0; k < map_scans; ++k)
-        mapper.addScan(scans[k].cloud, scans[k].odometry_pose);
-      mapper.finish();
-      const std::vector<Eigen::Isometry3d> poses = mapper.getPoses();
-      mr.wall_ms.push_back(start.elapsedMs());
-      mr.reg_ms.push_back(mapper.getTotalRegistrationMs());
-      std::vector<Eigen::Isometry3d> truth;
-      for (int k = 0; k < map_scans; ++k)
-        truth.push_back(scans[k].groundtruth_pose);
-      mr.error = compareTrajectories(poses, truth);
-      mr.iterations = mapper.getTotalIterations();
-      mr.points = 0;
-      mr.warnings = 0;
-      for (const auto& rec : mapper.getRecords()) {
-        mr.points += scans[rec.index].cloud->size();
-        mr.warnings += rec.warnings.size();
-      }
-    }
+  const std::vector<MapRun> maps = runMaps(seq, map_scans, repeat);
+  const std::string load_end = loadAverage();
 
-  // ---- markdown ----
   std::ostringstream md;
-  const int hw = static_cast<int>(std::thread::hardware_concurrency());
-  md << "# bench_registration\n\n";
-  md << "Machine: " << hw << " cores (nproc), " << cpuModel() << ", OpenMP threads " << threadCount()
-     << ", PCL " << PCL_VERSION_PRETTY << ", compiler " << __VERSION__ << ". Load average (1/5/15 min) at "
-     << "the start " << load_before << ", at the end " << loadAverage()
-     << " (the machine is shared with other work).\n\n";
-  md << "Sequence: scene `" << scene_name << "`, " << num_scans << " scans of "
-     << scans[0].cloud->width << " x " << scans[0].cloud->height << " = " << scans[0].cloud->size()
-     << " points, seed " << seed << "; " << pairs.size()
-     << " consecutive pairs, each registered from the odometry increment (scan k source, scan k-1 "
-        "target). Simulation " << fmt(simulate_ms, 0) << " ms.\n\n";
-  md << "Classification (default GradientClassifier, not part of the registration times): "
-     << fmt(classify_ms, 0) << " ms for " << scans.size() << " scans (" << fmt(classify_ms / scans.size(), 1)
-     << " ms per scan); label-preserving reduction (voxel 0.1 m, median filter): "
-     << fmt(reduce_ms / scans.size(), 1) << " ms per scan.\n\n";
-  md << "Points: artefact (label 4) and non-finite points removed for every method; \"all\" = "
-     << methods.front().mean_points << " points per source scan on average (of " << raw_points / scans.size()
-     << "), \"reduced\" = LabelPreservingReduction, voxel 0.1 m. Time = median over the runs (up to "
-     << repeat << "; a method is not run again once its runs took " << fmt(method_budget_ms / 1000.0, 0)
-     << " s) of the total over all " << pairs.size()
-     << " pairs, including the search-tree builds; methods interleaved within each run. Errors: relative "
-        "pose of each pair vs ground truth.\n\n";
-  md << "| used points | search | time (ms, total over all pairs) | runs | ms per pair | of which tree builds (ms, total) "
-        "| iterations (total) | search / estimation per iteration (ms) | converged pairs | translation error mean / max (cm) | rotation error mean / max (°) "
-        "| speedup vs pcl ICP (0.15 -> 0.05 m, same points) | speedup vs pcl ICP 0.25 m (same points) |\n";
-  md << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  md << "| — | odometry guess (no registration) | — | — | — | — | — | — | — | " << fmt(mean(odo_t) * 100, 2) << " / "
-     << fmt(maxOf(odo_t) * 100, 2) << " | " << fmt(mean(odo_r), 3) << " / " << fmt(maxOf(odo_r), 3)
-     << " | — | — |\n";
-  for (const auto& m : methods) {
-    int iterations = 0, converged = 0;
-    for (const auto& o : m.outcomes) {
-      iterations += o.iterations;
-      converged += o.converged ? 1 : 0;
-    }
-    const std::string used = m.points == "all" ? "all (" + std::to_string(m.mean_points) + ")"
-                                               : "reduced, voxel 0.1 m (" + std::to_string(m.mean_points) + ")";
-    const double b1 = baseline_ms["pcl-flann-" + m.points], b2 = baseline_ms["pcl-025-" + m.points];
-    md << "| " << used << " | " << (m.ours ? "ours: " : "") << m.search << " | " << fmt(m.total_ms, 0) << " | "
-       << m.pair_ms.size() << " | " << fmt(m.total_ms / pairs.size(), 1) << " | "
-       << (m.ours ? fmt(m.build_ms, 0) : std::string("—")) << " | " << iterations << " | "
-       << (m.ours && iterations > 0
-               ? fmt(median(m.search_ms) / iterations, 2) + " / " + fmt(median(m.estimation_ms) / iterations, 2)
-               : std::string("—"))
-       << " | " << converged << "/" << pairs.size()
-       << " | " << fmt(mean(m.t_err) * 100, 2) << " / " << fmt(maxOf(m.t_err) * 100, 2) << " | "
-       << fmt(mean(m.r_err), 3) << " / " << fmt(maxOf(m.r_err), 3) << " | "
-       << (b1 > 0 ? fmt(b1 / m.total_ms, 1) + "×" : "—") << " | " << (b2 > 0 ? fmt(b2 / m.total_ms, 1) + "×" : "—")
-       << " |\n";
-  }
-  // The paper's comparison, in one line per point set.
-  for (const std::string points : {"all", "reduced"}) {
-    const Method* tree = nullptr;
-    const Method* forest = nullptr;
-    for (const auto& m : methods)
-      if (m.ours && m.points == points) {
-        if (m.search == "single approximate kd-tree")
-          tree = &m;
-        if (m.search == "forest of approximate kd-trees")
-          forest = &m;
-      }
-    if (!tree || !forest || tree->total_ms <= 0 || forest->total_ms <= 0)
-      continue;
-    int tree_iterations = 0, forest_iterations = 0;
-    for (const auto& o : tree->outcomes)
-      tree_iterations += o.iterations;
-    for (const auto& o : forest->outcomes)
-      forest_iterations += o.iterations;
-    if (tree_iterations == 0 || forest_iterations == 0)
-      continue;
-    md << (points == "all" ? "\n" : "") << "Forest vs single approximate tree, " << points << " points: "
-       << fmt(tree->total_ms / forest->total_ms, 2) << "× the speed (" << fmt(tree->total_ms, 0) << " -> "
-       << fmt(forest->total_ms, 0) << " ms), iterations " << tree_iterations << " -> " << forest_iterations
-       << ", search per iteration " << fmt(median(tree->search_ms) / tree_iterations, 2) << " -> "
-       << fmt(median(forest->search_ms) / forest_iterations, 2) << " ms, translation error mean / max "
-       << fmt(mean(tree->t_err) * 100, 2) << " / " << fmt(maxOf(tree->t_err) * 100, 2) << " -> "
-       << fmt(mean(forest->t_err) * 100, 2) << " / " << fmt(maxOf(forest->t_err) * 100, 2) << " cm.\n";
-  }
-  md << "\nWhole map: first " << map_scans << " scans (" << (map_runs[0].points) << " points) from raw scans "
-     << "to poses with ScanMapper (classification + reduction + registration, pairwise, no relaxation), "
-        "median of " << repeat << " runs:\n\n";
-  md << "| mapper | wall time (ms) | of which registration (ms) | iterations | trajectory error: "
-        "translation RMSE / max (cm) | rotation RMSE / max (°) | warnings |\n|---|---:|---:|---:|---:|---:|---:|\n";
-  for (const auto& mr : map_runs)
-    md << "| " << mr.name << " | " << fmt(median(mr.wall_ms), 0) << " | " << fmt(median(mr.reg_ms), 0) << " | "
-       << mr.iterations << " | " << fmt(mr.error.translation_rmse * 100, 2) << " / "
-       << fmt(mr.error.translation_max * 100, 2) << " | " << fmt(mr.error.rotation_rmse_deg, 3) << " / "
-       << fmt(mr.error.rotation_max_deg, 3) << " | " << mr.warnings << " |\n";
-  md << "\nSettings: our ICP = SemanticIterativeClosestPoint defaults (d_max 0.15 m for iterations 0..14, then "
-        "0.05 m, moving on early when a step converges; cap 50; converged when the step is below 0.1 mm and "
-        "0.001 rad, or the MSE changes by less than 1e-6 relative, at the last step). PCL ICP with the schedule: "
-        "align() with 0.15 m and at most 15 iterations, then align() from its result with 0.05 m and at most "
-        "50 - (iterations used) more; setTransformationEpsilon(1e-8) (PCL compares the squared translation: "
-        "0.1 mm), setTransformationRotationEpsilon(cos 0.001 rad), setEuclideanFitnessEpsilon(1e-6) (relative "
-        "MSE change). PCL ICP 0.25 m: one align() with 0.25 m, cap 50, same epsilons. GICP: 0.25 m, cap 50, "
-        "setTransformationEpsilon(1e-4), setRotationEpsilon(1e-3) (GICP compares matrix entries), 20 "
-        "neighbours for the covariances (default). \"Converged pairs\" counts runs whose convergence test "
-        "passed before the iteration cap (PCL's hasConverged() is also true at the cap; this column is "
-        "not). PCL methods are single-threaded; ours use " << threadCount() << " OpenMP threads unless the "
-        "row says 1 thread.\n";
-
-  const std::string table = md.str();
-  std::cout << table;
-
-  if (cl.has("--md")) {
-    const std::string path = cl.get("--md", "");
-    writeFileAtomically(path, [&](const std::string& tmp) {
-      std::ofstream f(tmp);
-      f << table;
-      return static_cast<bool>(f);
-    });
-  }
-  if (cl.has("--dat")) {
-    std::ostringstream dat;
-    dat << "# time per scan pair (ms, median over " << repeat << " runs) by method; column 1 = pair "
-        << "(source scan index)\n# columns:";
-    for (std::size_t j = 0; j < methods.size(); ++j)
-      dat << " " << j + 2 << "=" << methods[j].points << ":" << methods[j].search << ";";
-    dat << "\n";
-    for (std::size_t i = 0; i < pairs.size(); ++i) {
-      dat << pairs[i].source;
-      for (const auto& m : methods) {
-        std::vector<double> per_run;
-        for (const auto& run : m.pair_ms)
-          per_run.push_back(run[i]);
-        dat << " " << fmt(median(per_run), 3);
-      }
-      dat << "\n";
-    }
-    const std::string text = dat.str();
-    writeFileAtomically(cl.get("--dat", ""), [&](const std::string& tmp) {
-      std::ofstream f(tmp);
-      f << text;
-      return static_cast<bool>(f);
-    });
-  }
-  if (cl.has("--json")) {
-    std::ostringstream js;
-    js << "{\n  \"machine\": {\"nproc\": " << hw << ", \"cpu\": " << jsonString(cpuModel())
-       << ", \"openmp_threads\": " << threadCount() << ", \"pcl\": " << jsonString(PCL_VERSION_PRETTY) << "},\n";
-    js << "  \"sequence\": {\"scene\": " << jsonString(scene_name) << ", \"scans\": " << num_scans
-       << ", \"points_per_scan\": " << scans[0].cloud->size() << ", \"seed\": " << seed << ", \"repeat\": " << repeat
-       << ", \"classify_ms_total\": " << fmt(classify_ms, 2) << ", \"reduce_ms_total\": " << fmt(reduce_ms, 2) << "},\n";
-    js << "  \"odometry\": {\"translation_error_m\": [";
-    for (std::size_t i = 0; i < pairs.size(); ++i)
-      js << (i ? ", " : "") << fmt(odo_t[i], 6);
-    js << "], \"rotation_error_deg\": [";
-    for (std::size_t i = 0; i < pairs.size(); ++i)
-      js << (i ? ", " : "") << fmt(odo_r[i], 5);
-    js << "]},\n  \"methods\": [\n";
-    for (std::size_t j = 0; j < methods.size(); ++j) {
-      const auto& m = methods[j];
-      js << "    {\"points\": " << jsonString(m.points) << ", \"search\": " << jsonString(m.search)
-         << ", \"ours\": " << (m.ours ? "true" : "false") << ", \"mean_source_points\": " << m.mean_points
-         << ", \"total_ms_median\": " << fmt(m.total_ms, 3) << ", \"runs\": " << m.pair_ms.size()
-         << ", \"tree_build_ms\": " << fmt(m.build_ms, 3);
-      if (m.ours)
-        js << ", \"search_ms_median\": " << fmt(median(m.search_ms), 3)
-           << ", \"estimation_ms_median\": " << fmt(median(m.estimation_ms), 3);
-      js << ",\n     \"pairs\": [";
-      for (std::size_t i = 0; i < pairs.size(); ++i) {
-        std::vector<double> per_run;
-        for (const auto& run : m.pair_ms)
-          per_run.push_back(run[i]);
-        js << (i ? ",\n       " : "\n       ") << "{\"source\": " << pairs[i].source << ", \"ms\": [";
-        for (std::size_t r = 0; r < per_run.size(); ++r)
-          js << (r ? ", " : "") << fmt(per_run[r], 3);
-        js << "], \"iterations\": " << m.outcomes[i].iterations << ", \"converged\": "
-           << (m.outcomes[i].converged ? "true" : "false") << ", \"translation_error_m\": " << fmt(m.t_err[i], 6)
-           << ", \"rotation_error_deg\": " << fmt(m.r_err[i], 5) << "}";
-      }
-      js << "]}" << (j + 1 < methods.size() ? "," : "") << "\n";
-    }
-    js << "  ],\n  \"map\": [\n";
-    for (std::size_t j = 0; j < map_runs.size(); ++j) {
-      const auto& mr = map_runs[j];
-      js << "    {\"name\": " << jsonString(mr.name) << ", \"scans\": " << map_scans << ", \"points\": " << mr.points
-         << ", \"wall_ms_median\": " << fmt(median(mr.wall_ms), 3) << ", \"registration_ms_median\": "
-         << fmt(median(mr.reg_ms), 3) << ", \"iterations\": " << mr.iterations << ", \"translation_rmse_m\": "
-         << fmt(mr.error.translation_rmse, 6) << ", \"rotation_rmse_deg\": " << fmt(mr.error.rotation_rmse_deg, 5)
-         << ", \"warnings\": " << mr.warnings << "}" << (j + 1 < map_runs.size() ? "," : "") << "\n";
-    }
-    js << "  ]\n}\n";
-    const std::string text = js.str();
-    writeFileAtomically(cl.get("--json", ""), [&](const std::string& tmp) {
-      std::ofstream f(tmp);
-      f << text;
-      return static_cast<bool>(f);
-    });
-  }
+  md << header(seq, scene, seed, repeat, budget_ms, load_start, load_end)
+     << "## Table 1: paper mode and defaults beside the paper\n\n" << tableOne(methods, sums, seq.pairs.size())
+     << "\n## Every method, one run\n\n" << mainTable(methods, sums, seq)
+     << "\n## Each setting that differs between paper mode and the defaults, changed alone\n\n"
+     << confoundTable(methods, sums, seq.pairs.size()) << "\n## Whole map\n\nFirst " << map_scans
+     << " scans from raw scans to poses with ScanMapper defaults (classification + reduction + registration, "
+        "pairwise, no relaxation), median of " << repeat << " runs:\n\n" << mapTable(maps) << "\n" << kSettings << "\n";
+  std::cout << md.str();
+  if (cl.has("--md"))
+    writeText(cl.get("--md", ""), md.str());
+  if (cl.has("--dat"))
+    writeText(cl.get("--dat", ""), toDat(methods, sums));
+  if (cl.has("--json"))
+    writeText(cl.get("--json", ""), toJson(methods, sums, seq, load_start, load_end));
   return 0;
 }
 } // namespace
@@ -673,7 +842,10 @@ body(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
+  g_command = "bench_registration";
+  for (int i = 1; i < argc; ++i)
+    g_command += std::string(" ") + argv[i];
   return runTool("bench_registration", kUsage, body, argc, argv, {"--quick", "--ours-only"},
-                 {"--scene", "--scans", "--seed", "--repeat", "--gicp-stride", "--method-budget", "--json",
-                  "--md", "--dat"});
+                 {"--scene", "--scans", "--seed", "--repeat", "--method-budget", "--wait-quiet", "--json", "--md",
+                  "--dat"});
 }

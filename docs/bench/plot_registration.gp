@@ -1,35 +1,42 @@
-# Time per scan pair by method, from bench_registration --dat registration.dat.
-# Run in docs/bench/:  gnuplot plot_registration.gp   (writes registration_time_per_pair.png)
-# Columns follow the method order of the default run (see the "# columns:" line of the data).
-set terminal pngcairo size 1600,700 font "DejaVu Sans,11"
+# Pictures of bench_registration's one run, from bench_registration --dat registration.dat
+# (one line per method; data block 0 = all points, block 1 = reduced points).
+# Run in docs/bench/:  gnuplot plot_registration.gp
+# Writes registration_time_per_pair.png (ms per pair by method) and
+# registration_error_vs_time.png (mean translation error vs ms per pair, one point per method).
+set terminal pngcairo size 1500,900 font "DejaVu Sans,11"
+set datafile separator whitespace
+
 set output "registration_time_per_pair.png"
-set multiplot layout 1,2 title "bench\\_registration: time per scan pair (ms, log scale), corridor, 31 pairs of 43440-point scans"
-set logscale y
-set grid ytics mytics xtics
-set xlabel "pair (source scan index)"
-set ylabel "ms per pair (median of runs)"
-set key outside bottom center horizontal maxrows 5 font ",9"
-set yrange [20:20000]
-set title "all points (artefacts removed)"
-plot "registration.dat" using 1:7 with linespoints lw 3 pt 7 ps 0.6 title "ours (default): forest, cached", \
-     "" using 1:6 with linespoints lw 2 pt 6 ps 0.6 title "ours: single tree, cached", \
-     "" using 1:3 with linespoints lw 2 pt 5 ps 0.6 title "ours: forest, plain descent (paper)", \
-     "" using 1:2 with linespoints lw 2 pt 4 ps 0.6 title "ours: single tree, plain descent (paper)", \
-     "" using 1:5 with linespoints lw 1 pt 2 title "ours: exact forest", \
-     "" using 1:9 with linespoints lw 1 pt 3 title "ours: forest + exact refinement", \
-     "" using 1:11 with linespoints lw 2 pt 9 title "pcl ICP, FLANN, 0.15 -> 0.05 m", \
-     "" using 1:12 with linespoints lw 2 pt 11 title "pcl ICP + our ApproximateKdTree", \
-     "" using 1:13 with linespoints lw 1 pt 13 title "pcl ICP, FLANN, 0.25 m", \
-     "" using 1:14 with linespoints lw 1 pt 15 title "pcl GICP, 0.25 m"
+set multiplot layout 1,2 title "bench\\_registration: mean time per scan pair (ms, log scale), corridor, 31 pairs, one run"
+set style fill solid 0.7 border -1
+set logscale x
+set grid xtics mxtics
+set xlabel "ms per pair"
+set ytics font ",9"
+set yrange [-1:18] reverse
+set boxwidth 0.7
+unset key
+set title "all points"
+plot "registration.dat" index 0 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#3b75af", \
+     "" index 0 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
 set title "reduced points (label-preserving voxel 0.1 m)"
-set yrange [5:5000]
-plot "registration.dat" using 1:20 with linespoints lw 3 pt 7 ps 0.6 title "ours (default): forest, cached", \
-     "" using 1:19 with linespoints lw 2 pt 6 ps 0.6 title "ours: single tree, cached", \
-     "" using 1:16 with linespoints lw 2 pt 5 ps 0.6 title "ours: forest, plain descent (paper)", \
-     "" using 1:15 with linespoints lw 2 pt 4 ps 0.6 title "ours: single tree, plain descent (paper)", \
-     "" using 1:18 with linespoints lw 1 pt 2 title "ours: exact forest", \
-     "" using 1:21 with linespoints lw 2 pt 9 title "pcl ICP, FLANN, 0.15 -> 0.05 m", \
-     "" using 1:22 with linespoints lw 2 pt 11 title "pcl ICP + our ApproximateKdTree", \
-     "" using 1:23 with linespoints lw 1 pt 13 title "pcl ICP, FLANN, 0.25 m", \
-     "" using 1:24 with linespoints lw 1 pt 15 title "pcl GICP, 0.25 m"
+plot "registration.dat" index 1 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#4f9a5d", \
+     "" index 1 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
+unset multiplot
+
+set output "registration_error_vs_time.png"
+reset
+set terminal pngcairo size 1500,900 font "DejaVu Sans,11"
+set multiplot layout 1,2 title "bench\\_registration: mean translation error vs time per pair, one point per method"
+set logscale x
+set grid
+set xlabel "ms per pair (log scale)"
+set ylabel "translation error, mean over 31 pairs (cm)"
+unset key
+set title "all points"
+plot "registration.dat" index 0 using 3:4 with points pt 7 ps 1.5 lc rgb "#3b75af", \
+     "" index 0 using 3:4:(stringcolumn(7)) with labels offset 0.8,0.5 left font ",8" rotate by 20
+set title "reduced points"
+plot "registration.dat" index 1 using 3:4 with points pt 7 ps 1.5 lc rgb "#4f9a5d", \
+     "" index 1 using 3:4:(stringcolumn(7)) with labels offset 0.8,0.5 left font ",8" rotate by 20
 unset multiplot
