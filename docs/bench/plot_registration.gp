@@ -13,13 +13,14 @@ set logscale x
 set grid xtics mxtics
 set xlabel "ms per pair"
 set ytics font ",9"
-set yrange [-1:18] reverse
+set yrange [*:*] reverse
+set offsets 0, 0, 0.8, 0.8
 set boxwidth 0.7
 unset key
 set title "all points"
 plot "registration.dat" index 0 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#3b75af", \
      "" index 0 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
-set title "reduced points (label-preserving voxel 0.1 m)"
+set title "reduced points (voxel 0.1 m)"
 plot "registration.dat" index 1 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#4f9a5d", \
      "" index 1 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
 unset multiplot
@@ -31,7 +32,8 @@ set multiplot layout 1,2 title "bench\\_registration: mean translation error vs 
 set logscale x
 set grid
 set xlabel "ms per pair (log scale)"
-set ylabel "translation error, mean over 31 pairs (cm)"
+set logscale y
+set ylabel "translation error, mean over the pairs (cm, log scale)"
 unset key
 set title "all points"
 plot "registration.dat" index 0 using 3:4 with points pt 7 ps 1.5 lc rgb "#3b75af", \

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Re-runs every benchmark whose numbers the README quotes, writing docs/bench/*.md / .json / .dat,
+# and redraws the pictures (gnuplot; Debian: apt-get install gnuplot-nox).
+# Usage, from anywhere:  bash docs/bench/run_benches.sh [BUILD_DIR]   (default: build)
+# Each bench first waits (up to 10 min) for the 1-minute load average to fall below QUIET_LOAD
+# (default 2.5) and prints the load average it ran under; each .md starts with its command.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+BIN="$(cd "${1:-$ROOT/build}" && pwd)/bin"
+QUIET="${QUIET_LOAD:-2.5}"
+cd "$ROOT/docs/bench"
+"$BIN/bench_registration" --wait-quiet "$QUIET" --repeat 3 --method-budget 20 --md registration.md \
+  --json registration.json --dat registration.dat >/dev/null
+"$BIN/bench_real_pairs" --wait-quiet "$QUIET" --md real_pairs.md --json real_pairs.json >/dev/null
+"$BIN/bench_kdtree" --wait-quiet "$QUIET" --md kdtree.md >/dev/null
+"$BIN/bench_classifier" --scans 3 > classifier.md
+gnuplot plot_registration.gp
+echo "outputs in $ROOT/docs/bench"
