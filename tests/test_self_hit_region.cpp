@@ -135,6 +135,45 @@ TEST(SelfHitRegion, LearnedRegionRemovesTheRobotAndKeepsTheFloorOnThreeRobots)
     }
 }
 
+// A robot driving dead straight along the corridor (no sideways or heading jitter): the
+// walls beside it stay put in the sensor frame in every scan. They reach beyond the 2.5 m a
+// robot may span, so they are left out as scenery; the robot is still learned.
+TEST(SelfHitRegion, WallsThatStayPutBesideAStraightDriveAreNotLearned)
+{
+  ScannerModel scanner;
+  scanner.setRangeNoiseSigma(0.03);
+  ScanSimulator sim(Scene::byName("corridor"), scanner);
+  RoutePerturbation straight;
+  straight.max_lateral_offset = 0.0;
+  straight.max_yaw_offset_deg = 0.0;
+  straight.max_tilt_deg = 0.0;
+  straight.max_height_offset = 0.0;
+  straight.step_length = 0.5; // 6 stops along the first, straight 3 m of the corridor
+  sim.setRoutePerturbation(straight);
+  const auto scans = sim.simulateSequence(6, 7);
+  SelfHitRegion region;
+  ASSERT_TRUE(region.learn(cloudsOf(scans))) << region.getLearnMessage();
+  std::size_t scenery_marked = 0, scenery = 0, robot = 0, robot_marked = 0;
+  for (const auto& scan : scans)
+    for (const auto& p : *scan.labels) {
+      if (!std::isfinite(p.x) || p.label == 0)
+        continue;
+      const bool marked = region.contains(p.getVector3fMap().cast<double>());
+      if (p.label == kArtefact) {
+        ++robot;
+        robot_marked += marked;
+      }
+      else {
+        ++scenery;
+        scenery_marked += marked;
+      }
+    }
+  std::printf("straight drive: %s; scenery marked %zu of %zu, robot %zu of %zu\n", region.getLearnMessage().c_str(),
+              scenery_marked, scenery, robot_marked, robot);
+  EXPECT_LE(double(scenery_marked), 0.001 * scenery);
+  EXPECT_GE(double(robot_marked), 0.99 * robot);
+}
+
 // Why there is no fixed default: on the compact robot the former Kurt3D cylinder labels real
 // floor "artefact".
 TEST(SelfHitRegion, TheOldKurt3dCylinderRemovesRealFloorOnACompactRobot)

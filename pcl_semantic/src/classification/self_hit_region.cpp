@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <unordered_map>
 
@@ -21,6 +22,8 @@ constexpr double kMaxPlaneTilt = 15.0 * M_PI / 180.0;
 constexpr double kPlaneTolerance = 0.05;
 constexpr int kPlaneTrials = 100;
 constexpr int kMinPlanePoints = 50;
+/// A robot's parts reach at most this far above its scanner (m): a camera or antenna mast.
+constexpr double kMaxPartAboveSensor = 0.5;
 /// More persistent far voxels than this share: the scans did not move.
 constexpr double kMaxStaticFraction = 0.5;
 
@@ -293,31 +296,45 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
     floor_level_ = ceiling_level_ = std::nan("");
     return false;
   }
-  // A robot is compact: a connected piece of persistent voxels that reaches beyond R is
-  // scenery that happened to stay put (a wall beside a robot driving along it).
+  // A robot is compact and carries its scanner on top. A piece of persistent voxels is
+  // followed on through the voxels occupied in at least half of the scans (a wall goes on
+  // where it is sampled too sparsely to be in every scan; around a robot part there is free
+  // space or changing scenery); if it reaches beyond R, the ceiling or higher above the
+  // sensor than a robot's parts, it is scenery that stayed put (a wall beside a straight drive).
+  const int often = std::max(2, static_cast<int>(std::ceil(0.5 * n - 1e-9)));
+  const auto isOften = [&](std::int64_t key) {
+    const auto it = counts.find(key);
+    return it != counts.end() && it->second >= often;
+  };
   const std::int64_t dx = std::int64_t(1) << 42, dy = std::int64_t(1) << 21, dz = 1;
   std::unordered_set<std::int64_t> visited, kept;
   std::size_t pieces_dropped = 0;
   for (const auto seed : persistent) {
     if (!visited.insert(seed).second)
       continue;
-    std::vector<std::int64_t> piece{seed}, stack{seed};
+    std::vector<std::int64_t> piece, stack{seed};
     bool reaches_far = false;
+    double top = -std::numeric_limits<double>::infinity();
     while (!stack.empty()) {
       const std::int64_t key = stack.back();
       stack.pop_back();
-      reaches_far |= centre(key).norm() > max_range_;
+      if (persistent.count(key))
+        piece.push_back(key);
+      const Eigen::Vector3d c = centre(key);
+      reaches_far |= c.norm() > max_range_;
+      top = std::max(top, c.z());
       for (int i = -1; i <= 1; ++i)
         for (int j = -1; j <= 1; ++j)
           for (int k = -1; k <= 1; ++k) {
             const std::int64_t next = key + i * dx + j * dy + k * dz;
-            if (persistent.count(next) && visited.insert(next).second) {
-              piece.push_back(next);
+            if (isOften(next) && visited.insert(next).second)
               stack.push_back(next);
-            }
           }
     }
-    if (reaches_far)
+    // kMaxPartAboveSensor leaves room for a camera or an antenna above the scanner.
+    const bool reaches_up = top > kMaxPartAboveSensor ||
+                            (std::isfinite(ceiling_level_) && top >= ceiling_level_ - 2.0 * floor_margin_);
+    if (reaches_far || reaches_up)
       ++pieces_dropped;
     else
       kept.insert(piece.begin(), piece.end());
@@ -332,7 +349,7 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
   learn_message_ = std::to_string(persistent_count_) + " voxels of " + number(voxel_size_) + " m within " +
                    number(max_range_) + " m fixed in " + std::to_string(required) + " of " + std::to_string(n) +
                    " scans; " + std::to_string(pieces_dropped) + " fixed piece(s) reaching beyond " +
-                   number(max_range_) + " m left out as scenery (floor level " +
+                   number(max_range_) + " m, the ceiling or 0.5 m above the sensor left out as scenery (floor level " +
                    (std::isfinite(floor_level_) ? number(floor_level_) + " m" : "none") + ", ceiling level " +
                    (std::isfinite(ceiling_level_) ? number(ceiling_level_) + " m" : "none") + ", " +
                    number(100.0 * static_fraction_) + " % of the far voxels fixed)";

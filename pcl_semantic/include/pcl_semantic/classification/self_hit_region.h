@@ -50,9 +50,14 @@ namespace pcl_semantic
 ///     (beyond most robots' footprint, so a robot's top cannot outnumber it), the ceiling the
 ///     same above; points within m (default 0.10 m) of either plane are not counted. F and C
 ///     (getFloorLevel, getCeilingLevel) are the median heights of those planes at the axis;
-///  4. a robot is compact: a connected piece (26-neighbourhood) of persistent voxels reaching
-///     beyond R is scenery that stayed put (a wall beside a robot driving along it) and is
-///     left out; persistence is counted out to 4R for this;
+///  4. a robot is compact and carries its scanner on top: a connected piece (26-neighbourhood)
+///     of persistent voxels is followed on through the voxels occupied in at least half of
+///     the scans (a wall goes on where it is sampled too sparsely to be in every scan; around
+///     a robot part is free space or changing scenery). If it reaches beyond R, more than
+///     0.5 m above the sensor (room for a camera or antenna mast) or to within 2m of the
+///     ceiling, it is scenery that stayed put (a wall beside a robot driving straight along
+///     it) and is left out; occupancy is counted out to 4R for this. A robot with parts
+///     higher up: give its box;
 ///  5. the persistent voxels grown by one voxel in every direction are the learned region
 ///     (the noise tails of the robot's surfaces reach into the next voxel); a point within m
 ///     of F or C is never in it;
