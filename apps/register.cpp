@@ -25,7 +25,7 @@ namespace
 {
 const char* kUsage =
     "usage: pcl_semantic_register SOURCE.pcd TARGET.pcd [options]\n"
-    "  Scans with a 'label' field are used as they are; others must be organized and are classified.\n"
+    "  Scans with a 'label' field are used as they are; others (organized or not) are classified.\n"
     "  --guess FILE           initial transform: 16 numbers (4x4 rigid, row-major) or one TUM line\n"
     "  --out FILE             aligned source (default aligned.pcd)\n"
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"

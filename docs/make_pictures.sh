@@ -15,7 +15,7 @@ mkdir -p "$IMG"
 "$BIN/pcl_semantic_convert" --format 3dtk "$DATA/3dtk_dat" "$TMP/3dtk" >/dev/null
 "$BIN/pcl_semantic_classify" "$TMP/room/scan000.pcd" "$TMP/room0.pcd"
 "$BIN/pcl_semantic_classify" "$TMP/room/scan001.pcd" "$TMP/room1.pcd" >/dev/null
-"$BIN/pcl_semantic_classify" "$TMP/3dtk/scan000.pcd" "$TMP/3dtk0.pcd" --profile-axis rows
+"$BIN/pcl_semantic_classify" "$TMP/3dtk/scan000.pcd" "$TMP/3dtk0.pcd"
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$IMG/room_scan1_labels_side.png" --view side --max-pixels 1200
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$IMG/room_scan1_labels_top.png" --view top --max-pixels 1200
 "$BIN/pcl_semantic_render" "$TMP/3dtk0.pcd" "$IMG/3dtk_scan000_labels_side.png" --view side --max-pixels 1200
@@ -33,6 +33,6 @@ printf '%s\n' "0.769139 -0.639082 0 1.79387" "0.639082 0.769139 0 0.720047" "0 0
 "$BIN/pcl_semantic_map" "$TMP/seq" --out "$TMP/map" --metascan --quiet
 cp "$TMP/map/map_top.png" "$IMG/corridor_map_top.png"
 cp "$TMP/map/floorplan.png" "$IMG/corridor_floorplan.png"
-"$BIN/pcl_semantic_map" "$TMP/3dtk" --out "$TMP/3dtk_map" --profile-axis rows --quiet || true
+"$BIN/pcl_semantic_map" "$TMP/3dtk" --out "$TMP/3dtk_map" --quiet || true
 cp "$TMP/3dtk_map/map_top.png" "$IMG/3dtk_map_top.png"
 echo "pictures in $IMG"
