@@ -116,11 +116,18 @@ TEST(UnorganizedClassification, AShuffledScanGetsItsGridBackAndTheOrganizedLabel
 {
   const SimulatedScan& scan = scanOf("corridor", 0.03);
   const Copy copy = unorganizedCopy(scan, 0.0);
+  // The Kurt3D's self-hits sit on the scanner axis, where a grid has no cells to give: its box
+  // takes them out of both, so the grid is compared where it has points to recover.
+  Eigen::Vector3d robot_min, robot_max;
+  RobotModel::kurt3d().boundingBox(robot_min, robot_max);
+  const Eigen::Vector3f margin = Eigen::Vector3f::Constant(0.10f); // the noise's 3σ
   Classifier organized;
+  organized.setRobotBox(robot_min.cast<float>() - margin, robot_max.cast<float>() + margin);
   organized.setInputCloud(scan.cloud);
   pcl::PointCloud<PointXYZSemantic> expected, out;
   organized.filter(expected);
   Classifier c;
+  c.setRobotBox(robot_min.cast<float>() - margin, robot_max.cast<float>() + margin);
   c.setInputCloud(copy.cloud);
   c.filter(out);
   EXPECT_EQ(c.getMethod(), Classifier::Method::RecoveredProfiles);

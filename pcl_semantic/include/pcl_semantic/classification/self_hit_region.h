@@ -39,10 +39,11 @@ namespace pcl_semantic
 ///  2. a voxel is persistent if at least ⌈f·N⌉ scans occupy it (default f = 1: every scan).
 ///     A robot part is nearer than anything that could hide it and densely sampled, so its
 ///     voxels are occupied in every scan; scenery must then sit in the same 5 cm in every
-///     scan. Measured on 8 simulated corridor scans per robot (σ = 30 mm, test_self_hit_region):
-///     v = 0.10 m, f = 0.8 marked 24–38 k wall points (the wall beside a robot driving along
-///     the corridor stays put in most scans), v = 0.10, f = 1: 4–7 k, v = 0.05, f = 0.8:
-///     1–3 k, v = 0.05, f = 1: none, with 99.9–100 % of the robot's points marked;
+///     scan. Measured on 8 simulated corridor scans per robot (σ = 30 mm) before step 4
+///     existed: v = 0.10 m, f = 0.8 learned 24–38 k wall points (a wall beside a robot
+///     driving along the corridor stays put in most scans), v = 0.10, f = 1: 4–7 k,
+///     v = 0.05, f = 0.8: 1–3 k, v = 0.05, f = 1: none. With step 4, all four learn none; the
+///     strictest pair is kept;
 ///  3. floor and ceiling are also fixed in the sensor frame when the robot drives on a level
 ///     floor, so they are taken out first, per scan: the floor is the plane (normal within
 ///     15° of +z, RANSAC, 5 cm inliers, refined by least squares) holding the most of the
@@ -66,8 +67,9 @@ namespace pcl_semantic
 ///     nothing is learned (learn() returns false; getLearnMessage() says why).
 /// At least M scans (setMinScans, default 6) are needed: with fewer, scenery that happens to sit
 /// in the same voxels is learned too. Measured on simulated scans of three robots in both
-/// scenes (σ = 30 mm): N = 2 marked 3–14 k scenery points (5–20 %), N = 3–4 0.5–1 k
-/// (0.4–1 %), N ≥ 6 none, with 99.4–100 % of the robot's points marked. A single scan has
+/// scenes (σ = 30 mm): N = 2 learned 111–3251 scenery points (0.2–4.5 %), N = 3, 4, 6, 8, 16
+/// none, with 98.7–100 % of the robot's points marked. M = 6 is twice the smallest clean
+/// count, as margin for real routes that turn less than the simulated ones. A single scan has
 /// nothing to learn from: learn() returns false and the learned part stays empty.
 ///
 /// Errors: InputError naming the parameter for a box with min > max or non-finite corners,
