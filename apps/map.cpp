@@ -289,16 +289,16 @@ run(const CommandLine& cl)
   if (settings.paper)
     setPaperPreset(mapper.classifier());
   // Self-hits: the robot box, plus what up to 16 scans spread over the sequence teach; set
-  // on the mapper's classifier before any scan is classified.
+  // on the mapper's classifier before any scan is classified. The note is printed once the
+  // scans are mapped, so that a bad input still gets its error as the only line.
+  std::string self_hit_note;
   {
     std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from;
     const std::size_t n = seq.scan_files.size(), step = std::max<std::size_t>(1, (n + 15) / 16);
     if (!cl.has("--no-artefacts") && !cl.has("--no-learn-self-hits") && n >= 2)
       for (std::size_t i = 0; i < n; i += step)
         learn_from.push_back(loadScan(seq.scan_files[i]));
-    std::string note;
-    mapper.classifier().setArtefactRegion(selfHitRegion(cl, learn_from, note));
-    std::cerr << "pcl_semantic_map: self-hits: " << note << "\n";
+    mapper.classifier().setArtefactRegion(selfHitRegion(cl, learn_from, self_hit_note));
   }
   // All outputs go into a temporary directory beside OUTDIR and replace it together at the
   // end: a failed or interrupted run leaves an older output set as it was.
@@ -310,6 +310,7 @@ run(const CommandLine& cl)
     std::cerr << "\npcl_semantic_map: interrupted; no output written\n";
     return 130;
   }
+  std::cerr << "pcl_semantic_map: self-hits: " << self_hit_note << "\n";
   const double moved = mapper.finish();
   const double total_ms = start.elapsedMs();
   if (g_interrupted) {
