@@ -161,8 +161,32 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   if (!scan || scan->empty())
     throw InputError(record.name + ": the scan is empty");
 
-  Stopwatch stopwatch;
   LabelledCloud labelled;
+  const LabelledCloud::Ptr reduced = classifyAndReduce(scan, labelled, record);
+  if (records_.empty())
+    record.pose = record.initial_pose; // scan 0 anchors the map frame
+  else {
+    registerScan(reduced, record);
+    checkMatch(record);
+  }
+  if (options_.metascan) {
+    if (!metascan_)
+      metascan_.reset(new LabelledCloud);
+    LabelledCloud in_map;
+    pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
+    *metascan_ += in_map;
+  }
+  labelled_.push_back(std::move(labelled));
+  reduced_.push_back(reduced);
+  records_.push_back(record);
+  return records_.back();
+}
+
+ScanMapper::LabelledCloud::Ptr
+ScanMapper::classifyAndReduce(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, LabelledCloud& labelled,
+                              ScanRecord& record)
+{
+  Stopwatch stopwatch;
   classifier_.setInputCloud(scan);
   try {
     classifier_.filter(labelled);
@@ -182,64 +206,56 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   reduction_.reduce(labelled, *reduced);
   record.reduce_ms = stopwatch.elapsedMs();
   record.reduced_points = reduced->size();
+  return reduced;
+}
 
-  if (records_.empty()) {
-    record.pose = record.initial_pose; // scan 0 anchors the map frame
+void
+ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
+{
+  const ScanRecord& previous = records_.back();
+  const Eigen::Isometry3d& guess_pose = record.initial_pose;
+  icp_.setMaxDistanceSchedule(scheduleFor(record.prediction, record.predicted_sigma));
+  icp_.setInputSource(reduced);
+  Eigen::Matrix4f guess;
+  if (options_.metascan) {
+    icp_.setInputTarget(metascan_);
+    guess = guess_pose.matrix().cast<float>();
   }
   else {
-    const ScanRecord& previous = records_.back();
-    const Eigen::Isometry3d& guess_pose = record.initial_pose;
-    icp_.setMaxDistanceSchedule(scheduleFor(record.prediction, record.predicted_sigma));
-    icp_.setInputSource(reduced);
-    Eigen::Matrix4f guess;
-    if (options_.metascan) {
-      icp_.setInputTarget(metascan_);
-      guess = guess_pose.matrix().cast<float>();
-    }
-    else {
-      icp_.setInputTarget(reduced_.back());
-      guess = (previous.pose.inverse() * guess_pose).matrix().cast<float>();
-    }
-    LabelledCloud aligned;
-    try {
-      icp_.align(aligned, guess);
-    }
-    catch (const InputError& e) {
-      throw InputError(record.name + ": " + e.what());
-    }
-    record.registration = icp_.getResult();
-    Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
-    // Re-orthonormalise: float round-off must not accumulate along the sequence.
-    result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
-    record.pose = options_.metascan ? result : previous.pose * result;
-    // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range.
-    if (record.prediction != Prediction::Odometry)
-      threshold_.addDeviation(record.initial_pose.inverse() * record.pose, medianRange(*reduced));
-
-    const RegistrationResult& r = record.registration;
-    const double overlap = r.source_points ? double(r.pairs) / r.source_points : 0.0;
-    if (!r.converged)
-      record.warnings.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
-    if (r.pairs < options_.min_pairs)
-      record.warnings.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
-    if (r.rms > options_.max_rms)
-      record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.rms * 100, 1) + " cm");
-    if (overlap < options_.min_overlap)
-      record.warnings.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) +
-                                " % of the points paired)");
+    icp_.setInputTarget(reduced_.back());
+    guess = (previous.pose.inverse() * guess_pose).matrix().cast<float>();
   }
-
-  if (options_.metascan) {
-    if (!metascan_)
-      metascan_.reset(new LabelledCloud);
-    LabelledCloud in_map;
-    pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
-    *metascan_ += in_map;
+  LabelledCloud aligned;
+  try {
+    icp_.align(aligned, guess);
   }
-  labelled_.push_back(std::move(labelled));
-  reduced_.push_back(reduced);
-  records_.push_back(record);
-  return records_.back();
+  catch (const InputError& e) {
+    throw InputError(record.name + ": " + e.what());
+  }
+  record.registration = icp_.getResult();
+  Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
+  // Re-orthonormalise: float round-off must not accumulate along the sequence.
+  result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
+  record.pose = options_.metascan ? result : previous.pose * result;
+  // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range.
+  if (record.prediction != Prediction::Odometry)
+    threshold_.addDeviation(record.initial_pose.inverse() * record.pose, medianRange(*reduced));
+}
+
+void
+ScanMapper::checkMatch(ScanRecord& record) const
+{
+  const RegistrationResult& r = record.registration;
+  const double overlap = r.source_points ? double(r.pairs) / r.source_points : 0.0;
+  if (!r.converged)
+    record.warnings.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
+  if (r.pairs < options_.min_pairs)
+    record.warnings.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
+  if (r.rms > options_.max_rms)
+    record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.rms * 100, 1) + " cm");
+  if (overlap < options_.min_overlap)
+    record.warnings.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) +
+                              " % of the points paired)");
 }
 
 double

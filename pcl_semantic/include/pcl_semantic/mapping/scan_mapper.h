@@ -151,6 +151,14 @@ private:
                             const Eigen::Isometry3d* odometry_pose, const std::string& name);
   /// The d_max schedule for a scan predicted by `prediction`, and the σ it came from (0: none).
   std::vector<Icp::DistanceStep> scheduleFor(Prediction prediction, double& sigma) const;
+  /// Labels `scan` into `labelled` and reduces it; fills the record's counts and times.
+  LabelledCloud::Ptr classifyAndReduce(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, LabelledCloud& labelled,
+                                       ScanRecord& record);
+  /// Registers the reduced scan against its predecessor or the metascan from the record's
+  /// initial pose; sets the record's pose and registration result.
+  void registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record);
+  /// The doubtful-match warnings of a registered scan (the paper's RoboCup 2004 problem).
+  void checkMatch(ScanRecord& record) const;
 
   Options options_;
   AdaptiveThreshold threshold_;
