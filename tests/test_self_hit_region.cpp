@@ -174,6 +174,46 @@ TEST(SelfHitRegion, WallsThatStayPutBesideAStraightDriveAreNotLearned)
   EXPECT_GE(double(robot_marked), 0.99 * robot);
 }
 
+// The measurement behind the defaults: scenery wrongly learned against the number of scans
+// (minimum lowered to 2) and the voxel size / persistence, both scenes, three robots, 16 scans.
+TEST(SelfHitRegion, HowManyScansAndWhichVoxelSettings)
+{
+  std::printf("| scene | robot | scans | voxel (m) | persistence | scenery learned | of the scenery | robot marked |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const std::string scene : {"corridor", "arena"})
+    for (const std::string robot : {"kurt3d", "wheeled", "compact"}) {
+      const auto all = simulate(robot, 16, scene);
+      for (std::size_t n : {2, 3, 4, 6, 8, 16})
+        for (double voxel : {0.05, 0.10})
+          for (double persistence : {0.8, 1.0}) {
+            if (n != 8 && (voxel != 0.05 || persistence != 1.0))
+              continue; // the voxel settings at 8 scans, the scan count at the defaults
+            const auto clouds = cloudsOf(std::vector<SimulatedScan>(all.begin(), all.begin() + n));
+            SelfHitRegion region;
+            region.setMinScans(2);
+            region.setVoxelSize(voxel);
+            region.setPersistence(persistence);
+            region.learn(clouds);
+            std::size_t scenery = 0, scenery_marked = 0, robot_points = 0, robot_marked = 0;
+            for (std::size_t k = 0; k < n; ++k)
+              for (const auto& p : *all[k].labels) {
+                if (!std::isfinite(p.x) || p.label == 0)
+                  continue;
+                const bool marked = region.contains(p.getVector3fMap().cast<double>());
+                (p.label == kArtefact ? robot_points : scenery) += 1;
+                (p.label == kArtefact ? robot_marked : scenery_marked) += marked;
+              }
+            std::printf("| %s | %s | %zu | %.2f | %.1f | %zu | %.2f %% | %.2f %% |\n", scene.c_str(), robot.c_str(), n,
+                        voxel, persistence, scenery_marked, 100.0 * scenery_marked / scenery,
+                        100.0 * robot_marked / robot_points);
+            if (n >= 6) {
+              EXPECT_EQ(scenery_marked, 0u) << scene << ", " << robot << ", " << n << " scans";
+              EXPECT_GE(double(robot_marked), 0.99 * robot_points) << scene << ", " << robot;
+            }
+          }
+    }
+}
+
 // Why there is no fixed default: on the compact robot the former Kurt3D cylinder labels real
 // floor "artefact".
 TEST(SelfHitRegion, TheOldKurt3dCylinderRemovesRealFloorOnACompactRobot)
