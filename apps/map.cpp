@@ -310,7 +310,7 @@ run(const CommandLine& cl)
     std::cerr << "\npcl_semantic_map: interrupted; no output written\n";
     return 130;
   }
-  std::cerr << "pcl_semantic_map: self-hits: " << self_hit_note << "\n";
+  std::cerr << "pcl_semantic_map: note: self-hits: " << self_hit_note << "\n";
   const double moved = mapper.finish();
   const double total_ms = start.elapsedMs();
   if (g_interrupted) {

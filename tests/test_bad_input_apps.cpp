@@ -467,8 +467,8 @@ makeSimulatedSequence(const std::string& dir, int scans)
   ASSERT_EQ(r.exit_code, 0) << describe(r);
 }
 
-/// Exit 1 after mapping began: warnings about earlier scans may come first, the error line
-/// (naming `names`) is the last.
+/// Exit 1 after mapping began: warnings about earlier scans and notes (what was assumed) may
+/// come first, the error line (naming `names`) is the last.
 void
 expectLateError(const std::string& tool, const RunResult& r, const std::string& names)
 {
@@ -479,7 +479,8 @@ expectLateError(const std::string& tool, const RunResult& r, const std::string& 
   EXPECT_NE(lines.back().find(names), std::string::npos) << "the message should name '" << names << "'\n"
                                                          << describe(r);
   for (std::size_t i = 0; i + 1 < lines.size(); ++i)
-    EXPECT_NE(lines[i].find(": warning: "), std::string::npos) << describe(r);
+    EXPECT_TRUE(lines[i].find(": warning: ") != std::string::npos || lines[i].find(": note: ") != std::string::npos)
+        << describe(r);
 }
 
 bool
