@@ -7,6 +7,7 @@
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 
 #include <pcl/filters/voxel_grid.h>
@@ -24,7 +25,9 @@ using Classifier = GradientClassifier<pcl::PointXYZ, PointXYZSemantic>;
 
 namespace
 {
-const char* kUsage = "usage: bench_classifier [--scans N] [--unorganized-only]\n";
+const char* kUsage = "usage: bench_classifier [--scans N] [--unorganized-only] [--robot kurt3d|wheeled|compact|none]\n"
+                     "  --robot: the simulated robot (default kurt3d); with --robot, organized scans are also\n"
+                     "  labelled with the self-hit region learned from the sequence (SelfHitRegion, >= 6 scans)\n";
 
 /// confusion[truth][predicted] over valid points whose truth is not unknown or artefact.
 using Confusion = std::array<std::array<std::size_t, kNumLabels>, kNumLabels>;
@@ -67,7 +70,14 @@ organizedTable(const CommandLine& cl, int scans)
       ScannerModel scanner;
       scanner.setRangeNoiseSigma(sigma);
       ScanSimulator sim(Scene::byName(scene_name), scanner);
+      sim.setRobot(RobotModel::byName(cl.get("--robot", "kurt3d")));
       const auto sequence = sim.simulateSequence(scans, 7);
+      // The self-hit region learned from the sequence (empty with fewer than 6 scans).
+      SelfHitRegion self_hits;
+      std::vector<SelfHitRegion::Cloud::ConstPtr> clouds;
+      for (const auto& s : sequence)
+        clouds.push_back(s.cloud);
+      self_hits.learn(clouds);
       for (auto mode : {Classifier::Mode::Central, Classifier::Mode::Paper}) {
         Confusion confusion{};
         double ms = 0;
@@ -75,6 +85,7 @@ organizedTable(const CommandLine& cl, int scans)
           Classifier c;
           c.setMode(mode);
           c.setSigma(0.03); // the classifier keeps the nominal sensor sigma whatever the noise
+          c.setArtefactRegion(self_hits);
           c.setInputCloud(s.cloud);
           if (cl.has("--smoothing"))
             c.setRangeSmoothing(cl.getInteger("--smoothing", 2, 0, 20));
@@ -231,5 +242,5 @@ int
 main(int argc, char** argv)
 {
   return runTool("bench_classifier", kUsage, run, argc, argv, {"--unorganized-only"},
-                 {"--scans", "--smoothing", "--central-dmin"});
+                 {"--scans", "--smoothing", "--central-dmin", "--robot"});
 }
