@@ -81,11 +81,11 @@ struct Row
 };
 
 /// Labels a scan as pcl_semantic_register does (classifyScan: no self-hit region learned
-/// from two scans, no robot box).
+/// from two scans; `robot`: the --robot-box a user of that robot gives, if any).
 Cloud::Ptr
-classify(const Xyz::Ptr& cloud, bool rows)
+classify(const Xyz::Ptr& cloud, bool rows, const SelfHitRegion& robot = SelfHitRegion())
 {
-  return classifyScan(cloud, rows);
+  return classifyScan(cloud, rows, false, robot);
 }
 
 Xyz::Ptr
@@ -110,16 +110,22 @@ setLabelled(Case& c, const Cloud::Ptr& source, const Cloud::Ptr& target)
 Case
 roomCase(const std::filesystem::path& data)
 {
+  // The robot under this scanner: 24 k points per scan within 1 m of the sensor, z −0.80 …
+  // −0.09 m (the floor is at −1.3 m), so the user's --robot-box -0.6,-0.9,-1.0,0.6,0.7,0.0.
+  // Without it (the default for a pair: nothing to learn from) the robot's points, fixed in
+  // the sensor frame, pull every method towards no motion: docs/bench/real_pairs_no_robot_box.md.
+  SelfHitRegion robot;
+  robot.setBox(Eigen::Vector3f(-0.6f, -0.9f, -1.0f), Eigen::Vector3f(0.6f, 0.7f, 0.0f));
   auto load = [&](const char* name) {
     const auto raw = loadScan((data / "pcl_room_scans" / name).string());
-    return classify(organizeProfiles(*raw, ProfileOrganizerOptions(), name).cloud, false);
+    return classify(organizeProfiles(*raw, ProfileOrganizerOptions(), name).cloud, false, robot);
   };
   Case c;
   setLabelled(c, load("room_scan2.pcd"), load("room_scan1.pcd"));
   c.guess.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.6931f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
   c.guess.topRightCorner<3, 1>() = Eigen::Vector3f(1.79387f, 0.720047f, 0.f);
   c.first_max_distance = 1.0; // the guess is ~0.7 m off
-  c.title = "room_scan2 → room_scan1 (NDT tutorial guess, ~0.7 m off; first d_max 1.0 m)";
+  c.title = "room_scan2 → room_scan1 (NDT tutorial guess, ~0.7 m off; first d_max 1.0 m; robot box)";
   return c;
 }
 
