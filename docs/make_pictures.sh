@@ -10,11 +10,13 @@ trap 'rm -rf "$TMP"' EXIT
 IMG="$ROOT/docs/images"
 mkdir -p "$IMG"
 
+# The robot under the room scans' scanner (see bench_real_pairs): its points are labelled artefact.
+ROOM_ROBOT="-0.6,-0.9,-1.0,0.6,0.7,0.0"
 # Fig. 3 analogue: labelled single scans (PCL room scan: yawing scanner; 3DTK: pitching scanner).
 "$BIN/pcl_semantic_convert" --format profiles "$DATA/pcl_room_scans" "$TMP/room" >/dev/null
 "$BIN/pcl_semantic_convert" --format 3dtk "$DATA/3dtk_dat" "$TMP/3dtk" >/dev/null
-"$BIN/pcl_semantic_classify" "$TMP/room/scan000.pcd" "$TMP/room0.pcd"
-"$BIN/pcl_semantic_classify" "$TMP/room/scan001.pcd" "$TMP/room1.pcd" >/dev/null
+"$BIN/pcl_semantic_classify" "$TMP/room/scan000.pcd" "$TMP/room0.pcd" --robot-box "$ROOM_ROBOT"
+"$BIN/pcl_semantic_classify" "$TMP/room/scan001.pcd" "$TMP/room1.pcd" --robot-box "$ROOM_ROBOT" >/dev/null
 "$BIN/pcl_semantic_classify" "$TMP/3dtk/scan000.pcd" "$TMP/3dtk0.pcd"
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$IMG/room_scan1_labels_side.png" --view side --max-pixels 1200
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$IMG/room_scan1_labels_top.png" --view top --max-pixels 1200
