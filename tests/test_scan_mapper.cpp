@@ -228,11 +228,12 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
   ScanMapper mapper;
   ScanMapper::Prediction prediction;
   EXPECT_TRUE(isNear(mapper.predictPose(nullptr, prediction), Eigen::Isometry3d::Identity()));
-  const auto& first = mapper.addScan(scans[0].cloud);
+  // Copies: addScan returns a reference into the records, which the next addScan may move.
+  const ScanMapper::ScanRecord first = mapper.addScan(scans[0].cloud);
   EXPECT_EQ(first.prediction, ScanMapper::Prediction::PreviousPose);
   EXPECT_FALSE(first.has_odometry);
   const Eigen::Isometry3d pose0 = first.pose;
-  const auto& second = mapper.addScan(scans[1].cloud); // no velocity known yet: from scan 0's pose
+  const ScanMapper::ScanRecord second = mapper.addScan(scans[1].cloud); // no velocity known yet: from scan 0's pose
   EXPECT_EQ(second.prediction, ScanMapper::Prediction::PreviousPose);
   EXPECT_TRUE(isNear(second.initial_pose, pose0));
   // d_max started at 3 sigma of the prior (no prediction error seen yet).
@@ -242,7 +243,7 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
   EXPECT_DOUBLE_EQ(second.registration.per_iteration.back().max_distance,
                    ScanMapper::Options().adaptive.final_max_distance);
   const Eigen::Isometry3d pose1 = second.pose;
-  const auto& third = mapper.addScan(scans[2].cloud);
+  const ScanMapper::ScanRecord third = mapper.addScan(scans[2].cloud);
   EXPECT_EQ(third.prediction, ScanMapper::Prediction::ConstantVelocity);
   EXPECT_TRUE(isNear(third.initial_pose, pose1 * (pose0.inverse() * pose1))); // pose_1 · (pose_0⁻¹ · pose_1)
   EXPECT_NE(third.predicted_sigma, second.predicted_sigma) << "scan 1's prediction error was learnt";
@@ -252,11 +253,11 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
 
   // With odometry: the odometry increment, and the fixed schedule.
   ScanMapper with_odometry;
-  const auto& anchor = with_odometry.addScan(scans[0].cloud, scans[0].odometry_pose);
+  const ScanMapper::ScanRecord anchor = with_odometry.addScan(scans[0].cloud, scans[0].odometry_pose);
   EXPECT_TRUE(isNear(anchor.pose, scans[0].odometry_pose));
   EXPECT_EQ(anchor.prediction, ScanMapper::Prediction::Odometry);
   const Eigen::Isometry3d anchor_pose = anchor.pose;
-  const auto& next = with_odometry.addScan(scans[1].cloud, scans[1].odometry_pose);
+  const ScanMapper::ScanRecord next = with_odometry.addScan(scans[1].cloud, scans[1].odometry_pose);
   EXPECT_EQ(next.prediction, ScanMapper::Prediction::Odometry);
   EXPECT_TRUE(isNear(next.initial_pose, anchor_pose * (scans[0].odometry_pose.inverse() * scans[1].odometry_pose)));
   EXPECT_EQ(next.predicted_sigma, 0.0);
