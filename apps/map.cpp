@@ -2,6 +2,7 @@
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/median.h>
 #include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/io/json_writer.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
@@ -10,6 +11,8 @@
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/visualization/projection_image.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/mapping/map_quality.h>
+#include <pcl_semantic/visualization/floor_band_image.h>
 
 #include <algorithm>
 #include <atomic>
@@ -32,7 +35,8 @@ const char* kUsage =
     "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) [+ odometry.txt] [+ groundtruth.txt];\n"
     "          without odometry.txt each pose is predicted (constant velocity) and d_max starts\n"
     "          at 3 sigma of the prediction errors so far (KISS-ICP), halving to 0.05 m\n"
-    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, report.json go;\n"
+    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, floor_band.png\n"
+    "                        (side view of the floor, 20x exaggerated) and report.json go;\n"
     "                        written together: an older set there is replaced as a whole, and\n"
     "                        a directory holding other files is refused\n"
     "  --metascan            register each scan against all registered scans (default: previous)\n"
@@ -64,7 +68,8 @@ std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
 
 /// The files of one output set (and so the only ones an older OUTDIR may hold to be replaced).
-const char* const kOutputs[] = {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "report.json"};
+const char* const kOutputs[] = {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "floor_band.png",
+                                "report.json"};
 
 bool
 isMapOutput(const std::string& name)
@@ -106,9 +111,101 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
   json.endArray().endObject();
 }
 
+/// The map's quality without ground truth (map_quality.h): each scan against its predecessor
+/// at the final poses, and the final map's floor.
+struct MapQuality
+{
+  std::vector<PairOverlap> pairs;  ///< pairs[i − 1]: scan i against scan i − 1
+  FloorThickness floor;
+  bool picture = false;            ///< floor_band.png written
+  /// Median share within 5 cm and RMS over the measured pairs, the lowest share and its scan.
+  double median_share = 0, median_rms = 0, min_share = 0;
+  std::size_t min_scan = 0, measured = 0;
+  double ms = 0;                   ///< time to measure it all
+};
+
+MapQuality
+measureMapQuality(const ScanMapper& mapper, const ScanMapper::LabelledCloud& map)
+{
+  const Stopwatch watch;
+  MapQuality q;
+  std::vector<const ScanMapper::LabelledCloud*> scans;
+  for (std::size_t i = 0; i < mapper.size(); ++i)
+    scans.push_back(&mapper.getLabelledScan(i));
+  q.pairs = measureConsecutiveOverlaps(scans, mapper.getPoses());
+  std::vector<double> shares, rms;
+  q.min_share = 1.0;
+  for (std::size_t i = 0; i < q.pairs.size(); ++i)
+    if (q.pairs[i].available()) {
+      shares.push_back(q.pairs[i].share);
+      if (q.pairs[i].within)
+        rms.push_back(q.pairs[i].rms);
+      if (q.pairs[i].share <= q.min_share) {
+        q.min_share = q.pairs[i].share;
+        q.min_scan = i + 1;
+      }
+    }
+  q.measured = shares.size();
+  q.median_share = median(shares);
+  q.median_rms = median(rms);
+  FloorThicknessOptions options;
+  options.keep_samples = true;
+  q.floor = measureFloorThickness(map, options);
+  q.ms = watch.elapsedMs();
+  return q;
+}
+
+void
+writeQuality(JsonWriter& json, const MapQuality& q, const ScanSequence& seq)
+{
+  json.key("quality").beginObject()
+      .member("overlap_distance_m", kOverlapDistance)
+      .member("pairing", "scan i's finite, non-artefact points (full resolution, final poses) against the nearest "
+                         "point of the same label in scan i-1 (exact search), as the ICP pairs");
+  json.key("pairs").beginArray();
+  for (std::size_t i = 0; i < q.pairs.size(); ++i) {
+    const PairOverlap& o = q.pairs[i];
+    json.beginObject(true).member("scan", fs::path(seq.scan_files[i + 1]).filename().string())
+        .member("against", fs::path(seq.scan_files[i]).filename().string())
+        .member("points", o.points).member("within", o.within).member("available", o.available());
+    if (o.available())
+      json.member("share_within", o.share);
+    if (o.within)
+      json.member("rms_m", o.rms);
+    json.endObject();
+  }
+  json.endArray().member("pairs_measured", q.measured);
+  if (q.measured)
+    json.member("median_share_within", q.median_share).member("median_rms_m", q.median_rms)
+        .member("min_share_within", q.min_share).member("min_share_scan", fs::path(seq.scan_files[q.min_scan]).filename().string());
+  const FloorThickness& f = q.floor;
+  json.key("floor").beginObject()
+      .member("available", f.available())
+      .member("statistic", "per cell_size_m x-y cell: a plane fitted to the floor points within 0.10 m of the cell's "
+                           "median height (refitted to those within 3 x 1.4826 x MAD); thickness_m = median over "
+                           "the cells of the 5-95 % band (95th minus 5th percentile) of the signed distances")
+      .member("cell_size_m", f.cell_size)
+      .member("floor_points", f.floor_points)
+      .member("points", f.points)
+      .member("cells", f.cells)
+      .member("cells_skipped", f.cells_skipped);
+  if (f.available())
+    json.member("thickness_m", f.thickness())
+        .member("median_cell_rms_m", f.median_cell_rms)
+        .member("pooled_rms_m", f.pooled_rms)
+        .member("pooled_p05_m", f.pooled_p05)
+        .member("pooled_p95_m", f.pooled_p95);
+  else
+    json.member("why_not", f.why_not);
+  if (q.picture)
+    json.member("picture", "floor_band.png");
+  json.endObject().member("quality_ms", q.ms).endObject();
+}
+
 void
 writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequence& seq,
-            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error, bool paper)
+            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error, bool paper,
+            const MapQuality& quality)
 {
   writeFileAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp);
@@ -127,6 +224,7 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
     if (odometry_error)
       json.member("odometry_ate_m", odometry_error->translation_rmse)
           .member("odometry_rotation_error_deg", odometry_error->rotation_rmse_deg);
+    writeQuality(json, quality, seq);
     json.endObject();
     out << "\n";
     return static_cast<bool>(out.flush());
@@ -215,7 +313,7 @@ struct Accuracy
 /// number of map points.
 std::size_t
 writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSequence& seq,
-             const MapSettings& settings, double total_ms, const Accuracy& accuracy)
+             const MapSettings& settings, double total_ms, const Accuracy& accuracy, MapQuality& quality)
 {
   PoseList poses;
   const auto estimated = mapper.getPoses();
@@ -235,14 +333,19 @@ writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSeq
   saveLabelledScan(dir.file("map.pcd"), *map);
   plan.save(dir.file("floorplan.png"));
   top.save(dir.file("map_top.png"));
+  quality = measureMapQuality(mapper, *map);
+  if (quality.floor.available()) {
+    FloorBandImage(quality.floor).save(dir.file("floor_band.png"));
+    quality.picture = true;
+  }
   writeReport(dir.file("report.json"), mapper, seq, total_ms, accuracy.estimated.get(), accuracy.odometry.get(),
-              settings.paper);
+              settings.paper, quality);
   return map->size();
 }
 
 void
 printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t map_points, double total_ms,
-             double moved, const Accuracy& accuracy)
+             double moved, const Accuracy& accuracy, const MapQuality& quality)
 {
   std::size_t warnings = 0;
   for (const auto& r : mapper.getRecords())
@@ -260,9 +363,23 @@ printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t 
                 << " cm, " << std::setprecision(3) << accuracy.odometry->rotation_rmse_deg << " deg)";
     std::cout << "\n";
   }
+  std::cout << "quality: ";
+  if (quality.measured)
+    std::cout << std::setprecision(1) << quality.measured << " scan pair(s), median " << quality.median_share * 100
+              << " % of points within 5 cm (lowest " << quality.min_share * 100 << " %, "
+              << mapper.getRecords()[quality.min_scan].name << "), RMS " << std::setprecision(2)
+              << quality.median_rms * 100 << " cm; ";
+  else
+    std::cout << "no scan pair; ";
+  if (quality.floor.available())
+    std::cout << "floor thickness " << std::setprecision(2) << quality.floor.thickness() * 100
+              << " cm (5-95 % band, median of " << quality.floor.cells << " 1 m cells; RMS "
+              << quality.floor.median_cell_rms * 100 << " cm)\n";
+  else
+    std::cout << "floor thickness not available (" << quality.floor.why_not << ")\n";
   const fs::path out(settings.out_dir);
   std::cout << "wrote " << (out / "poses.txt").string() << ", map.pcd (pcl_viewer " << (out / "map.pcd").string()
-            << "), floorplan.png, map_top.png, report.json\n";
+            << "), floorplan.png, map_top.png, " << (quality.picture ? "floor_band.png, " : "") << "report.json\n";
 }
 
 int
@@ -324,14 +441,15 @@ run(const CommandLine& cl)
       accuracy.odometry.reset(new TrajectoryError(compareTrajectories(seq.odometry, seq.groundtruth)));
   }
   std::size_t map_points = 0;
+  MapQuality quality;
   try {
-    map_points = writeOutputs(out, mapper, seq, settings, total_ms, accuracy);
+    map_points = writeOutputs(out, mapper, seq, settings, total_ms, accuracy, quality);
   }
   catch (const IoError& e) {
     throw IoError(out.inTargetTerms(e.what())); // name OUTDIR/map.pcd, not the temporary
   }
   out.commit();
-  printSummary(mapper, settings, map_points, total_ms, moved, accuracy);
+  printSummary(mapper, settings, map_points, total_ms, moved, accuracy, quality);
   return 0;
 }
 } // namespace

@@ -144,15 +144,23 @@ ProjectionImage::countDrawn() const
 }
 
 void
-ProjectionImage::save(const std::string& path) const
+saveRgbPng(const std::string& path, const std::vector<std::uint8_t>& rgb, int width, int height)
 {
+  if (width <= 0 || height <= 0 || rgb.size() != static_cast<std::size_t>(width) * height * 3)
+    throw InputError("saveRgbPng: the raster does not match its size");
   writeFileAtomically(path, [&](const std::string& tmp) {
     const std::string png_tmp = tmp + ".png";
-    pcl::io::saveRgbPNGFile(png_tmp, rgb_.data(), width_, height_);
+    pcl::io::saveRgbPNGFile(png_tmp, rgb.data(), width, height);
     std::error_code ec;
     std::filesystem::rename(png_tmp, tmp, ec);
     return !ec;
   });
+}
+
+void
+ProjectionImage::save(const std::string& path) const
+{
+  saveRgbPng(path, rgb_, width_, height_);
 }
 
 double

@@ -14,6 +14,11 @@
 
 namespace pcl_semantic
 {
+/// Writes an RGB raster (width × height, rows top down, 3 bytes a pixel) as a PNG,
+/// atomically (complete or absent): the one PNG writer of the pictures.
+void
+saveRgbPng(const std::string& path, const std::vector<std::uint8_t>& rgb, int width, int height);
+
 /// An RGB raster of a parallel projection, fixed metres per pixel:
 /// Top: seen from +z (x right, y up); Side: seen from −y (x right, z up); Front: seen from
 /// +x looking back at the origin (−y right, z up).
