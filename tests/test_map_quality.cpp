@@ -409,3 +409,37 @@ TEST(MapApp, ReportsTheMapQualityAndDrawsTheFloorBand)
   EXPECT_NE(run.out.find("quality: "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("floor_band.png"), std::string::npos) << run.out;
 }
+
+TEST(MapApp, AMapWithoutAFloorSaysSoAndDrawsNoPicture)
+{
+  // The corridor's floor hits removed (their ground-truth label): no floor to measure.
+  test_support::TempDir dir("map_quality_no_floor");
+  ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
+  const auto scans = sim.simulateSequence(3, 3);
+  fs::create_directories(dir / "seq");
+  PoseList odometry;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    pcl::PointCloud<pcl::PointXYZ> cloud = *scans[i].cloud;
+    for (std::size_t k = 0; k < cloud.size(); ++k)
+      if ((*scans[i].labels)[k].label == static_cast<std::uint32_t>(SemanticLabel::Floor))
+        cloud[k].x = cloud[k].y = cloud[k].z = NAN;
+    cloud.is_dense = false;
+    saveScan(dir / ("seq/" + scanFileName(static_cast<int>(i))), cloud);
+    odometry.emplace_back(static_cast<int>(i), scans[i].odometry_pose);
+  }
+  writeTumPoses(dir / "seq/odometry.txt", odometry);
+  const auto run = test_support::runTool("map", {dir / "seq", "--out", dir / "map", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  const std::size_t floor = report.find("\"floor\": {");
+  ASSERT_NE(floor, std::string::npos) << report;
+  EXPECT_EQ(report.find("\"available\": false", floor), report.find("\"available\"", floor)) << report;
+  EXPECT_NE(report.find("\"why_not\"", floor), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"thickness_m\""), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"picture\""), std::string::npos) << report;
+  EXPECT_EQ(report.find("null"), std::string::npos) << report;
+  EXPECT_FALSE(fs::exists(dir / "map/floor_band.png"));
+  EXPECT_TRUE(fs::exists(dir / "map/map.pcd"));
+  EXPECT_NE(run.out.find("floor thickness not available"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("floor_band.png"), std::string::npos) << run.out;
+}
