@@ -29,6 +29,9 @@ const char* kUsage =
     "  --guess FILE           initial transform: 16 numbers (4x4 rigid, row-major) or one TUM line\n"
     "  --out FILE             aligned source (default aligned.pcd)\n"
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
+    "  --metric point-to-plane|point-to-point   what the ICP minimises (default point-to-plane:\n"
+    "                         distances along the target's label-aware normals, robust weights,\n"
+    "                         point to point in the coarse d_max steps; point-to-point: the paper's)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
     "  --exact | --uncached   exact nearest neighbours / approximate without the leaf cache\n"
     "                         (default --cached: the paper's approximate answers, leaf cache)\n"
@@ -38,9 +41,10 @@ const char* kUsage =
     "                         for all of the first 15 iterations then 0.05 m, no refinement, SVD;\n"
     "                         the paper's gradient rule for unlabelled scans; excludes --exact,\n"
     "                         --cached, --uncached and --refine (--schedule still applies)\n"
-    "  --schedule LIST        d_max steps ITER:METRES,... (default with --guess: 0:0.15,15:0.05,\n"
-    "                         the paper's; without: 0:1,5:0.5,10:0.25,15:0.125,20:0.05, coarse to\n"
-    "                         fine from the identity, a step ending early when it converges)\n"
+    "  --schedule LIST        d_max steps ITER:METRES,... (default point-to-plane: with --guess\n"
+    "                         0:0.5,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
+    "                         0:0.15,15:0.05, the paper's, without 0:1,5:0.5,10:0.25,15:0.125,20:0.05;\n"
+    "                         coarse to fine, a step ending early when it converges)\n"
     "  --max-iterations N     iteration cap (default 50; reaching it is reported with the reason:\n"
     "                         the last d_max never reached, or still moving by how much)\n"
     "  --profile-axis columns|rows   layout for classifying unlabelled scans\n"
@@ -166,7 +170,13 @@ run(const CommandLine& cl)
   const std::string axis = cl.get("--profile-axis", "columns");
   if (axis != "columns" && axis != "rows")
     throw UsageError("--profile-axis must be columns or rows, got '" + axis + "'");
+  ErrorMetric metric = ErrorMetric::PointToPlane;
+  if (cl.has("--metric") && !parseErrorMetric(cl.get("--metric", ""), metric))
+    throw UsageError("--metric must be point-to-plane or point-to-point, got '" + cl.get("--metric", "") + "'");
+  if (paper && cl.has("--metric") && metric != ErrorMetric::PointToPoint)
+    throw UsageError("--paper is the point-to-point metric; it excludes --metric " + cl.get("--metric", ""));
   Icp icp;
+  icp.setErrorMetric(metric);
   if (paper)
     setPaperPreset(icp, !cl.has("--no-semantic"));
   icp.setSemantic(!cl.has("--no-semantic"));
@@ -189,7 +199,7 @@ run(const CommandLine& cl)
   }
   else if (!paper && !cl.has("--guess")) {
     // No guess: the identity may be as far off as a car's sweep-to-sweep motion, so start wide.
-    icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess().steps());
+    icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
   }
   const std::string schedule_used = scheduleText(icp.getMaxDistanceSchedule());
   const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
@@ -208,8 +218,9 @@ run(const CommandLine& cl)
   icp.align(aligned, guess);
   const auto& r = icp.getResult();
   const Eigen::Matrix4f t = icp.getFinalTransformation();
-  std::printf("d_max schedule (%s): %s\n", cl.has("--schedule") ? "--schedule" : paper ? "--paper" : cl.has("--guess") ? "--guess given: the paper's" : "no --guess",
+  std::printf("d_max schedule (%s): %s\n", cl.has("--schedule") ? "--schedule" : paper ? "--paper" : cl.has("--guess") ? "--guess given" : "no --guess",
               schedule_used.c_str());
+  std::printf("metric: %s\n", errorMetricName(icp.getErrorMetric()));
   std::printf("transform (source -> target):\n");
   for (int i = 0; i < 4; ++i)
     std::printf("  %12.6f %12.6f %12.6f %12.6f\n", t(i, 0), t(i, 1), t(i, 2), t(i, 3));
@@ -237,5 +248,5 @@ main(int argc, char** argv)
 {
   return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--paper",
                   "--no-artefacts"},
-                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial", "--robot-box"});
+                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial", "--robot-box", "--metric"});
 }

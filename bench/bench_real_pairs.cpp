@@ -293,7 +293,7 @@ std::vector<Row>
 runCase(const Case& c, int repeat)
 {
   const DistanceSchedule schedule =
-      c.no_guess ? DistanceSchedule::withoutGuess() : DistanceSchedule({{0, c.first_max_distance}, {15, 0.05}});
+      c.no_guess ? DistanceSchedule::withoutGuess(ErrorMetric::PointToPoint) : DistanceSchedule({{0, c.first_max_distance}, {15, 0.05}});
   std::vector<Row> rows;
   if (c.source)
     for (const bool paper : {true, false})

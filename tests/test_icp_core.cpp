@@ -54,7 +54,7 @@ struct Problem
   Core::Estimator
   estimator() const
   {
-    return [this](const pcl::Correspondences& pairs, Eigen::Matrix4f& t) {
+    return [this](const pcl::Correspondences& pairs, const Eigen::Matrix4f&, double, Eigen::Matrix4f& t) {
       arun.estimateRigidTransformation(*source, *target, pairs, t);
     };
   }
@@ -108,9 +108,22 @@ TEST(DistanceSchedule, CoarseToFineHalvesDownToTheFinalDistance)
   EXPECT_THROW(DistanceSchedule::coarseToFine(1.0, 0.0, 10), InputError);
   EXPECT_THROW(DistanceSchedule::coarseToFine(NAN, 0.1, 10), InputError);
   EXPECT_THROW(DistanceSchedule::coarseToFine(1.0, 0.1, 0), InputError);
-  const DistanceSchedule without_guess = DistanceSchedule::withoutGuess();
+  const DistanceSchedule without_guess = DistanceSchedule::withoutGuess(ErrorMetric::PointToPoint);
   EXPECT_DOUBLE_EQ(without_guess.maxDistance(0), DistanceSchedule::kWithoutGuessFirst);
   EXPECT_DOUBLE_EQ(without_guess.finalMaxDistance(), DistanceSchedule::kWithoutGuessFinal);
+  const DistanceSchedule plane_without_guess = DistanceSchedule::withoutGuess(ErrorMetric::PointToPlane);
+  ASSERT_EQ(plane_without_guess.size(), 3u);
+  EXPECT_DOUBLE_EQ(plane_without_guess.maxDistance(0), DistanceSchedule::kWithoutGuessFirst);
+  EXPECT_DOUBLE_EQ(plane_without_guess.finalMaxDistance(), DistanceSchedule::kPlaneFinal);
+  const DistanceSchedule plane_guess = DistanceSchedule::withGuess(ErrorMetric::PointToPlane);
+  ASSERT_EQ(plane_guess.size(), 2u);
+  EXPECT_DOUBLE_EQ(plane_guess.maxDistance(0), DistanceSchedule::kPlaneGuessFirst);
+  EXPECT_EQ(plane_guess.steps()[1].first_iteration, DistanceSchedule::kWithoutGuessIterationsPerStep);
+  const DistanceSchedule point_guess = DistanceSchedule::withGuess(ErrorMetric::PointToPoint);
+  ASSERT_EQ(point_guess.size(), 2u) << "point to point with a guess: the paper's";
+  EXPECT_DOUBLE_EQ(point_guess.maxDistance(0), 0.15);
+  EXPECT_DOUBLE_EQ(point_guess.finalMaxDistance(), 0.05);
+  EXPECT_EQ(point_guess.steps()[1].first_iteration, 15);
 }
 
 TEST(ConvergenceRule, SaysWhatTheLastStepChangedAgainstTheEpsilons)

@@ -111,8 +111,10 @@ TEST(PaperPreset, KeepsTheFirstDistanceForAllFifteenIterationsWhereTheDefaultsDr
     EXPECT_DOUBLE_EQ(r.per_iteration[i].max_distance, 0.05) << "iteration " << i;
   EXPECT_TRUE(r.converged) << r.stop_reason;
 
-  // The defaults (early drop on) leave 0.15 m at once on the same pair.
+  // The defaults (early drop on) leave 0.15 m at once on the same pair (the paper's metric
+  // and schedule with the defaults' extras).
   Icp defaults;
+  defaults.setErrorMetric(ErrorMetric::PointToPoint);
   const RegistrationResult d = align(defaults, same);
   ASSERT_GE(d.iterations, 2) << d.stop_reason;
   EXPECT_DOUBLE_EQ(d.per_iteration[1].max_distance, 0.05)
@@ -134,6 +136,7 @@ TEST(PaperPreset, GivesTheSameResultAsTheSettingsSpelledOut)
   Icp preset;
   setPaperPreset(preset);
   Icp spelled;
+  spelled.setErrorMetric(ErrorMetric::PointToPoint);
   spelled.setSearchMode(IcpSearchMode::Approximate);
   spelled.setMaxDistanceSchedule({{0, 0.15}, {15, 0.05}});
   spelled.setAdvanceOnConvergence(false);

@@ -4,6 +4,7 @@
 #include <pcl_semantic/io/kitti_reader.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 
 #include <gtest/gtest.h>
@@ -105,7 +106,7 @@ TEST(RegistrationWithoutGuess, TheKittiPairFromTheIdentityLandsOnGroundTruth)
   const auto source = classify(organizedSweep(kKitti + "/velodyne/000095.bin"));
   const auto target = classify(organizedSweep(kKitti + "/velodyne/000094.bin"));
   SemanticIterativeClosestPoint<PointXYZSemantic> icp;
-  icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess().steps());
+  icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
   icp.setInputSource(source);
   icp.setInputTarget(target);
   Cloud aligned;
@@ -120,6 +121,7 @@ TEST(RegistrationWithoutGuess, TheKittiPairFromTheIdentityLandsOnGroundTruth)
 
   // The paper's schedule from the same identity does not reach it: the prior is what matters.
   SemanticIterativeClosestPoint<PointXYZSemantic> paper;
+  setPaperPreset(paper);
   paper.setInputSource(source);
   paper.setInputTarget(target);
   paper.align(aligned);
@@ -131,8 +133,8 @@ TEST(RegistrationWithoutGuess, TheKittiPairFromTheIdentityLandsOnGroundTruth)
   icp.align(aligned);
   EXPECT_FALSE(icp.hasConverged());
   EXPECT_EQ(icp.getResult().stop, StopReason::IterationCap);
-  EXPECT_EQ(icp.getResult().stop_reason.rfind("iteration cap (3 iterations) before the last d_max: at step 1 of 5 "
-                                              "(d_max 1 m), the final 0.05 m was never used", 0), 0u)
+  EXPECT_EQ(icp.getResult().stop_reason.rfind("iteration cap (3 iterations) before the last d_max: at step 1 of 3 "
+                                              "(d_max 1 m), the final 0.25 m was never used", 0), 0u)
       << icp.getResult().stop_reason;
 }
 
@@ -144,16 +146,30 @@ TEST(RegistrationWithoutGuess, TheRegisterToolDefaultsConvergeOnKittiAndSayWhyWh
   auto run = test_support::runTool("register", {dir / "95.pcd", dir / "94.pcd", "--out", dir / "aligned.pcd"});
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("converged: yes (converged)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("d_max schedule (no --guess): 0:1,5:0.5,10:0.25,15:0.125,20:0.05"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("d_max schedule (no --guess): 0:1,5:0.5,10:0.25"), std::string::npos) << run.out;
   double dt, dr;
   errors(printedTransform(run.out), kittiTruth(), dt, dr);
   EXPECT_LT(dt, 0.015) << run.out;
   EXPECT_LT(dr, 0.1) << run.out;
+  EXPECT_NE(run.out.find("metric: point-to-plane"), std::string::npos) << run.out;
+
+  // The paper's metric from the identity: its own no-guess schedule, down to 0.05 m.
+  run = test_support::runTool("register", {dir / "95.pcd", dir / "94.pcd", "--out", dir / "aligned.pcd", "--metric",
+                                           "point-to-point"});
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("d_max schedule (no --guess): 0:1,5:0.5,10:0.25,15:0.125,20:0.05"), std::string::npos) << run.out;
+  errors(printedTransform(run.out), kittiTruth(), dt, dr);
+  EXPECT_LT(dt, 0.015) << run.out;
+  run = test_support::runTool("register", {dir / "95.pcd", dir / "94.pcd", "--metric", "plane"});
+  EXPECT_EQ(run.exit_code, 2) << run.err;
+  EXPECT_NE(run.err.find("--metric"), std::string::npos) << run.err;
+  run = test_support::runTool("register", {dir / "95.pcd", dir / "94.pcd", "--paper", "--metric", "point-to-plane"});
+  EXPECT_EQ(run.exit_code, 2) << run.err;
 
   run = test_support::runTool(
       "register", {dir / "95.pcd", dir / "94.pcd", "--out", dir / "aligned.pcd", "--max-iterations", "3"});
   EXPECT_EQ(run.exit_code, 3) << "not converged";
-  EXPECT_NE(run.out.find("converged: no (iteration cap (3 iterations) before the last d_max: at step 1 of 5"),
+  EXPECT_NE(run.out.find("converged: no (iteration cap (3 iterations) before the last d_max: at step 1 of 3"),
             std::string::npos) << run.out;
 }
 
@@ -162,7 +178,7 @@ TEST(RegistrationWithoutGuess, TheEthPairFromTheIdentityMeetsTheReference)
   const auto source = classify(loadScan(kEth + "/cloud_1.pcd")); // unorganized, sub-sampled
   const auto target = classify(loadScan(kEth + "/cloud_0.pcd"));
   SemanticIterativeClosestPoint<PointXYZSemantic> icp;
-  icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess().steps());
+  icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
   icp.setInputSource(source);
   icp.setInputTarget(target);
   Cloud aligned;

@@ -136,7 +136,7 @@ TEST(SemanticIcp, PairsOnlyEqualLabelsAndNeverArtefacts)
     sum += c;
   EXPECT_EQ(sum, r.pairs);
   ASSERT_FALSE(r.per_iteration.empty());
-  EXPECT_DOUBLE_EQ(r.per_iteration.front().max_distance, 0.15);
+  EXPECT_DOUBLE_EQ(r.per_iteration.front().max_distance, DistanceSchedule::kPlaneGuessFirst); // the default schedule
 }
 
 TEST(SemanticIcp, IterationCapIsNotConvergence)
@@ -408,8 +408,11 @@ TEST(SemanticIcpAsPclRegistration, RegistersASimulatedPairThroughTheBaseClassOnl
 TEST(SemanticIcpAsPclRegistration, MaxCorrespondenceDistanceAndScheduleLastOneSetWins)
 {
   Icp icp;
-  EXPECT_DOUBLE_EQ(icp.getMaxCorrespondenceDistance(), 0.05); // the paper schedule's last d_max
+  // The default (point-to-plane) schedule's last d_max.
+  EXPECT_DOUBLE_EQ(icp.getMaxCorrespondenceDistance(), DistanceSchedule::kPlaneFinal);
   EXPECT_EQ(icp.getMaxDistanceSchedule().size(), 2u);
+  icp.setErrorMetric(ErrorMetric::PointToPoint); // no schedule set yet: the paper's follows
+  EXPECT_DOUBLE_EQ(icp.getMaxCorrespondenceDistance(), 0.05);
   icp.setMaxCorrespondenceDistance(0.2);
   ASSERT_EQ(icp.getMaxDistanceSchedule().size(), 1u);
   EXPECT_DOUBLE_EQ(icp.getMaxDistanceSchedule()[0].max_distance, 0.2);
@@ -518,13 +521,16 @@ TEST(SemanticIcpAsPclRegistration, CorrespondenceRejectorsRunOnEveryIteration)
   const Pair pair = simulatePair("arena", 5);
   auto run = [&](const pcl::registration::CorrespondenceRejector::Ptr& rejector) {
     Icp icp;
+    // The paper's metric: with the plane metric, the 3 cm distance rejector below keeps the
+    // estimate creeping (0.9 mm per iteration at the cap), as any cut inside the range noise.
+    icp.setErrorMetric(ErrorMetric::PointToPoint);
     if (rejector)
       icp.addCorrespondenceRejector(rejector);
     icp.setInputSource(pair.source);
     icp.setInputTarget(pair.target);
     Cloud aligned;
     icp.align(aligned, perturbedGuess(pair.truth));
-    EXPECT_TRUE(icp.hasConverged());
+    EXPECT_TRUE(icp.hasConverged()) << (rejector ? rejector->getClassName() : "none") << ": " << icp.getResult().stop_reason;
     return icp.getResult();
   };
   const RegistrationResult plain = run(nullptr);

@@ -50,8 +50,17 @@ DistanceSchedule::coarseToFine(double first, double final, int iterations_per_st
 }
 
 DistanceSchedule
-DistanceSchedule::withoutGuess()
+DistanceSchedule::withGuess(ErrorMetric metric)
 {
-  return coarseToFine(kWithoutGuessFirst, kWithoutGuessFinal, kWithoutGuessIterationsPerStep);
+  if (metric == ErrorMetric::PointToPlane)
+    return coarseToFine(kPlaneGuessFirst, kPlaneFinal, kWithoutGuessIterationsPerStep);
+  return DistanceSchedule();
+}
+
+DistanceSchedule
+DistanceSchedule::withoutGuess(ErrorMetric metric)
+{
+  const double final = metric == ErrorMetric::PointToPlane ? kPlaneFinal : kWithoutGuessFinal;
+  return coarseToFine(kWithoutGuessFirst, final, kWithoutGuessIterationsPerStep);
 }
 } // namespace pcl_semantic

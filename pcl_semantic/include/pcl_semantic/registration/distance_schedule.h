@@ -3,6 +3,8 @@
 /// The d_max schedule of the semantic ICP: which maximum pair distance applies at which
 /// iteration (paper, section 3: 0.15 m for the first 15 iterations, then 0.05 m).
 
+#include <pcl_semantic/registration/error_metric.h>
+
 #include <cstddef>
 #include <vector>
 
@@ -36,16 +38,31 @@ public:
   /// or iterations_per_step < 1.
   static DistanceSchedule
   coarseToFine(double first, double final, int iterations_per_step);
-  /// For a guess of unknown quality (none given: the identity), e.g. two sweeps of a car:
-  /// coarseToFine(kWithoutGuessFirst, kWithoutGuessFinal, kWithoutGuessIterationsPerStep) =
-  /// {0: 1, 5: 0.5, 10: 0.25, 15: 0.125, 20: 0.05}. Measured (README, "Convergence without a
-  /// good guess"): KITTI 0.57 cm / 0.05° from ground truth, simulated car-lidar pairs 0.44 cm;
-  /// a final 0.1 m ended 0.65 / 0.70 cm, 0.25 m 1.3 / 2.7 cm.
+  /// For a guess from odometry or a constant-velocity prediction:
+  /// - point to point: the paper's {0: 0.15, 15: 0.05};
+  /// - point to plane: coarseToFine(kPlaneGuessFirst, kPlaneFinal, 5) = {0: 0.5, 5: 0.25}.
   static DistanceSchedule
-  withoutGuess();
+  withGuess(ErrorMetric metric);
+  /// For a guess of unknown quality (none given: the identity), e.g. two sweeps of a car:
+  /// coarseToFine(kWithoutGuessFirst, final, kWithoutGuessIterationsPerStep), final
+  /// kWithoutGuessFinal for point to point ({0: 1, 5: 0.5, 10: 0.25, 15: 0.125, 20: 0.05}) and
+  /// kPlaneFinal for point to plane ({0: 1, 5: 0.5, 10: 0.25}). Measured (README, "Convergence
+  /// without a good guess"), point to point: KITTI 0.57 cm / 0.05° from ground truth, simulated
+  /// car-lidar pairs 0.44 cm; a final 0.1 m ended 0.65 / 0.70 cm, 0.25 m 1.3 / 2.7 cm.
+  static DistanceSchedule
+  withoutGuess(ErrorMetric metric);
   static constexpr double kWithoutGuessFirst = 1.0;           ///< m: a car at 10 m/s moves 1 m per 10 Hz sweep
   static constexpr double kWithoutGuessFinal = 0.05;          ///< m: the paper's final d_max
   static constexpr int kWithoutGuessIterationsPerStep = 5;    ///< coarse steps need not converge
+  /// m: the point-to-plane metric's final d_max. It must not cut into the residuals of true
+  /// partners: with range noise σ = 1–3 cm along the ray a 5 cm cut drops the far side of
+  /// noisy pairs and biases the estimate (the paper's cut, and point to point's error floor);
+  /// outliers are left to the robust kernel (scale d_max / 3 ≈ 8 cm ≈ 3σ).
+  static constexpr double kPlaneFinal = 0.25;
+  /// m: the first d_max after a guess, for the point-to-plane metric: a robot's odometry over
+  /// one stop-and-go step (the paper's 0.15 m held for its odometry; the room sample's guess is
+  /// 0.7 m off and needs --schedule).
+  static constexpr double kPlaneGuessFirst = 0.5;
 
   const std::vector<DistanceStep>&
   steps() const { return steps_; }

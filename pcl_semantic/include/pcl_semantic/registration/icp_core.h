@@ -52,8 +52,11 @@ public:
   /// Pairs the source moved by `pose` under `query` (pairSameLabel or pairClosest bound to
   /// the target's trees and the source).
   using Pairer = std::function<LabelPairs(const Eigen::Matrix4f& pose, const PairingQuery& query)>;
-  /// The total transform from the original source points to their `pairs` partners.
-  using Estimator = std::function<void(const pcl::Correspondences& pairs, Matrix4& transform)>;
+  /// The total transform from the original source points to their `pairs` partners; `current`
+  /// is the estimate the pairs were made at and `max_distance` their d_max (a closed form such
+  /// as Arun's needs neither; a linearised one such as PointToPlaneEstimation needs both).
+  using Estimator = std::function<void(const pcl::Correspondences& pairs, const Matrix4& current,
+                                       double max_distance, Matrix4& transform)>;
 
   /// Optional steps of an iteration (the pcl::Registration adaptor's rejectors and
   /// visualization callback).

@@ -27,7 +27,8 @@ paperDistanceSchedule()
 /// - d_max 0.15 m for the first 15 iterations, then 0.05 m, without the early drop to 0.05 m
 ///   when the first stage converges (setAdvanceOnConvergence(false));
 /// - no Besl–McKay acceleration, no exact-search refinement;
-/// - Arun, Huang and Blostein's SVD estimate (ArunTransformationEstimation).
+/// - the point-to-point metric with Arun, Huang and Blostein's SVD estimate
+///   (ArunTransformationEstimation).
 template <typename PointT, typename Scalar>
 void
 setPaperPreset(SemanticIterativeClosestPoint<PointT, Scalar>& icp, bool forest = true)
@@ -38,6 +39,7 @@ setPaperPreset(SemanticIterativeClosestPoint<PointT, Scalar>& icp, bool forest =
   icp.setAdvanceOnConvergence(false);
   icp.setAcceleration(false);
   icp.setExactRefinement(false);
+  icp.setErrorMetric(ErrorMetric::PointToPoint);
   icp.setTransformationEstimation(std::make_shared<ArunTransformationEstimation<PointT, PointT, Scalar>>());
 }
 

@@ -5,7 +5,10 @@
 
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
+#include <pcl_semantic/registration/error_metric.h>
 #include <pcl_semantic/registration/icp_core.h>
+#include <pcl_semantic/registration/label_aware_normals.h>
+#include <pcl_semantic/registration/point_to_plane_estimation.h>
 #include <pcl_semantic/registration/lazy_kd_tree.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
@@ -25,13 +28,23 @@ namespace pcl_semantic
 /// pairSameLabel.
 ///
 /// Each iteration pairs every source point (moved by the current estimate) with the closest
-/// target point of the same label, searched with d_max as the search bound, and estimates
-/// the transform minimising E(R, t) = 1/N Σ ‖m_i − (R d_i + t)‖² (eq. 2) with the
-/// transformation estimator (default ArunTransformationEstimation, Arun et al.). The
-/// estimator sees the ORIGINAL source points and their current partners, so it returns the
-/// total transform directly and the source cloud is never copied per iteration.
+/// target point of the same label, searched with d_max as the search bound, and estimates a new
+/// transform from the ORIGINAL source points and their current partners, so the source cloud is
+/// never copied per iteration. What the estimate minimises is the error metric
+/// (setErrorMetric):
+/// - ErrorMetric::PointToPlane (default): each pair's distance along the partner's surface
+///   normal, the normals from the target's labels and local geometry (LabelAwareNormals,
+///   computed with the trees), robustly weighted, one Gauss–Newton step per iteration
+///   (PointToPlaneEstimation). The coarse schedule steps (d_max above the last step's) use
+///   point to point (setCoarseStepsPointToPoint): from far off, every pair pulls towards its
+///   partner, along walls too, where a plane's pair only pulls along its normal.
+/// - ErrorMetric::PointToPoint (the paper's): E(R, t) = 1/N Σ ‖m_i − (R d_i + t)‖² (eq. 2),
+///   solved by the transformation estimator (default ArunTransformationEstimation, Arun et al.).
 ///
-/// d_max schedule: 0.15 m for iterations 0..14, then 0.05 m (paper), as a DistanceSchedule.
+/// d_max schedule (DistanceSchedule): until setMaxDistanceSchedule or
+/// setMaxCorrespondenceDistance is called, the metric's DistanceSchedule::withGuess: 0.5 m for
+/// iterations 0..4, then 0.25 m (point to plane), or 0.15 m for iterations 0..14, then 0.05 m
+/// (point to point, the paper's).
 /// Convergence (ConvergenceRule): at the LAST schedule step, the change of the estimate
 /// between two iterations is below the translation AND rotation epsilons (defaults 0.1 mm,
 /// 0.001 rad), or the mean squared pair distance changed by at most the relative epsilon
@@ -71,6 +84,9 @@ namespace pcl_semantic
 /// - getFitnessScore (PCL's, not virtual): label-blind, against all finite target points in
 ///   an exact kd-tree built on its first call (LazyKdTree as tree_); as PCL, max_range is
 ///   compared with the SQUARED distance. The label-aware score is getSemanticFitnessScore.
+/// - setTransformationEstimation: used by the point-to-point metric; with the point-to-plane
+///   metric align() throws unless it is an ArunTransformationEstimation (PointToPlaneEstimation
+///   is then used instead; configure it with setPointToPlaneOptions).
 /// - setCorrespondenceEstimation: align() throws (pairs are this class's own; use
 ///   pcl::IterativeClosestPoint with SemanticCorrespondenceEstimation for PCL's loop).
 /// - setSearchMethodTarget / setSearchMethodSource with another tree, setPointRepresentation:
@@ -134,6 +150,25 @@ public:
   /// again (default off; no effect in Exact mode).
   void setExactRefinement(bool refine) { exact_refinement_ = refine; }
   bool getExactRefinement() const { return exact_refinement_; }
+  /// What each iteration minimises (default ErrorMetric::PointToPlane; setPaperPreset sets the
+  /// paper's PointToPoint). While no schedule was set, the schedule follows the metric
+  /// (DistanceSchedule::withGuess(metric)).
+  void setErrorMetric(ErrorMetric metric);
+  ErrorMetric getErrorMetric() const { return error_metric_; }
+  /// How the point-to-plane metric finds the target's surfaces (recomputed on the next align()).
+  void setNormalOptions(const typename LabelAwareNormals<PointT>::Options& options);
+  const typename LabelAwareNormals<PointT>::Options& getNormalOptions() const { return normals_.getOptions(); }
+  /// The point-to-plane estimator's settings (point weight ε, kernel scale).
+  void setPointToPlaneOptions(const typename PointToPlaneEstimation<PointT, Scalar>::Options& options);
+  const typename PointToPlaneEstimation<PointT, Scalar>::Options&
+  getPointToPlaneOptions() const { return plane_estimation_.getOptions(); }
+  /// Point-to-plane metric: the steps before the last use point to point (default true).
+  void setCoarseStepsPointToPoint(bool point_to_point) { coarse_point_to_point_ = point_to_point; }
+  bool getCoarseStepsPointToPoint() const { return coarse_point_to_point_; }
+  /// The target's surfaces the point-to-plane metric used in the last align() (empty before, or
+  /// with the point-to-point metric).
+  const std::vector<SurfaceNormal>& getTargetNormals() const { return target_normals_; }
+
   /// Threads for the pairing and for an ArunTransformationEstimation (the default estimator),
   /// 0 = OpenMP default.
   void setNumberOfThreads(int threads) { threads_ = threads; }
@@ -172,8 +207,10 @@ protected:
   void computeTransformation(PointCloudSource& output, const Matrix4& guess) override;
 
 private:
-  /// Builds the forest (semantic) or the single tree from target_, if outdated.
+  /// Builds the forest (semantic) or the single tree from target_, if outdated, and the
+  /// target's normals when the point-to-plane metric needs them.
   void buildTrees();
+  typename IcpCore<Scalar>::Estimator estimator();
   /// Throws InputError for the pcl::Registration settings this class does not honour.
   void checkPclSettings() const;
   /// The schedule / rule from our setters and PCL's, whichever was set last.
@@ -200,6 +237,12 @@ private:
   double written_transformation_epsilon_ = 0.0, written_rotation_epsilon_ = 0.0, written_fitness_epsilon_ = 0.0;
   bool accelerate_ = true;
   bool exact_refinement_ = false;
+  ErrorMetric error_metric_ = ErrorMetric::PointToPlane;
+  bool schedule_follows_metric_ = true; ///< no schedule set yet: the metric's default
+  bool coarse_point_to_point_ = true;
+  LabelAwareNormals<PointT> normals_;
+  PointToPlaneEstimation<PointT, Scalar> plane_estimation_;
+  std::vector<SurfaceNormal> target_normals_;
   int threads_ = 0;
 
   bool trees_outdated_ = true;

@@ -52,7 +52,7 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     // Total transform from the ORIGINAL source points to their partners (eq. 2).
     Matrix4 updated;
     const Stopwatch estimation_start;
-    estimate_transform(pairs.pairs, updated);
+    estimate_transform(pairs.pairs, estimate, query.max_distance, updated);
     result.estimation_ms += estimation_start.elapsedMs();
     const Matrix4 increment = updated * estimate.inverse();
     estimate = acceleration.update(updated);

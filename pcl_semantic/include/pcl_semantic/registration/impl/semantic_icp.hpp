@@ -30,7 +30,8 @@ SemanticIterativeClosestPoint<PointT, Scalar>::SemanticIterativeClosestPoint()
   this->setSearchMethodTarget(fitness_tree_, false);
   own_reciprocal_tree_ = tree_reciprocal_;
   own_representation_ = fitness_tree_->getPointRepresentation();
-  setMaxDistanceSchedule(schedule_.steps());
+  setMaxDistanceSchedule(DistanceSchedule::withGuess(error_metric_).steps());
+  schedule_follows_metric_ = true;
   writePclEpsilons();
 }
 
@@ -80,8 +81,38 @@ void
 SemanticIterativeClosestPoint<PointT, Scalar>::setMaxDistanceSchedule(const std::vector<DistanceStep>& schedule)
 {
   schedule_ = DistanceSchedule(schedule);
+  schedule_follows_metric_ = false;
   // PCL's value follows, so a later setMaxCorrespondenceDistance is seen as a change.
   corr_dist_threshold_ = schedule_corr_dist_ = schedule_.finalMaxDistance();
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setErrorMetric(ErrorMetric metric)
+{
+  if (metric != error_metric_)
+    trees_outdated_ = true; // the point-to-plane metric needs the target's normals
+  error_metric_ = metric;
+  if (schedule_follows_metric_ && corr_dist_threshold_ == schedule_corr_dist_) {
+    setMaxDistanceSchedule(DistanceSchedule::withGuess(metric).steps());
+    schedule_follows_metric_ = true;
+  }
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setNormalOptions(const typename LabelAwareNormals<PointT>::Options& options)
+{
+  normals_.setOptions(options);
+  trees_outdated_ = true;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setPointToPlaneOptions(
+    const typename PointToPlaneEstimation<PointT, Scalar>::Options& options)
+{
+  plane_estimation_.setOptions(options);
 }
 
 template <typename PointT, typename Scalar>
@@ -189,6 +220,10 @@ SemanticIterativeClosestPoint<PointT, Scalar>::checkPclSettings() const
     throw InputError(name + "setPointRepresentation is not used (the trees search x, y, z)");
   if (!transformation_estimation_)
     throw InputError(name + "setTransformationEstimation was given no estimator");
+  if (error_metric_ == ErrorMetric::PointToPlane &&
+      !std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(transformation_estimation_))
+    throw InputError(name + "setTransformationEstimation is for the point-to-point metric; the point-to-plane "
+                     "metric estimates with its own PointToPlaneEstimation (setPointToPlaneOptions)");
   for (const auto& rejector : correspondence_rejectors_)
     if (rejector->requiresSourceNormals() || rejector->requiresTargetNormals())
       throw InputError(name + "addCorrespondenceRejector: " + rejector->getClassName() +
@@ -249,6 +284,10 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
     single_tree_->setInputCloud(target_, usable);
   }
   target_points_ = usable->size();
+  if (error_metric_ == ErrorMetric::PointToPlane)
+    target_normals_ = normals_.compute(*target_);
+  else
+    target_normals_.clear();
   trees_outdated_ = false;
 }
 
@@ -279,6 +318,32 @@ SemanticIterativeClosestPoint<PointT, Scalar>::pairer() const
     };
   return [this](const Eigen::Matrix4f& pose, const PairingQuery& query) {
     return pairClosest(*single_tree_, *input_, pose, query);
+  };
+}
+
+template <typename PointT, typename Scalar>
+typename IcpCore<Scalar>::Estimator
+SemanticIterativeClosestPoint<PointT, Scalar>::estimator()
+{
+  // The default estimator sums in parallel: with the pairing's thread count.
+  if (auto arun = std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(
+          transformation_estimation_))
+    arun->setNumberOfThreads(threads_);
+  if (error_metric_ == ErrorMetric::PointToPlane) {
+    plane_estimation_.setNumberOfThreads(threads_);
+    // Coarse steps point to point: their d_max is above the last step's.
+    const double coarse_above = coarse_point_to_point_ ? scheduleInForce().finalMaxDistance()
+                                                       : std::numeric_limits<double>::infinity();
+    return [this, coarse_above](const pcl::Correspondences& pairs, const Matrix4& current, double max_distance,
+                                Matrix4& transform) {
+      if (max_distance > coarse_above)
+        transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, transform);
+      else
+        plane_estimation_.estimate(*input_, *target_, target_normals_, pairs, current, max_distance, transform);
+    };
+  }
+  return [this](const pcl::Correspondences& pairs, const Matrix4&, double, Matrix4& transform) {
+    transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, transform);
   };
 }
 
@@ -357,10 +422,6 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
     buildTrees();
     build_ms = build_start.elapsedMs();
   }
-  // The default estimator sums in parallel: with the pairing's thread count.
-  if (auto arun = std::dynamic_pointer_cast<ArunTransformationEstimation<PointT, PointT, Scalar>>(
-          transformation_estimation_))
-    arun->setNumberOfThreads(threads_);
   target_blob_.reset(new pcl::PCLPointCloud2);
   for (const auto& rejector : correspondence_rejectors_)
     if (rejector->requiresTargetPoints() && target_blob_->data.empty())
@@ -375,11 +436,8 @@ SemanticIterativeClosestPoint<PointT, Scalar>::computeTransformation(PointCloudS
   core.pairing.indices = &source;
   const BeslMcKayAcceleration<Scalar> acceleration(BeslMcKayAcceleration<Scalar>::leverOf(*input_, source),
                                                    accelerate_);
-  auto estimator = [this](const pcl::Correspondences& pairs, Matrix4& transform) {
-    transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, transform);
-  };
   Matrix4 estimate;
-  result_ = core.align(pairer(), estimator, acceleration, guess, estimate, callbacks());
+  result_ = core.align(pairer(), estimator(), acceleration, guess, estimate, callbacks());
   result_.build_ms = build_ms;
   result_.source_points = source.size();
   result_.target_points = target_points_;

@@ -1,0 +1,71 @@
+#pragma once
+/// \file point_to_plane_estimation.h
+/// One Gauss–Newton step of the robust point-to-plane metric (ErrorMetric::PointToPlane).
+
+#include <pcl_semantic/registration/label_aware_normals.h>
+
+#include <pcl/correspondence.h>
+#include <pcl/point_cloud.h>
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace pcl_semantic
+{
+/// The transform that lowers E = Σ ρ(e_iᵀ Ω_i e_i), e_i = R d_i + t − m_i, over the pairs
+/// (d_i source, m_i its partner), one Gauss–Newton step from the current estimate.
+///
+/// Ω_i = w n nᵀ + (1 − w + ε) I from the partner's SurfaceNormal (n, w): a clean plane (w = 1)
+/// measures the distance along its normal, a point without a plane (w = 0) the full distance,
+/// and ε (point_weight) keeps a small pull along the surface, so that a corridor whose walls
+/// all face one way still fixes the motion along it. ρ is Geman–McClure's kernel with scale
+/// κ = kernel_ratio · d_max (KISS-ICP ties it to its threshold the same way): each pair is
+/// weighted g_i = 1 / (1 + r_i²/κ²)², so partners at occlusion edges and on clutter, whose
+/// residual is as large as d_max, count little.
+///
+/// Linearised about the current estimate T_c (p_i = T_c d_i): e_i(δ) ≈ e_i − [p_i]× ω + v, δ =
+/// (ω, v), solved from (Σ g Jᵀ Ω J) δ = −Σ g Jᵀ Ω e, J_i = [−[p_i]×, I]; the new estimate is
+/// exp(δ)·T_c. Sums in double, in fixed blocks, so the result does not depend on the thread count.
+template <typename PointT, typename Scalar = float>
+class PointToPlaneEstimation
+{
+public:
+  using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
+  using Cloud = pcl::PointCloud<PointT>;
+
+  struct Options
+  {
+    double point_weight = 0.01; ///< ε
+    double kernel_ratio = 1.0 / 3.0; ///< κ / d_max; 0 = no kernel (least squares)
+  };
+
+  PointToPlaneEstimation() = default;
+  explicit PointToPlaneEstimation(const Options& options) { setOptions(options); }
+
+  /// Throws InputError for a negative or NaN weight or ratio.
+  void setOptions(const Options& options);
+  const Options& getOptions() const { return options_; }
+  /// Threads for the sums (0 = OpenMP default).
+  void setNumberOfThreads(int threads) { threads_ = threads; }
+
+  /// `normals[j]` is the surface of target point j. `updated` = `current` when fewer than 3
+  /// pairs are given or the system is singular.
+  void
+  estimate(const Cloud& source, const Cloud& target, const std::vector<SurfaceNormal>& normals,
+           const pcl::Correspondences& pairs, const Matrix4& current, double max_distance,
+           Matrix4& updated) const;
+
+private:
+  Options options_;
+  int threads_ = 0;
+};
+} // namespace pcl_semantic
+
+#ifdef PCL_NO_PRECOMPILE
+#include <pcl_semantic/registration/impl/point_to_plane_estimation.hpp>
+#else
+#include <pcl_semantic/common/point_type_lists.h>
+#define PCL_INSTANTIATE_ExternPointToPlaneEstimation(T) extern template class pcl_semantic::PointToPlaneEstimation<T, float>;
+PCL_INSTANTIATE(ExternPointToPlaneEstimation, PCL_SEMANTIC_LABELLED_POINT_TYPES)
+#endif

@@ -1,0 +1,411 @@
+// The point-to-plane metric: the target's normals from labels and local geometry, the robust
+// Gauss–Newton estimator, and SemanticIterativeClosestPoint with it against ground truth and
+// against PCL's own point-to-plane ICP on the same simulated pairs.
+#include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/registration/label_aware_normals.h>
+#include <pcl_semantic/registration/paper_preset.h>
+#include <pcl_semantic/registration/point_to_plane_estimation.h>
+#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/simulation/scan_simulator.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/transformation_estimation_svd.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace pcl_semantic;
+using Cloud = pcl::PointCloud<PointXYZSemantic>;
+using Normals = LabelAwareNormals<PointXYZSemantic>;
+using Estimation = PointToPlaneEstimation<PointXYZSemantic, float>;
+using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
+
+namespace
+{
+constexpr std::uint32_t kFloor = static_cast<std::uint32_t>(SemanticLabel::Floor);
+constexpr std::uint32_t kObject = static_cast<std::uint32_t>(SemanticLabel::Object);
+
+/// `n` points on the patch origin + u·a + v·b, u, v in [0, 1), offset along `normal` by
+/// Gaussian noise `sigma`.
+void
+addPlane(Cloud& cloud, const Eigen::Vector3f& origin, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+         int n, float sigma, std::uint32_t label, std::mt19937& rng)
+{
+  std::uniform_real_distribution<float> uniform(0.f, 1.f);
+  std::normal_distribution<float> noise(0.f, sigma);
+  const Eigen::Vector3f normal = a.cross(b).normalized();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = origin + uniform(rng) * a + uniform(rng) * b + (sigma > 0 ? noise(rng) : 0.f) * normal;
+    cloud.push_back(PointXYZSemantic(p.x(), p.y(), p.z(), label));
+  }
+}
+
+/// A 6 × 4 × 2.5 m room: floor, ceiling, four walls; enough planes of every direction to fix
+/// all six degrees of freedom.
+Cloud::Ptr
+room(int per_plane, float sigma, std::uint32_t seed = 1)
+{
+  std::mt19937 rng(seed);
+  Cloud::Ptr c(new Cloud);
+  const auto ceiling = static_cast<std::uint32_t>(SemanticLabel::Ceiling);
+  addPlane(*c, {-3, -2, 0}, {6, 0, 0}, {0, 4, 0}, per_plane, sigma, kFloor, rng);
+  addPlane(*c, {-3, -2, 2.5f}, {0, 4, 0}, {6, 0, 0}, per_plane, sigma, ceiling, rng);
+  addPlane(*c, {-3, -2, 0}, {0, 4, 0}, {0, 0, 2.5f}, per_plane, sigma, kObject, rng);
+  addPlane(*c, {3, -2, 0}, {0, 0, 2.5f}, {0, 4, 0}, per_plane, sigma, kObject, rng);
+  addPlane(*c, {-3, -2, 0}, {0, 0, 2.5f}, {6, 0, 0}, per_plane, sigma, kObject, rng);
+  addPlane(*c, {-3, 2, 0}, {6, 0, 0}, {0, 0, 2.5f}, per_plane, sigma, kObject, rng);
+  // A pillar, so that rotation about z is not only fixed by the room's corners.
+  addPlane(*c, {0.5f, 0.3f, 0}, {0.6f, 0.4f, 0}, {0, 0, 2.5f}, per_plane / 4, sigma, kObject, rng);
+  return c;
+}
+
+Eigen::Matrix4f
+motion(float x, float y, float z, float yaw_deg, float roll_deg = 0.f)
+{
+  Eigen::Affine3f t = Eigen::Affine3f::Identity();
+  t.translation() = Eigen::Vector3f(x, y, z);
+  t.linear() = (Eigen::AngleAxisf(yaw_deg * float(M_PI) / 180.f, Eigen::Vector3f::UnitZ()) *
+                Eigen::AngleAxisf(roll_deg * float(M_PI) / 180.f, Eigen::Vector3f::UnitX())).toRotationMatrix();
+  return t.matrix();
+}
+
+/// Length of a transform's translation.
+double
+shift(const Eigen::Matrix4f& m)
+{
+  return m.topRightCorner<3, 1>().norm();
+}
+
+double
+translationError(const Eigen::Matrix4f& a, const Eigen::Matrix4f& b)
+{
+  return (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm();
+}
+} // namespace
+
+TEST(LabelAwareNormals, FitsPlanesAndWeighsThemByFlatness)
+{
+  const Cloud::Ptr cloud = room(4000, 0.005f);
+  const std::vector<SurfaceNormal> normals = Normals().compute(*cloud);
+  ASSERT_EQ(normals.size(), cloud->size());
+  // Floor (first 4000) and the wall at x = -3 (points 8000..11999).
+  int floor_good = 0, wall_good = 0;
+  for (int i = 0; i < 4000; ++i)
+    floor_good += std::abs(normals[i].normal.z()) > 0.99f && normals[i].weight > 0.8f;
+  for (int i = 8000; i < 12000; ++i)
+    wall_good += std::abs(normals[i].normal.x()) > 0.99f && normals[i].weight > 0.8f;
+  // Patches in the room's corners hold two walls (both objects): no plane there, by design.
+  EXPECT_GT(floor_good, 3900);
+  EXPECT_GT(wall_good, 3600);
+}
+
+TEST(LabelAwareNormals, BinsPerLabelSoAWallFootStaysAWall)
+{
+  // Floor and wall meet along x = 0; a label-blind patch there would mix both.
+  std::mt19937 rng(3);
+  Cloud cloud;
+  addPlane(cloud, {-1, -1, 0}, {1, 0, 0}, {0, 2, 0}, 3000, 0.f, kFloor, rng);
+  addPlane(cloud, {0, -1, 0}, {0, 2, 0}, {0, 0, 1}, 3000, 0.f, kObject, rng);
+  const auto normals = Normals().compute(cloud);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const float along = i < 3000 ? std::abs(normals[i].normal.z()) : std::abs(normals[i].normal.x());
+    ASSERT_GT(along, 0.999f) << "point " << i;
+    ASSERT_GT(normals[i].weight, 0.9f) << "point " << i;
+  }
+}
+
+TEST(LabelAwareNormals, FallsBackToTheLabelOrToNoPlane)
+{
+  Cloud cloud;
+  // Sparse floor: 2 points per 1 m patch at most, no fit at any level -> the up axis.
+  for (int i = 0; i < 5; ++i)
+    cloud.push_back(PointXYZSemantic(3.f * i, 0.f, -1.f, kFloor));
+  // An object line (one ring of a lidar): no plane -> weight 0.
+  for (int i = 0; i < 50; ++i)
+    cloud.push_back(PointXYZSemantic(10.f + 0.004f * i, 5.f, 0.5f, kObject));
+  // A floor patch that leans like a wall (a kerb labelled floor): not taken, up axis instead.
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
+      cloud.push_back(PointXYZSemantic(20.f, 20.f + 0.02f * i, 0.02f * j, kFloor));
+  PointXYZSemantic nan_point(0, 0, 0, kObject);
+  nan_point.x = std::numeric_limits<float>::quiet_NaN();
+  cloud.push_back(nan_point);
+  cloud.push_back(PointXYZSemantic(30.f, 0.f, 0.f, static_cast<std::uint32_t>(SemanticLabel::Artefact)));
+  const auto normals = Normals().compute(cloud);
+  const float fallback = Normals::Options().horizontal_fallback_weight;
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_FLOAT_EQ(normals[i].normal.z(), 1.f);
+    EXPECT_FLOAT_EQ(normals[i].weight, fallback);
+  }
+  for (int i = 5; i < 55; ++i)
+    EXPECT_EQ(normals[i].weight, 0.f) << i;
+  for (int i = 55; i < 155; ++i) {
+    EXPECT_FLOAT_EQ(normals[i].normal.z(), 1.f) << i;
+    EXPECT_FLOAT_EQ(normals[i].weight, fallback) << i;
+  }
+  EXPECT_EQ(normals[155].weight, 0.f);
+  EXPECT_EQ(normals[156].weight, 0.f);
+}
+
+TEST(LabelAwareNormals, RejectsBadOptions)
+{
+  Normals normals;
+  Normals::Options o;
+  o.voxel_size = 0;
+  EXPECT_THROW(normals.setOptions(o), InputError);
+  o = Normals::Options();
+  o.min_points = 2;
+  EXPECT_THROW(normals.setOptions(o), InputError);
+  o = Normals::Options();
+  o.min_planarity = 1.5;
+  EXPECT_THROW(normals.setOptions(o), InputError);
+  EXPECT_NO_THROW(normals.setOptions(Normals::Options()));
+}
+
+TEST(PointToPlaneEstimation, GaussNewtonReachesTheTruthFromKnownPairs)
+{
+  const Cloud::Ptr target = room(1500, 0.f);
+  const Eigen::Matrix4f truth = motion(0.3f, -0.2f, 0.05f, 8.f, 2.f);
+  Cloud::Ptr source(new Cloud);
+  pcl::transformPointCloud(*target, *source, Eigen::Matrix4f(truth.inverse())); // truth · source = target
+  const auto normals = Normals().compute(*target);
+  pcl::Correspondences pairs;
+  for (std::size_t i = 0; i < target->size(); ++i)
+    pairs.emplace_back(int(i), int(i), 0.f);
+  Estimation estimation;
+  Eigen::Matrix4f estimate = Eigen::Matrix4f::Identity();
+  for (int step = 0; step < 6; ++step) {
+    Eigen::Matrix4f next;
+    estimation.estimate(*source, *target, normals, pairs, estimate, 10.0, next);
+    estimate = next;
+  }
+  EXPECT_LT(translationError(estimate, truth), 1e-4);
+  // ‖ΔR‖ ≈ √2 · angle: 1e-5 is 0.0004°, near float's resolution of the matrix entries.
+  EXPECT_LT((estimate.topLeftCorner<3, 3>() - truth.topLeftCorner<3, 3>()).norm(), 1e-5);
+}
+
+TEST(PointToPlaneEstimation, PartnersElsewhereOnTheSamePlaneDoNotMoveTheTruth)
+{
+  // Differently sampled scans: each partner is another point of the same surface, 3 cm away
+  // along it (a sampling grid out of phase). Point to point pulls towards the partners; point
+  // to plane stays at the truth, up to the small pull ε and the corners' patches allow.
+  const Cloud::Ptr target = room(1500, 0.f);
+  Cloud::Ptr source(new Cloud(*target));
+  for (std::size_t i = 0; i < source->size(); ++i) {
+    const bool horizontal = (*source)[i].label != kObject;
+    (horizontal ? (*source)[i].x : (*source)[i].z) += 0.03f; // along the floor / up the wall
+  }
+  const auto normals = Normals().compute(*target);
+  pcl::Correspondences pairs;
+  for (std::size_t i = 0; i < target->size(); ++i)
+    pairs.emplace_back(int(i), int(i), 0.f);
+  Eigen::Matrix4f updated;
+  Estimation().estimate(*source, *target, normals, pairs, Eigen::Matrix4f::Identity(), 0.25, updated);
+  Eigen::Matrix4f point_to_point;
+  pcl::registration::TransformationEstimationSVD<PointXYZSemantic, PointXYZSemantic> svd;
+  svd.estimateRigidTransformation(*source, *target, pairs, point_to_point);
+  EXPECT_GT(shift(point_to_point), 0.02);
+  EXPECT_LT(shift(updated), 0.2 * shift(point_to_point));
+}
+
+TEST(PointToPlaneEstimation, TheKernelKeepsOutliersFromPulling)
+{
+  const Cloud::Ptr target = room(1500, 0.f);
+  Cloud::Ptr source(new Cloud(*target));
+  // 5 % of the partners 0.2 m off their plane (occlusion edges, clutter).
+  for (std::size_t i = 0; i < source->size(); i += 20)
+    (*source)[i].z += 0.2f;
+  const auto normals = Normals().compute(*target);
+  pcl::Correspondences pairs;
+  for (std::size_t i = 0; i < target->size(); ++i)
+    pairs.emplace_back(int(i), int(i), 0.f);
+  Estimation::Options least_squares;
+  least_squares.kernel_ratio = 0.0;
+  Eigen::Matrix4f robust, plain;
+  Estimation().estimate(*source, *target, normals, pairs, Eigen::Matrix4f::Identity(), 0.25, robust);
+  Estimation(least_squares).estimate(*source, *target, normals, pairs, Eigen::Matrix4f::Identity(), 0.25, plain);
+  EXPECT_GT(shift(plain), 0.004);
+  EXPECT_LT(shift(robust), 0.25 * shift(plain));
+}
+
+TEST(PointToPlaneEstimation, FewerThanThreePairsKeepTheEstimate)
+{
+  const Cloud::Ptr target = room(100, 0.f);
+  const auto normals = Normals().compute(*target);
+  pcl::Correspondences pairs{{0, 0, 0.f}, {1, 1, 0.f}};
+  const Eigen::Matrix4f current = motion(1, 2, 3, 10);
+  Eigen::Matrix4f updated;
+  Estimation().estimate(*target, *target, normals, pairs, current, 0.25, updated);
+  EXPECT_TRUE(updated.isApprox(current));
+  Estimation::Options bad;
+  bad.point_weight = -1;
+  EXPECT_THROW(Estimation().setOptions(bad), InputError);
+}
+
+namespace
+{
+struct SimulatedPair
+{
+  Cloud::Ptr source, target;
+  Eigen::Matrix4f truth; ///< source sensor frame in the target's
+  Eigen::Matrix4f guess; ///< 14 cm / 5° off, as the other registration tests
+};
+
+SimulatedPair
+simulatePair(const std::string& scene, std::uint32_t seed)
+{
+  ScanSimulator sim(Scene::byName(scene), ScannerModel());
+  const auto path = sim.groundTruthPath(2, seed);
+  auto classify = [](const pcl::PointCloud<pcl::PointXYZ>::Ptr& scan) {
+    GradientClassifier<pcl::PointXYZ, PointXYZSemantic> c;
+    c.setArtefactRegion(0.40, -1.0, 0.20); // the simulated Kurt3D's self-hits
+    c.setInputCloud(scan);
+    Cloud::Ptr out(new Cloud);
+    c.filter(*out);
+    return out;
+  };
+  SimulatedPair p;
+  p.target = classify(sim.simulate(path[0], seed).cloud);
+  p.source = classify(sim.simulate(path[1], seed + 100).cloud);
+  p.truth = (path[0].inverse() * path[1]).matrix().cast<float>();
+  p.guess = p.truth * motion(0.14f, -0.14f, 0.02f, 5.f, 1.f);
+  return p;
+}
+
+double
+errorCm(const Eigen::Matrix4f& estimate, const Eigen::Matrix4f& truth)
+{
+  return 100.0 * translationError(estimate, truth);
+}
+
+/// PCL's point-to-plane ICP on the same points (artefacts out), normals from 20 neighbours.
+double
+pclPointToPlaneErrorCm(const SimulatedPair& p, double max_distance)
+{
+  using PN = pcl::PointNormal;
+  auto withNormals = [](const Cloud& in) {
+    pcl::PointCloud<PN>::Ptr out(new pcl::PointCloud<PN>);
+    for (const auto& q : in)
+      if (std::isfinite(q.x) && q.label != static_cast<std::uint32_t>(SemanticLabel::Artefact)) {
+        PN pn;
+        pn.getVector3fMap() = q.getVector3fMap();
+        out->push_back(pn);
+      }
+    pcl::NormalEstimationOMP<PN, PN> ne;
+    ne.setKSearch(20);
+    ne.setInputCloud(out);
+    ne.compute(*out);
+    pcl::PointCloud<PN>::Ptr finite(new pcl::PointCloud<PN>);
+    for (const auto& q : *out)
+      if (std::isfinite(q.normal_x))
+        finite->push_back(q);
+    return finite;
+  };
+  pcl::IterativeClosestPointWithNormals<PN, PN> icp;
+  icp.setInputSource(withNormals(*p.source));
+  icp.setInputTarget(withNormals(*p.target));
+  icp.setMaxCorrespondenceDistance(max_distance);
+  icp.setMaximumIterations(50);
+  icp.setTransformationEpsilon(1e-8);
+  icp.setEuclideanFitnessEpsilon(1e-6);
+  pcl::PointCloud<PN> aligned;
+  icp.align(aligned, p.guess);
+  return errorCm(icp.getFinalTransformation(), p.truth);
+}
+} // namespace
+
+TEST(SemanticIcpPointToPlane, BeatsPointToPointAndPclsPointToPlaneOnSimulatedPairs)
+{
+  // Range noise 3 cm along the ray: point-to-point partners are biased, surfaces are not.
+  double plane_sum = 0, point_sum = 0, pcl_sum = 0, plane_max = 0;
+  int plane_iterations = 0, point_iterations = 0;
+  for (const auto& [scene, seed] : {std::pair<std::string, std::uint32_t>{"corridor", 3}, {"corridor", 4}, {"arena", 5}}) {
+    const SimulatedPair p = simulatePair(scene, seed);
+    Icp plane;
+    plane.setErrorMetric(ErrorMetric::PointToPlane);
+    plane.setMaxDistanceSchedule({{0, 0.5}, {5, 0.25}});
+    plane.setInputSource(p.source);
+    plane.setInputTarget(p.target);
+    Cloud aligned;
+    plane.align(aligned, p.guess);
+    EXPECT_TRUE(plane.hasConverged()) << scene << " " << seed;
+    EXPECT_EQ(plane.getTargetNormals().size(), p.target->size());
+    const double plane_cm = errorCm(plane.getFinalTransformation(), p.truth);
+
+    Icp point; // the paper's metric and schedule
+    point.setErrorMetric(ErrorMetric::PointToPoint);
+    point.setMaxDistanceSchedule(paperDistanceSchedule());
+    point.setMaximumIterations(100);
+    point.setInputSource(p.source);
+    point.setInputTarget(p.target);
+    point.align(aligned, p.guess);
+    const double point_cm = errorCm(point.getFinalTransformation(), p.truth);
+    EXPECT_TRUE(point.getTargetNormals().empty());
+
+    const double pcl_cm = pclPointToPlaneErrorCm(p, 0.25);
+    plane_sum += plane_cm;
+    point_sum += point_cm;
+    pcl_sum += pcl_cm;
+    plane_max = std::max(plane_max, plane_cm);
+    plane_iterations += plane.getResult().iterations;
+    point_iterations += point.getResult().iterations;
+    RecordProperty(scene + std::to_string(seed) + "_cm_plane_point_pcl",
+                   std::to_string(plane_cm) + " " + std::to_string(point_cm) + " " + std::to_string(pcl_cm));
+  }
+  EXPECT_LT(plane_max, 0.8);
+  EXPECT_LT(plane_sum, 0.6 * point_sum);
+  EXPECT_LT(plane_sum, pcl_sum + 0.3) << "ours vs PCL's point-to-plane ICP, summed over 3 pairs (cm)";
+  EXPECT_LT(plane_iterations, point_iterations);
+}
+
+TEST(SemanticIcpPointToPlane, KeepsPclsContractForTheEstimator)
+{
+  const SimulatedPair p = simulatePair("arena", 3);
+  Icp icp;
+  EXPECT_EQ(icp.getErrorMetric(), ErrorMetric::PointToPlane);
+  // Until a schedule is set, the schedule follows the metric.
+  EXPECT_DOUBLE_EQ(icp.getMaxDistanceSchedule().back().max_distance, DistanceSchedule::kPlaneFinal);
+  icp.setErrorMetric(ErrorMetric::PointToPoint);
+  EXPECT_DOUBLE_EQ(icp.getMaxDistanceSchedule().back().max_distance, 0.05);
+  icp.setMaxDistanceSchedule({{0, 0.3}});
+  icp.setErrorMetric(ErrorMetric::PointToPlane);
+  EXPECT_DOUBLE_EQ(icp.getMaxDistanceSchedule().back().max_distance, 0.3) << "a schedule set stays";
+  icp.setInputSource(p.source);
+  icp.setInputTarget(p.target);
+  icp.setTransformationEstimation(
+      std::make_shared<pcl::registration::TransformationEstimationSVD<PointXYZSemantic, PointXYZSemantic>>());
+  Cloud aligned;
+  try {
+    icp.align(aligned, p.guess);
+    FAIL() << "a foreign estimator with the point-to-plane metric must be refused";
+  }
+  catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("point-to-plane"), std::string::npos) << e.what();
+  }
+  // The paper preset is the point-to-point metric whatever was set before.
+  setPaperPreset(icp, true);
+  EXPECT_EQ(icp.getErrorMetric(), ErrorMetric::PointToPoint);
+  EXPECT_NO_THROW(icp.align(aligned, p.guess));
+  Icp::Base& as_pcl = icp; // a pcl::Registration: switching back and forth rebuilds the normals
+  icp.setErrorMetric(ErrorMetric::PointToPlane);
+  icp.setMaxDistanceSchedule(DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps());
+  icp.setTransformationEstimation(std::make_shared<ArunTransformationEstimation<PointXYZSemantic, PointXYZSemantic>>());
+  as_pcl.align(aligned, p.guess);
+  EXPECT_EQ(icp.getTargetNormals().size(), p.target->size());
+  EXPECT_TRUE(icp.hasConverged());
+}
+
+TEST(ErrorMetric, NamesRoundTrip)
+{
+  ErrorMetric m = ErrorMetric::PointToPoint;
+  EXPECT_TRUE(parseErrorMetric("point-to-plane", m));
+  EXPECT_EQ(m, ErrorMetric::PointToPlane);
+  EXPECT_STREQ(errorMetricName(m), "point-to-plane");
+  EXPECT_TRUE(parseErrorMetric(errorMetricName(ErrorMetric::PointToPoint), m));
+  EXPECT_EQ(m, ErrorMetric::PointToPoint);
+  EXPECT_FALSE(parseErrorMetric("plane", m));
+}
