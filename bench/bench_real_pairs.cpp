@@ -249,15 +249,18 @@ timed(int repeat, const std::function<Row()>& f)
   return row;
 }
 
-/// Our ICP on the case, in paper mode or with the defaults, forest or single tree.
+/// Our ICP on the case, in paper mode or with the defaults (or the defaults with the paper's
+/// point-to-point metric), forest or single tree.
 Row
-oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest)
+oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest, bool point_to_point = false)
 {
   Icp icp;
   if (paper)
     setPaperPreset(icp, forest);
   else
     icp.setSemantic(forest);
+  if (point_to_point)
+    icp.setErrorMetric(ErrorMetric::PointToPoint);
   icp.setMaxDistanceSchedule(schedule.steps());
   icp.setMaximumIterations(kMaxIterations);
   icp.setInputSource(c.source);
@@ -266,8 +269,9 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
   icp.align(aligned, c.guess);
   const RegistrationResult& r = icp.getResult();
   Row row;
-  row.method = std::string("ours, ") + (paper ? "paper mode" : "defaults") + ", " + (forest ? "forest" : "single tree");
-  row.key = std::string(paper ? "paper-" : "default-") + (forest ? "forest" : "tree");
+  row.method = std::string("ours, ") + (paper ? "paper mode" : point_to_point ? "defaults, point-to-point metric" : "defaults") +
+               ", " + (forest ? "forest" : "single tree");
+  row.key = std::string(paper ? "paper-" : point_to_point ? "default-p2p-" : "default-") + (forest ? "forest" : "tree");
   row.transform = icp.getFinalTransformation();
   row.iterations = r.iterations;
   row.converged = r.converged;
@@ -294,11 +298,18 @@ runCase(const Case& c, int repeat)
 {
   const DistanceSchedule schedule =
       c.no_guess ? DistanceSchedule::withoutGuess(ErrorMetric::PointToPoint) : DistanceSchedule({{0, c.first_max_distance}, {15, 0.05}});
+  // The point-to-plane metric (our defaults): the same first stage, down to its own last d_max.
+  const DistanceSchedule plane_schedule =
+      c.no_guess ? DistanceSchedule::withoutGuess(ErrorMetric::PointToPlane)
+                 : DistanceSchedule::coarseToFine(c.first_max_distance, DistanceSchedule::kPlaneFinal,
+                                                  DistanceSchedule::kWithoutGuessIterationsPerStep);
   std::vector<Row> rows;
-  if (c.source)
+  if (c.source) {
     for (const bool paper : {true, false})
       for (const bool forest : {false, true})
-        rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, paper, forest); }));
+        rows.push_back(timed(repeat, [&] { return oursRow(c, paper ? schedule : plane_schedule, paper, forest); }));
+    rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, false, true, true); }));
+  }
   rows.push_back(timed(repeat, [&] {
     CountingIcp icp;
     setPclEpsilons(icp, kRule);
@@ -317,9 +328,13 @@ runCase(const Case& c, int repeat)
     return peerRow("pcl::NormalDistributionsTransform (1 m cells, step 0.1)", "pcl-ndt",
                    ndtAlign(ndt, c.source_xyz, c.target_xyz, c.guess, kRule));
   }));
-  for (const auto objective : {Open3dIcp::Objective::PointToPoint, Open3dIcp::Objective::PointToPlane}) {
+  for (const auto& [objective, own_schedule] :
+       {std::pair{Open3dIcp::Objective::PointToPoint, false}, std::pair{Open3dIcp::Objective::PointToPlane, false},
+        std::pair{Open3dIcp::Objective::PointToPlane, true}}) {
     const bool plane = objective == Open3dIcp::Objective::PointToPlane;
-    const std::string name = std::string("Open3D ICP point-to-") + (plane ? "plane" : "point");
+    const std::string name = std::string("Open3D ICP point-to-") + (plane ? "plane" : "point") +
+                             (own_schedule ? ", our point-to-plane schedule" : "");
+    const DistanceSchedule& used = own_schedule ? plane_schedule : schedule;
     if (!open3dAvailable()) {
       Row row;
       row.method = name;
@@ -331,10 +346,11 @@ runCase(const Case& c, int repeat)
     icp.addCloud(0, *c.source_xyz);
     icp.addCloud(1, *c.target_xyz);
     Row row = timed(repeat, [&] {
-      const Open3dOutcome o = icp.align(0, 1, c.guess, schedule, kMaxIterations);
-      return peerRow(name, plane ? "open3d-plane" : "open3d-point", {o.transform, -1, false});
+      const Open3dOutcome o = icp.align(0, 1, c.guess, used, kMaxIterations);
+      return peerRow(name, std::string(plane ? "open3d-plane" : "open3d-point") + (own_schedule ? "-plane-schedule" : ""),
+                     {o.transform, -1, false});
     });
-    const Open3dOutcome counted = icp.alignInstrumented(0, 1, c.guess, schedule, kMaxIterations, kRule);
+    const Open3dOutcome counted = icp.alignInstrumented(0, 1, c.guess, used, kMaxIterations, kRule);
     row.iterations = counted.iterations;
     row.converged = counted.converged;
     rows.push_back(row);
@@ -438,9 +454,12 @@ rowsJson(const std::string& title, const std::vector<Row>& rows, const Eigen::Ma
 
 const char* kNotes =
     "Every method: the same points, the same guess, the same d_max schedule: with a guess, the table's first "
-    "d_max for iterations 0..14 then 0.05 m; from the identity (KITTI, ETH), the tools' no-guess schedule "
-    "(DistanceSchedule::withoutGuess(): 1 m, halved every 5 iterations or when a step converges, to 0.05 m; "
-    "what pcl_semantic_register does without --guess); at most 100 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
+    "d_max for iterations 0..14 then 0.05 m; from the identity (KITTI, ETH), the tools' point-to-point no-guess "
+    "schedule (DistanceSchedule::withoutGuess(PointToPoint): 1 m, halved every 5 iterations or when a step "
+    "converges, to 0.05 m). Except the point-to-plane metric (ours, defaults; and the Open3D row that says so): "
+    "the same first d_max, halved every 5 iterations down to 0.25 m (DistanceSchedule::kPlaneFinal; from the "
+    "identity DistanceSchedule::withoutGuess(PointToPlane): 1, 0.5, 0.25 m, what pcl_semantic_register does "
+    "without --guess), because a 5 cm cut inside the range noise biases it. at most 100 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
     "them (PCL ICP: setTransformationEpsilon(1e-8), setTransformationRotationEpsilon(cos 0.001), "
     "setEuclideanFitnessEpsilon(1e-6); one align() per d_max step, chained). GICP: setTransformationEpsilon(1e-4), setRotationEpsilon(1e-3), "
     "20-neighbour covariances, chained the same way. Paper mode = setPaperPreset() with the table's schedule "

@@ -179,7 +179,9 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                                   setPaperPreset(icp, true);
                                   icp.setNumberOfThreads(1);
                                 }));
-  const std::string all_extras = "leaf cache, acceleration, early drop, 2 threads";
+  const std::string all_extras =
+      "point-to-plane metric (point to point in the coarse step), d_max 0.5 m for iterations 0..4 then 0.25 m, "
+      "leaf cache, acceleration, early drop, 2 threads";
   methods.push_back(ourMethod(set, "defaults: forest", "default-forest", all_extras, [](Icp&) {}));
   methods.push_back(ourMethod(set, "defaults: single tree", "default-tree", all_extras,
                               [](Icp& icp) { icp.setSemantic(false); }));
@@ -196,6 +198,21 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                               [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Exact); }));
   methods.push_back(ourMethod(set, "defaults + exact refinement", "default-refine", all_extras + ", exact refinement",
                               [](Icp& icp) { icp.setExactRefinement(true); }));
+  // The metric and its schedule, each changed alone.
+  const std::string point_extras = "leaf cache, acceleration, early drop, 2 threads";
+  methods.push_back(ourMethod(set, "defaults, point-to-point metric and the paper's schedule", "default-p2p", point_extras,
+                              [](Icp& icp) { icp.setErrorMetric(ErrorMetric::PointToPoint); }));
+  methods.push_back(ourMethod(set, "defaults, point-to-point metric, 1 thread", "default-p2p-1t",
+                              "leaf cache, acceleration, early drop", [](Icp& icp) {
+                                icp.setErrorMetric(ErrorMetric::PointToPoint);
+                                icp.setNumberOfThreads(1);
+                              }));
+  methods.push_back(ourMethod(set, "defaults, point-to-plane in the coarse step too", "default-plane-all",
+                              all_extras + " (no point-to-point step)",
+                              [](Icp& icp) { icp.setCoarseStepsPointToPoint(false); }));
+  methods.push_back(ourMethod(set, "defaults with the paper's schedule (0.15 m, then 0.05 m)", "default-paper-schedule",
+                              "point-to-plane metric (point to point in the coarse step), " + point_extras,
+                              [](Icp& icp) { icp.setMaxDistanceSchedule(paperDistanceSchedule()); }));
 }
 
 Method
@@ -258,13 +275,18 @@ addPclMethods(const PointSet& set, std::vector<Method>& methods)
 
 /// Open3D's ICP, timed as it is and counted one iteration per call.
 Method
-open3dMethod(const PointSet& set, Open3dIcp::Objective objective, int threads)
+open3dMethod(const PointSet& set, Open3dIcp::Objective objective, int threads,
+             const DistanceSchedule& schedule = kSchedule, bool plane_schedule = false)
 {
   const bool plane = objective == Open3dIcp::Objective::PointToPlane;
   const std::string name = std::string("Open3D RegistrationICP, point-to-") + (plane ? "plane" : "point") +
-                           (threads == 1 ? ", 1 thread" : "");
-  Method m = peer(set, name, std::string("open3d-") + (plane ? "plane" : "point") + (threads == 1 ? "-1t" : ""),
+                           (threads == 1 ? ", 1 thread" : "") +
+                           (plane_schedule ? ", our point-to-plane schedule (0.5 m, then 0.25 m)" : "");
+  Method m = peer(set, name,
+                  std::string("open3d-") + (plane ? "plane" : "point") + (threads == 1 ? "-1t" : "") +
+                      (plane_schedule ? "-plane-schedule" : ""),
                   std::string(plane ? "point-to-plane (target normals, 20 neighbours within 0.15 m), " : "") +
+                      (plane_schedule ? "d_max 0.5 m for 5 iterations, then 0.25 m, " : "") +
                       "exact search, stops on fitness / RMSE change < 1e-6, " +
                       (threads == 1 ? "1 thread" : "2 OpenMP threads") + ", no labels");
   if (!open3dAvailable()) {
@@ -282,11 +304,11 @@ open3dMethod(const PointSet& set, Open3dIcp::Objective objective, int threads)
     o.normals_ms = r.normals_ms;
     return o;
   };
-  m.run = [icp, convert](const Pair& p) {
-    return convert(icp->align(p.source, p.target, p.guess, kSchedule, kMaxIterations));
+  m.run = [icp, convert, schedule](const Pair& p) {
+    return convert(icp->align(p.source, p.target, p.guess, schedule, kMaxIterations));
   };
-  m.count = [icp, convert](const Pair& p) {
-    return convert(icp->alignInstrumented(p.source, p.target, p.guess, kSchedule, kMaxIterations, kRule));
+  m.count = [icp, convert, schedule](const Pair& p) {
+    return convert(icp->alignInstrumented(p.source, p.target, p.guess, schedule, kMaxIterations, kRule));
   };
   return m;
 }
@@ -567,6 +589,9 @@ confoundTable(const std::vector<Method>& methods, const std::vector<Summary>& su
                             {"defaults: early drop on → off", "default-forest", "default-nodrop"},
                             {"defaults: leaf cache → plain descent", "default-forest", "default-plain"},
                             {"defaults: forest → single tree", "default-forest", "default-tree"},
+                            {"defaults: point-to-plane → point-to-point (with the paper's schedule)", "default-forest", "default-p2p"},
+                            {"defaults: schedule 0.5 → 0.25 m → the paper's 0.15 → 0.05 m", "default-forest", "default-paper-schedule"},
+                            {"defaults: point to point in the coarse step → point to plane", "default-forest", "default-plane-all"},
                             {"paper mode: forest → single tree", "paper-forest", "paper-tree"}};
   auto find = [&](const std::string& points, const std::string& key) -> int {
     for (std::size_t j = 0; j < methods.size(); ++j)
@@ -654,13 +679,15 @@ mapTable(const std::vector<MapRun>& runs)
 }
 
 const char* kSettings =
-    "Settings. Every method: the same points, the same guess, d_max 0.15 m for iterations 0..14 then 0.05 m, "
-    "at most 50 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
+    "Settings. Every method: the same points, the same guess, d_max 0.15 m for iterations 0..14 then 0.05 m "
+    "(except our defaults' point-to-plane rows and the Open3D row that says so: 0.5 m for iterations 0..4, then "
+    "0.25 m, DistanceSchedule::withGuess(PointToPlane)), at most 50 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
     "them. Paper mode = setPaperPreset(): plain approximate descent (no leaf cache), no Besl-McKay "
     "acceleration, d_max stays 0.15 m for all 15 first iterations (no early drop), no exact refinement, SVD "
     "(Arun) estimate; the paper gives no iteration cap and no epsilons, so ours are used. Defaults = "
-    "SemanticIterativeClosestPoint as constructed: leaf-cached approximate search, acceleration on, d_max drops "
-    "to 0.05 m as soon as the first stage converges, 2 OpenMP threads. pcl::IterativeClosestPoint and GICP: "
+    "SemanticIterativeClosestPoint as constructed: the point-to-plane metric (label-aware normals, robust "
+    "Gauss-Newton; point to point while d_max is above the last step's), leaf-cached approximate search, "
+    "acceleration on, d_max drops to the last step's as soon as the first stage converges, 2 OpenMP threads. pcl::IterativeClosestPoint and GICP: "
     "one align() per d_max step, chained through the guess, the first capped at 15 iterations (it stops earlier "
     "when its test passes, like our early drop), the second at 50 minus those used; ICP: "
     "setTransformationEpsilon(1e-8) (PCL compares the squared translation), "
@@ -806,6 +833,8 @@ body(const CommandLine& cl)
     addPclMethods(*set, methods);
     methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPoint, 0));
     methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPlane, 0));
+    methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPlane, 0,
+                                   DistanceSchedule::withGuess(ErrorMetric::PointToPlane), true));
     if (set == &seq.all)
       methods.push_back(open3dMethod(*set, Open3dIcp::Objective::PointToPoint, 1));
   }
