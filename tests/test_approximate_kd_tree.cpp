@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <climits>
+#include <cstdint>
+#include <cstring>
 #include <cstdio>
 #include <cmath>
 #include <limits>
@@ -793,5 +795,180 @@ TEST(ApproximateKdTree, DropInForPclIterativeClosestPoint)
     const float tolerance = mode == KdSearchMode::Exact ? 4e-3f : 2e-2f;
     EXPECT_LT(translation_error, tolerance) << icp.getFinalTransformation();
     EXPECT_LT(rotation_error, tolerance);
+  }
+}
+
+namespace
+{
+/// 64-bit FNV-1a over 32-bit words.
+struct Fnv
+{
+  std::uint64_t h = 1469598103934665603ull;
+  void
+  add(std::uint32_t v)
+  {
+    h = (h ^ v) * 1099511628211ull;
+  }
+  void
+  add(int v) { add(static_cast<std::uint32_t>(v)); }
+  void
+  add(float v)
+  {
+    std::uint32_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    add(bits);
+  }
+};
+
+/// Deterministic generator (no std:: distribution, whose output is implementation-defined).
+struct Lcg
+{
+  std::uint64_t s;
+  std::uint32_t
+  next()
+  {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<std::uint32_t>(s >> 33);
+  }
+  /// A multiple of 1/64 in [-range, range): every difference, square and sum of three squares
+  /// below 10 m is exact in float, so the answers are the same on every platform and compiler.
+  float
+  dyadic(int range)
+  {
+    return static_cast<float>(static_cast<int>(next() % (128u * range)) - 64 * range) / 64.0f;
+  }
+};
+
+/// 6000 points on dyadic coordinates (duplicates included: ties), clustered on planes like a scan.
+Cloud::Ptr
+dyadicCloud()
+{
+  Lcg g{12345};
+  Cloud::Ptr cloud(new Cloud);
+  for (int i = 0; i < 6000; ++i) {
+    pcl::PointXYZ p(g.dyadic(8), g.dyadic(8), g.dyadic(2));
+    switch (g.next() % 4) {
+    case 0: p.z = -1.0f; break;          // floor
+    case 1: p.y = 3.0f; break;           // wall
+    case 2: p.x = std::round(p.x); break; // ribs: many equal x
+    default: break;
+    }
+    cloud->push_back(p);
+    if (i % 50 == 0)
+      cloud->push_back(p); // a duplicate with a larger index
+  }
+  return cloud;
+}
+
+std::vector<pcl::PointXYZ>
+dyadicQueries(std::size_t n)
+{
+  Lcg g{777};
+  std::vector<pcl::PointXYZ> q;
+  for (std::size_t i = 0; i < n; ++i)
+    q.emplace_back(g.dyadic(9), g.dyadic(9), g.dyadic(3));
+  return q;
+}
+
+/// The approximate answers (nearest, cached, 3-NN, radius 0.5 m) and the buckets of a tree,
+/// hashed: what the pins below compare with the answers of the tree before the speed work.
+std::uint64_t
+answersHash(const Tree& tree, const std::vector<pcl::PointXYZ>& queries, float max_distance)
+{
+  Fnv f;
+  const KdSearchParams approx{KdSearchMode::Approximate, max_distance};
+  pcl::Indices k_idx;
+  std::vector<float> k_d;
+  std::vector<int> hints(queries.size(), -1);
+  for (int pass = 0; pass < 3; ++pass)
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      pcl::PointXYZ q = queries[i];
+      q.x += 0.0625f * pass; // moved queries: cache hits and misses
+      int index = -2;
+      float d = -1.0f;
+      const bool found = tree.nearest(q, approx, index, d);
+      f.add(found ? index : -1);
+      if (found)
+        f.add(d);
+      bool hit = false;
+      float cached_d = -1.0f;
+      const int cached = tree.nearestCached(q, approx, hints[i], cached_d, hit);
+      EXPECT_EQ(cached, found ? index : -1);
+      if (found)
+        EXPECT_EQ(cached_d, d);
+      if (pass > 0)
+        continue;
+      const int n = tree.nearestKSearch(q, 3, approx, k_idx, k_d);
+      f.add(n);
+      for (int j = 0; j < n; ++j) {
+        f.add(k_idx[j]);
+        f.add(k_d[j]);
+      }
+      const int r = tree.radiusSearch(q, 0.5, approx, k_idx, k_d);
+      f.add(r);
+      for (int j = 0; j < r; ++j)
+        f.add(k_idx[j]);
+    }
+  // The buckets as sets with their cells, in an order that does not depend on the layout.
+  std::vector<std::vector<int>> buckets;
+  for (int leaf = 0; leaf < tree.getNumLeaves(); ++leaf) {
+    pcl::Indices members = tree.getLeafIndices(leaf);
+    std::sort(members.begin(), members.end());
+    std::vector<int> key(members.begin(), members.end());
+    const Tree::Box cell = tree.getLeafCell(leaf);
+    for (int a = 0; a < 3; ++a) {
+      std::uint32_t lo, hi;
+      std::memcpy(&lo, &cell.min[a], 4);
+      std::memcpy(&hi, &cell.max[a], 4);
+      key.push_back(static_cast<int>(lo));
+      key.push_back(static_cast<int>(hi));
+    }
+    buckets.push_back(key);
+  }
+  std::sort(buckets.begin(), buckets.end());
+  f.add(static_cast<int>(buckets.size()));
+  f.add(tree.getDepth());
+  for (const auto& b : buckets)
+    for (const int v : b)
+      f.add(v);
+  return f.h;
+}
+} // namespace
+
+// Pins the approximate answers of the speed work (issue 14): the tree of the same points must
+// give the same buckets and the same answers as the tree measured in docs/bench.  The clouds
+// and queries are dyadic, so the expected hashes hold on every platform.
+TEST(ApproximateKdTree, ApproximateAnswersArePinned)
+{
+  const Cloud::Ptr cloud = dyadicCloud();
+  const auto queries = dyadicQueries(3000);
+  struct Case
+  {
+    KdSplitRule rule;
+    int bucket;
+    float max_distance;
+    std::uint64_t expected;
+  };
+  const Case cases[] = {
+      {KdSplitRule::BoxCentre, 10, kInf, 0x605b7ef399584ffeull},
+      {KdSplitRule::BoxCentre, 10, 0.25f, 0x6c590c3ee7f2ff38ull},
+      {KdSplitRule::BoxCentre, 1, kInf, 0xcd72f040e079e8d3ull},
+      {KdSplitRule::BoxCentre, 4, 0.5f, 0xa3a8d8deaf42dbb6ull},
+      {KdSplitRule::Median, 10, kInf, 0x21fc1da41b1c1987ull},
+      {KdSplitRule::Median, 7, 0.25f, 0x68a71de52dd548b2ull},
+  };
+  for (const Case& c : cases) {
+    Tree tree;
+    tree.setSplitRule(c.rule);
+    tree.setBucketSize(c.bucket);
+    tree.setInputCloud(cloud);
+    const std::uint64_t h = answersHash(tree, queries, c.max_distance);
+    std::printf("pin rule %d bucket %d max %g: 0x%016llxull\n", static_cast<int>(c.rule), c.bucket,
+                c.max_distance, static_cast<unsigned long long>(h));
+    EXPECT_EQ(h, c.expected);
+    // Exact mode is brute force on the same points (ties to the smaller index).
+    expectExactEqualsBruteForce(tree, *cloud, allIndices(*cloud),
+                                std::vector<pcl::PointXYZ>(queries.begin(), queries.begin() + 300),
+                                c.max_distance);
   }
 }

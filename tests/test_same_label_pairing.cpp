@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <random>
 
 using namespace pcl_semantic;
@@ -265,5 +267,122 @@ TEST(PairClosest, IsTheBruteForceNearestNeighbourOfAnyLabel)
     const Partner truth = bruteForce(*target, moved(p, smallPose()), p.label, query.max_distance, true);
     EXPECT_EQ(c.index_match, truth.index);
     EXPECT_EQ(c.distance, truth.sq_dist);
+  }
+}
+
+namespace
+{
+struct Lcg
+{
+  std::uint64_t s;
+  std::uint32_t
+  next()
+  {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<std::uint32_t>(s >> 33);
+  }
+  /// A multiple of 1/64 in [-range, range): all distances below are exact in float.
+  float
+  dyadic(int range)
+  {
+    return static_cast<float>(static_cast<int>(next() % (128u * range)) - 64 * range) / 64.0f;
+  }
+};
+
+/// Labelled dyadic points: labels 0..4, 7 (outside SemanticLabel), a few NaN points.
+Cloud::Ptr
+dyadicCloud(std::size_t n, std::uint64_t seed)
+{
+  Lcg g{seed};
+  Cloud::Ptr cloud(new Cloud);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t label = g.next() % 6;
+    if (label == 5)
+      label = 7;
+    cloud->push_back(PointXYZSemantic(g.dyadic(4), g.dyadic(4), g.dyadic(1), label));
+    if (i % 89 == 0)
+      cloud->back().y = NAN;
+  }
+  return cloud;
+}
+
+std::uint64_t
+hashPairs(std::uint64_t h, const LabelPairs& p)
+{
+  auto add = [&h](std::uint32_t v) { h = (h ^ v) * 1099511628211ull; };
+  add(static_cast<std::uint32_t>(p.pairs.size()));
+  for (const auto& c : p.pairs) {
+    add(static_cast<std::uint32_t>(c.index_query));
+    add(static_cast<std::uint32_t>(c.index_match));
+    std::uint32_t bits;
+    std::memcpy(&bits, &c.distance, 4);
+    add(bits);
+  }
+  for (const std::size_t n : p.per_label)
+    add(static_cast<std::uint32_t>(n));
+  add(static_cast<std::uint32_t>(p.cache_queries));
+  add(static_cast<std::uint32_t>(p.cache_hits));
+  return h;
+}
+} // namespace
+
+// Pins the pairs of the speed work (issue 14): approximate, cached (over passes that move the
+// source, hits and misses) and exact pairing on dyadic clouds moved by an exact pose (a quarter
+// turn and a dyadic shift), so the expected hashes hold on every platform; exact = brute force.
+TEST(PairSameLabel, PairsArePinned)
+{
+  const auto target = dyadicCloud(20000, 3);
+  const auto source = dyadicCloud(15000, 4);
+  Forest forest, fallback;
+  buildForest(forest, target);
+  buildForest(fallback, target, MissingLabelPolicy::FallBackToAll);
+  Tree tree;
+  pcl::IndicesPtr usable(new pcl::Indices);
+  for (std::size_t i = 0; i < target->size(); ++i)
+    if ((*target)[i].label != kArtefact)
+      usable->push_back(static_cast<int>(i));
+  tree.setInputCloud(target, usable);
+  Eigen::Matrix4f pose = Eigen::Matrix4f::Identity();
+  pose.topLeftCorner<3, 3>() << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  for (const int threads : {1, 2, 3}) {
+    std::uint64_t h = 1469598103934665603ull;
+    std::vector<int> hints, fallback_hints, tree_hints;
+    for (int pass = 0; pass < 4; ++pass) {
+      pose(0, 3) = 0.125f + 0.03125f * pass;
+      pose(1, 3) = -0.0625f * pass;
+      PairingQuery query;
+      query.threads = threads;
+      query.max_distance = pass < 2 ? 0.25 : 0.125;
+      query.mode = KdSearchMode::Approximate;
+      h = hashPairs(h, pairSameLabel(forest, *source, pose, query));
+      query.leaf_hints = &hints;
+      h = hashPairs(h, pairSameLabel(forest, *source, pose, query));
+      query.leaf_hints = &fallback_hints;
+      h = hashPairs(h, pairSameLabel(fallback, *source, pose, query));
+      query.leaf_hints = &tree_hints;
+      h = hashPairs(h, pairClosest(tree, *source, pose, query));
+      query.leaf_hints = nullptr;
+      query.mode = KdSearchMode::Exact;
+      const LabelPairs exact = pairSameLabel(forest, *source, pose, query);
+      h = hashPairs(h, exact);
+      if (threads == 1 && pass == 3) {
+        std::size_t expected_pairs = 0;
+        for (std::size_t i = 0; i < source->size(); ++i) {
+          const auto& p = (*source)[i];
+          if (!std::isfinite(p.y) || p.label == kArtefact || p.label >= kNumLabels)
+            continue;
+          expected_pairs += bruteForce(*target, moved(p, pose), p.label, query.max_distance).index >= 0;
+        }
+        ASSERT_EQ(exact.pairs.size(), expected_pairs);
+        for (const auto& c : exact.pairs) {
+          const auto& p = (*source)[c.index_query];
+          const Partner truth = bruteForce(*target, moved(p, pose), p.label, query.max_distance);
+          ASSERT_EQ(c.index_match, truth.index);
+          ASSERT_EQ(c.distance, truth.sq_dist);
+        }
+      }
+    }
+    std::printf("pairs pin, %d threads: 0x%016llxull\n", threads, static_cast<unsigned long long>(h));
+    EXPECT_EQ(h, 0x8cf5cf05f6fdece3ull);
   }
 }

@@ -2,10 +2,16 @@
 /// \file approximate_kd_tree.h
 /// The paper's optimized, approximate kd-tree (section 3.2) as a drop-in pcl::search::KdTree.
 
+#include <climits>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -16,6 +22,31 @@
 
 namespace pcl_semantic
 {
+namespace kd_detail
+{
+template <typename PointT>
+inline bool
+loadFinite(const PointT& p, float q[3])
+{
+  q[0] = p.x;
+  q[1] = p.y;
+  q[2] = p.z;
+  return std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
+}
+
+/// The squared max distance as every query compares it: float, +infinity when the square
+/// overflows; -infinity (nothing passes) for a negative or NaN max distance.
+inline float
+squaredBound(float max_distance)
+{
+  if (!(max_distance >= 0.0f))
+    return -std::numeric_limits<float>::infinity();
+  const double sq = static_cast<double>(max_distance) * max_distance;
+  return sq > std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
+                                                : static_cast<float>(sq);
+}
+} // namespace kd_detail
+
 /// Where an inner node splits its points (always perpendicular to the longest side of the
 /// node's bounding box, as in the paper).
 enum class KdSplitRule
@@ -36,7 +67,9 @@ enum class KdSplitRule
 /// FLANN index.  Built once per target: each inner node splits perpendicular to the longest side
 /// of its points' bounding box; the split plane is put in the middle of the gap between the two
 /// halves.  Storage is contiguous: a flat array of 8-byte nodes (left child follows its parent),
-/// a leaf array, and the points' coordinates copied in leaf order next to their original indices.
+/// a leaf array, and the points' coordinates copied in leaf order next to their original indices,
+/// each bucket sorted by index and stored in groups of 4 (x0..x3, y0..y3, z0..z3, padded), so
+/// the nearest-point scan of a bucket is a branch-free 4-wide loop.
 ///
 /// Conventions of all queries:
 /// - Returned indices are into the cloud given to setInputCloud (not into its indices).
@@ -110,8 +143,27 @@ public:
 
   /// The single nearest neighbour in params.mode within params.max_distance, without
   /// allocating.  Returns false (index = -1, sq_dist untouched) when nothing is found.
+  /// (Defined here, like nearestCached: the ICP's per-query path, inlined into callers.)
   bool
-  nearest(const PointT& query, const KdSearchParams& params, int& index, float& sq_dist) const;
+  nearest(const PointT& query, const KdSearchParams& params, int& index, float& sq_dist) const
+  {
+    float q[3];
+    index = -1;
+    if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+      return false;
+    const float max_sq = kd_detail::squaredBound(params.max_distance);
+    if (params.mode == KdSearchMode::Exact)
+      return nearestExact(q, max_sq, index, sq_dist);
+    // Paper, section 3.2: the query's bucket only, no backtracking.
+    float d;
+    std::uint32_t slot;
+    nearestInLeaf(leaves_[descend(q)], q, d, slot);
+    if (!(d <= max_sq))
+      return false;
+    index = point_index_[slot];
+    sq_dist = d;
+    return true;
+  }
 
   /// The paper's approximate nearest neighbour with a per-query leaf cache for ICP ("cached
   /// kd-tree"): the caller keeps one `leaf_hint` per query point between iterations (start
@@ -124,7 +176,33 @@ public:
   /// query; the hint is still updated when the query is finite).
   int
   nearestCached(const PointT& query, const KdSearchParams& params, int& leaf_hint,
-                float& sq_dist, bool& cache_hit) const;
+                float& sq_dist, bool& cache_hit) const
+  {
+    float q[3];
+    cache_hit = false;
+    if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+      return -1;
+    std::uint32_t leaf;
+    if (static_cast<unsigned>(leaf_hint) < leaves_.size()) {
+      const Box& c = leaves_[leaf_hint].cell;
+      // One branch: all six sides at once.
+      cache_hit = (q[0] >= c.min[0]) & (q[0] < c.max[0]) & (q[1] >= c.min[1]) & (q[1] < c.max[1]) &
+                  (q[2] >= c.min[2]) & (q[2] < c.max[2]);
+    }
+    if (cache_hit)
+      leaf = static_cast<std::uint32_t>(leaf_hint);
+    else {
+      leaf = descend(q);
+      leaf_hint = static_cast<int>(leaf);
+    }
+    float d;
+    std::uint32_t slot;
+    nearestInLeaf(leaves_[leaf], q, d, slot);
+    if (!(d <= kd_detail::squaredBound(params.max_distance)))
+      return -1;
+    sq_dist = d;
+    return point_index_[slot];
+  }
 
   /// The k nearest neighbours (mode-dependent, see the class comment) within
   /// params.max_distance, sorted by distance.  Returns the number found; k_indices /
@@ -205,9 +283,9 @@ public:
 
   /// Number of points in the tree (finite points of the input / of its indices).
   std::size_t
-  size() const { return point_index_.size(); }
+  size() const { return num_points_; }
   bool
-  empty() const { return point_index_.empty(); }
+  empty() const { return num_points_ == 0; }
   int
   getNumLeaves() const { return static_cast<int>(leaves_.size()); }
   int
@@ -246,9 +324,13 @@ private:
   struct Leaf
   {
     Box cell;
-    std::uint32_t begin; // range in the leaf-ordered point arrays
+    /// Slots [begin, end) of the leaf-ordered arrays (while building: the range of build_).
+    /// begin is a multiple of 4; the slots up to the next multiple of 4 are padding.
+    std::uint32_t begin;
     std::uint32_t end;
   };
+  /// Slots per group of the coordinate array: x of 4 slots, then y, then z.
+  static constexpr std::uint32_t kLanes = 4;
 
   struct BuildPoint
   {
@@ -266,7 +348,75 @@ private:
 
   /// Leaf number for a finite query (tree not empty).
   std::uint32_t
-  descend(const float q[3]) const;
+  descend(const float q[3]) const
+  {
+    const Node* const nodes = nodes_.data();
+    std::uint32_t n = 0;
+    for (;;) {
+      const Node node = nodes[n];
+      const std::uint32_t kind = node.packed & 3u;
+      if (kind == kLeaf)
+        return node.packed >> 2;
+      n = q[kind] < node.split ? n + 1 : node.packed >> 2;
+    }
+  }
+  /// Lays the points out leaf by leaf (sorted by index, groups of kLanes) after buildNode.
+  void
+  layOut();
+  /// The closest point of a leaf (smallest index on ties): its slot and squared distance.
+  void
+  nearestInLeaf(const Leaf& leaf, const float q[3], float& best_d, std::uint32_t& best_slot) const
+  {
+    // The lexicographically smallest (squared distance, slot) of the bucket; slots are in index
+    // order, so ties go to the smaller index.  Padding slots are at +infinity, after the points:
+    // they never win.  The distance is the same float expression as in scanLeaf.
+    const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    const std::uint32_t groups = (leaf.end - leaf.begin + kLanes - 1) / kLanes;
+#ifdef __SSE2__
+    const __m128 qx = _mm_set1_ps(q[0]), qy = _mm_set1_ps(q[1]), qz = _mm_set1_ps(q[2]);
+    __m128 best = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    __m128i slot = _mm_setr_epi32(0, 1, 2, 3), current = slot;
+    const __m128i step = _mm_set1_epi32(static_cast<int>(kLanes));
+    for (std::uint32_t g = 0; g < groups; ++g, c += 3 * kLanes) {
+      const __m128 dx = _mm_sub_ps(_mm_loadu_ps(c), qx);
+      const __m128 dy = _mm_sub_ps(_mm_loadu_ps(c + kLanes), qy);
+      const __m128 dz = _mm_sub_ps(_mm_loadu_ps(c + 2 * kLanes), qz);
+      const __m128 d = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+      const __m128i closer = _mm_castps_si128(_mm_cmplt_ps(d, best)); // the earlier group wins ties
+      best = _mm_min_ps(d, best);
+      slot = _mm_or_si128(_mm_and_si128(closer, current), _mm_andnot_si128(closer, slot));
+      current = _mm_add_epi32(current, step);
+    }
+    // The smallest distance of the 4 lanes, then the smallest slot among the lanes that have it
+    // (usually one).
+    __m128 m = _mm_min_ps(best, _mm_shuffle_ps(best, best, _MM_SHUFFLE(1, 0, 3, 2)));
+    m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
+    unsigned lanes = static_cast<unsigned>(_mm_movemask_ps(_mm_cmpeq_ps(best, m)));
+    alignas(16) std::int32_t slots[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(slots), slot);
+    std::int32_t s = INT_MAX;
+    for (int l = 0; l < 4; ++l)
+      s = (lanes >> l & 1u) && slots[l] < s ? slots[l] : s;
+    best_d = _mm_cvtss_f32(m);
+    best_slot = leaf.begin + static_cast<std::uint32_t>(s);
+#else
+    best_d = std::numeric_limits<float>::infinity();
+    std::uint32_t best_j = 0;
+    for (std::uint32_t j = 0; j < groups * kLanes; ++j) {
+      const float* g = c + 3 * (j - j % kLanes) + j % kLanes;
+      const float dx = g[0] - q[0];
+      const float dy = g[kLanes] - q[1];
+      const float dz = g[2 * kLanes] - q[2];
+      const float d = dx * dx + dy * dy + dz * dz;
+      best_j = d < best_d ? j : best_j;
+      best_d = d < best_d ? d : best_d;
+    }
+    best_slot = leaf.begin + best_j;
+#endif
+  }
+  /// Exact nearest for a finite query (tree not empty).
+  bool
+  nearestExact(const float q[3], float max_sq, int& index, float& sq_dist) const;
 
   // The searches, templated on their result set (kd_detail::NearestSet, KnnSet, RadiusSet in
   // impl/approximate_kd_tree.hpp): a result set gives the current pruning bound,
@@ -293,8 +443,11 @@ private:
 
   std::vector<Node> nodes_;
   std::vector<Leaf> leaves_;
-  std::vector<float> coords_;      ///< x, y, z of the points in leaf order
-  std::vector<int> point_index_;   ///< index into the input cloud, in leaf order
+  /// Coordinates in leaf order, by groups of kLanes slots: x of the group's 4 slots, y, z.
+  /// Padding slots are at +infinity (never the closest), index -1.
+  std::vector<float> coords_;
+  std::vector<int> point_index_;   ///< index into the input cloud, per slot
+  std::size_t num_points_ = 0;
   std::vector<BuildPoint> build_;  ///< scratch for building, kept to avoid reallocation
   int depth_ = 0;
 };

@@ -2,7 +2,10 @@
 
 #include <pcl_semantic/registration/same_label_pairing.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #ifdef _OPENMP
@@ -31,6 +34,30 @@ threadsFor(const PairingQuery& query)
   return 1;
 #endif
 }
+
+/// Fewer points than this per thread are paired by fewer threads (a parallel region costs
+/// more than it saves on a few hundred queries).
+constexpr int kMinPointsPerThread = 1024;
+
+/// What one thread's range of a pass found, besides its pairs.
+struct Counts
+{
+  std::size_t queries = 0, hits = 0;
+  std::array<std::size_t, kNumLabels> per_label{};
+};
+
+/// The pairs of range `t` > 0 of a pass, kept by the thread that pairs it between passes (no
+/// allocation per pass). One per range, in case a thread is given several ranges.
+inline pcl::Correspondences&
+threadBuffer(int t)
+{
+  static thread_local std::vector<std::unique_ptr<pcl::Correspondences>> buffers;
+  if (buffers.size() <= static_cast<std::size_t>(t))
+    buffers.resize(t + 1);
+  if (!buffers[t])
+    buffers[t].reset(new pcl::Correspondences);
+  return *buffers[t];
+}
 } // namespace pairing_detail
 
 template <typename PointT>
@@ -44,51 +71,88 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
   std::vector<int>* hints = query.leaf_hints;
   if (hints && hints->size() != static_cast<std::size_t>(n))
     hints->assign(n, -1);
-  std::vector<int> match(n, -1);
-  std::vector<float> match_sq_dist(n, 0.f);
   const Eigen::Matrix3f rotation = pose.topLeftCorner<3, 3>();
   const Eigen::Vector3f translation = pose.topRightCorner<3, 1>();
   const KdSearchParams params = query.searchParams();
-  std::size_t queries = 0, hits = 0;
-#pragma omp parallel for schedule(static) reduction(+ : queries, hits) num_threads(pairing_detail::threadsFor(query))
-  for (int i = 0; i < n; ++i) {
-    const int s = indices ? (*indices)[i] : i;
-    const std::uint32_t label = labels ? (*labels)[s].label : source[s].label;
-    if (!pairing_detail::takesPart(source[s], label, query.match_artefacts))
-      continue;
-    const Tree* tree = tree_for(label);
-    if (!tree)
-      continue; // its label is absent from the target (policy Skip)
-    PointT moved = source[s];
-    moved.getVector3fMap() = rotation * moved.getVector3fMap() + translation;
-    int found = -1;
-    float sq_dist = 0.f;
-    if (hints) {
-      bool hit = false;
-      found = tree->nearestCached(moved, params, (*hints)[i], sq_dist, hit);
-      ++queries;
-      hits += hit ? 1 : 0;
+  const float max_sq_dist = query.maxSquaredDistance();
+
+  // Each thread pairs one contiguous range of the points, in order: the first thread straight
+  // into the result, the others into buffers of their own (kept between passes) appended after
+  // the loop, so the pairs are in source order whatever the thread count.
+  int threads = pairing_detail::threadsFor(query);
+  threads = std::max(1, std::min(threads, n / pairing_detail::kMinPointsPerThread));
+  LabelPairs result;
+  result.pairs.reserve(n);
+  std::vector<pcl::Correspondences*> buffers(threads, nullptr);
+  std::vector<pairing_detail::Counts> counts(threads);
+
+  auto pass = [&](int t) {
+    const int begin = static_cast<int>(static_cast<long long>(n) * t / threads);
+    const int end = static_cast<int>(static_cast<long long>(n) * (t + 1) / threads);
+    pcl::Correspondences* out = &result.pairs;
+    if (t > 0) {
+      out = &pairing_detail::threadBuffer(t);
+      out->clear();
+      out->reserve(end - begin);
+      buffers[t] = out;
     }
-    else if (!tree->nearest(moved, params, found, sq_dist))
-      found = -1;
-    match[i] = found;
-    match_sq_dist[i] = sq_dist;
+    pairing_detail::Counts c;
+    // The tree of each SemanticLabel value, looked up once per pass.
+    const Tree* label_tree[kNumLabels];
+    bool looked_up[kNumLabels] = {};
+    for (int i = begin; i < end; ++i) {
+      const int s = indices ? (*indices)[i] : i;
+      const PointT& p = source[s];
+      const std::uint32_t label = labels ? (*labels)[s].label : p.label;
+      if (!pairing_detail::takesPart(p, label, query.match_artefacts))
+        continue;
+      const Tree* tree;
+      if (label < kNumLabels) {
+        if (!looked_up[label]) {
+          label_tree[label] = tree_for(label);
+          looked_up[label] = true;
+        }
+        tree = label_tree[label];
+      }
+      else
+        tree = tree_for(label);
+      if (!tree)
+        continue; // its label is absent from the target (policy Skip)
+      PointT moved = p;
+      moved.getVector3fMap() = rotation * moved.getVector3fMap() + translation;
+      int found = -1;
+      float sq_dist = 0.f;
+      if (hints) {
+        bool hit = false;
+        found = tree->nearestCached(moved, params, (*hints)[i], sq_dist, hit);
+        ++c.queries;
+        c.hits += hit ? 1 : 0;
+      }
+      else if (!tree->nearest(moved, params, found, sq_dist))
+        found = -1;
+      if (found < 0 || sq_dist > max_sq_dist)
+        continue;
+      out->emplace_back(s, found, sq_dist);
+      if (label < kNumLabels)
+        ++c.per_label[label];
+    }
+    counts[t] = c;
+  };
+  if (threads == 1)
+    pass(0);
+  else {
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+    for (int t = 0; t < threads; ++t)
+      pass(t);
   }
 
-  // Compact in source order: deterministic whatever the thread count.
-  LabelPairs result;
-  result.cache_queries = queries;
-  result.cache_hits = hits;
-  result.pairs.reserve(n);
-  const float max_sq_dist = query.maxSquaredDistance();
-  for (int i = 0; i < n; ++i) {
-    if (match[i] < 0 || match_sq_dist[i] > max_sq_dist)
-      continue;
-    const int s = indices ? (*indices)[i] : i;
-    result.pairs.emplace_back(s, match[i], match_sq_dist[i]);
-    const std::uint32_t label = labels ? (*labels)[s].label : source[s].label;
-    if (label < kNumLabels)
-      ++result.per_label[label];
+  for (int t = 1; t < threads; ++t)
+    result.pairs.insert(result.pairs.end(), buffers[t]->begin(), buffers[t]->end());
+  for (const pairing_detail::Counts& c : counts) {
+    result.cache_queries += c.queries;
+    result.cache_hits += c.hits;
+    for (std::size_t l = 0; l < kNumLabels; ++l)
+      result.per_label[l] += c.per_label[l];
   }
   return result;
 }

@@ -9,7 +9,9 @@
 #include <climits>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <utility>
+
 
 #include <pcl_semantic/common/errors.h>
 
@@ -22,28 +24,6 @@ namespace kd_detail
 constexpr float kPruneSlack = 1.0f - 1e-5f;
 /// Below this depth BoxCentre splits fall back to median splits (bounds the depth, see header).
 constexpr int kMaxCentreSplitDepth = 40;
-
-template <typename PointT>
-inline bool
-loadFinite(const PointT& p, float q[3])
-{
-  q[0] = p.x;
-  q[1] = p.y;
-  q[2] = p.z;
-  return std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
-}
-
-/// The squared max distance as every query compares it: float, +infinity when the square
-/// overflows; -infinity (nothing passes) for a negative or NaN max distance.
-inline float
-squaredBound(float max_distance)
-{
-  if (!(max_distance >= 0.0f))
-    return -std::numeric_limits<float>::infinity();
-  const double sq = static_cast<double>(max_distance) * max_distance;
-  return sq > std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
-                                                : static_cast<float>(sq);
-}
 
 /// Tie rule of every query: smaller squared distance first, then smaller cloud index.
 inline bool
@@ -254,6 +234,7 @@ ApproximateKdTree<PointT>::rebuild()
   coords_.clear();
   point_index_.clear();
   depth_ = 0;
+  num_points_ = build_.size();
   const auto n = static_cast<std::uint32_t>(build_.size());
   if (n == 0)
     return;
@@ -272,14 +253,37 @@ ApproximateKdTree<PointT>::rebuild()
       bbox.max[a] = std::max(bbox.max[a], b.p[a]);
     }
   buildNode(0, n, bbox, cell, 1);
+  layOut();
+}
 
-  coords_.resize(3 * static_cast<std::size_t>(n));
-  point_index_.resize(n);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    coords_[3 * i + 0] = build_[i].p[0];
-    coords_[3 * i + 1] = build_[i].p[1];
-    coords_[3 * i + 2] = build_[i].p[2];
-    point_index_[i] = build_[i].index;
+template <typename PointT>
+void
+ApproximateKdTree<PointT>::layOut()
+{
+  // Slots: each leaf's points sorted by index (the first of equally close points in a bucket
+  // is then the one with the smaller index), from a multiple of kLanes, the rest of its last
+  // group padded with points at infinity.
+  std::size_t slots = 0;
+  for (const Leaf& leaf : leaves_)
+    slots += (leaf.end - leaf.begin + kLanes - 1) / kLanes * kLanes;
+  coords_.assign(3 * slots, std::numeric_limits<float>::infinity());
+  point_index_.assign(slots, -1);
+  std::uint32_t slot = 0;
+  for (Leaf& leaf : leaves_) {
+    BuildPoint* const first = build_.data() + leaf.begin;
+    BuildPoint* const last = build_.data() + leaf.end;
+    std::sort(first, last, [](const BuildPoint& l, const BuildPoint& r) { return l.index < r.index; });
+    const auto count = static_cast<std::uint32_t>(last - first);
+    leaf.begin = slot;
+    leaf.end = slot + count;
+    for (std::uint32_t j = 0; j < count; ++j) {
+      const std::uint32_t s = slot + j;
+      float* const group = coords_.data() + 3 * static_cast<std::size_t>(s - s % kLanes);
+      for (int a = 0; a < 3; ++a)
+        group[a * kLanes + s % kLanes] = first[j].p[a];
+      point_index_[s] = first[j].index;
+    }
+    slot += (count + kLanes - 1) / kLanes * kLanes;
   }
 }
 
@@ -381,35 +385,31 @@ ApproximateKdTree<PointT>::buildNode(std::uint32_t begin, std::uint32_t end, con
 }
 
 template <typename PointT>
-inline std::uint32_t
-ApproximateKdTree<PointT>::descend(const float q[3]) const
-{
-  const Node* const nodes = nodes_.data();
-  std::uint32_t n = 0;
-  for (;;) {
-    const Node node = nodes[n];
-    const std::uint32_t kind = node.packed & 3u;
-    if (kind == kLeaf)
-      return node.packed >> 2;
-    n = q[kind] < node.split ? n + 1 : node.packed >> 2;
-  }
-}
-
-template <typename PointT>
 template <typename ResultSet>
 inline void
 ApproximateKdTree<PointT>::scanLeaf(const Leaf& leaf, const float q[3], ResultSet& result) const
 {
-  const float* c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
-  for (std::uint32_t i = leaf.begin; i < leaf.end; ++i, c += 3) {
-    const float dx = c[0] - q[0];
-    const float dy = c[1] - q[1];
-    const float dz = c[2] - q[2];
-    const float d = dx * dx + dy * dy + dz * dz;
-    // Every set rejects d > worstSqDist(): testing it first keeps the common miss to one
-    // predictable compare, without loading the index (the hot path of ICP).
+  if constexpr (std::is_same_v<ResultSet, kd_detail::NearestSet>) {
+    // One candidate per bucket: its closest point.
+    float d;
+    std::uint32_t slot;
+    nearestInLeaf(leaf, q, d, slot);
     if (d <= result.worstSqDist())
-      result.addPoint(d, point_index_[i]);
+      result.addPoint(d, point_index_[slot]);
+  }
+  else {
+    const float* const c = coords_.data() + 3 * static_cast<std::size_t>(leaf.begin);
+    for (std::uint32_t j = 0; j < leaf.end - leaf.begin; ++j) {
+      const float* g = c + 3 * (j - j % kLanes) + j % kLanes;
+      const float dx = g[0] - q[0];
+      const float dy = g[kLanes] - q[1];
+      const float dz = g[2 * kLanes] - q[2];
+      const float d = dx * dx + dy * dy + dz * dz;
+      // Every set rejects d > worstSqDist(): testing it first keeps the common miss to one
+      // predictable compare, without loading the index.
+      if (d <= result.worstSqDist())
+        result.addPoint(d, point_index_[leaf.begin + j]);
+    }
   }
 }
 
@@ -455,49 +455,15 @@ ApproximateKdTree<PointT>::search(const float q[3], KdSearchMode mode, ResultSet
 
 template <typename PointT>
 bool
-ApproximateKdTree<PointT>::nearest(const PointT& query, const KdSearchParams& params,
-                                   int& index, float& sq_dist) const
+ApproximateKdTree<PointT>::nearestExact(const float q[3], float max_sq, int& index, float& sq_dist) const
 {
-  float q[3];
-  index = -1;
-  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
-    return false;
-  kd_detail::NearestSet result(kd_detail::squaredBound(params.max_distance));
-  search(q, params.mode, result);
+  kd_detail::NearestSet result(max_sq);
+  search(q, SearchMode::Exact, result);
   if (!result.found())
     return false;
   index = result.best_index;
   sq_dist = result.best_d;
   return true;
-}
-
-template <typename PointT>
-int
-ApproximateKdTree<PointT>::nearestCached(const PointT& query, const KdSearchParams& params,
-                                         int& leaf_hint, float& sq_dist, bool& cache_hit) const
-{
-  float q[3];
-  cache_hit = false;
-  if (nodes_.empty() || !kd_detail::loadFinite(query, q))
-    return -1;
-  std::uint32_t leaf;
-  if (leaf_hint >= 0 && leaf_hint < static_cast<int>(leaves_.size())) {
-    const Box& c = leaves_[leaf_hint].cell;
-    cache_hit = q[0] >= c.min[0] && q[0] < c.max[0] && q[1] >= c.min[1] && q[1] < c.max[1] &&
-                q[2] >= c.min[2] && q[2] < c.max[2];
-  }
-  if (cache_hit)
-    leaf = static_cast<std::uint32_t>(leaf_hint);
-  else {
-    leaf = descend(q);
-    leaf_hint = static_cast<int>(leaf);
-  }
-  kd_detail::NearestSet result(kd_detail::squaredBound(params.max_distance));
-  scanLeaf(leaves_[leaf], q, result);
-  if (!result.found())
-    return -1;
-  sq_dist = result.best_d;
-  return result.best_index;
 }
 
 template <typename PointT>
