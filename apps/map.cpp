@@ -40,7 +40,16 @@ const char* kUsage =
     "                        written together: an older set there is replaced as a whole, and\n"
     "                        a directory holding other files is refused\n"
     "  --metascan            register each scan against all registered scans (default: previous)\n"
+    "  --metascan-voxel M    the metascan as a voxel map: per M-metre voxel and label the centroid\n"
+    "                        of the points registered into it (default 0.05; 0: every point,\n"
+    "                        as the paper; --paper: 0)\n"
+    "  --whole-metascan      register against the whole metascan (default: only its part within\n"
+    "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
+    "                        the first d_max + 0.5 m, so time per scan does not grow with the map;\n"
+    "                        --paper: whole)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
+    "  --median              with all points, the reduction's median filter of the ranges along\n"
+    "                        each profile all the same (it always runs with --reduce)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
     "  --exact | --uncached  exact nearest neighbours / approximate without the leaf cache\n"
     "                        (default --cached: the paper's approximate answers, leaf cache)\n"
@@ -97,6 +106,7 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
       .member("first_max_distance_m", r.registration.per_iteration.empty() ? 0.0
                                                                            : r.registration.per_iteration.front().max_distance)
       .member("prediction_sigma_m", r.predicted_sigma)
+      .member("target_points", r.target_points)
       .member("pairs", r.registration.pairs)
       .member("rms_m", r.registration.rms)
       .member("registration_ms", r.registration.time_ms)
@@ -202,6 +212,23 @@ writeQuality(JsonWriter& json, const MapQuality& q, const ScanSequence& seq)
   json.endObject().member("quality_ms", q.ms).endObject();
 }
 
+/// The metascan's local map and global relaxation's outcome (ScanMapper::Relaxation).
+void
+writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
+{
+  const ScanMapper::Options& o = mapper.getOptions();
+  json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
+      .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size).endObject();
+  const ScanMapper::Relaxation& r = mapper.getRelaxation();
+  json.key("global_relaxation").beginObject(true).member("enabled", o.global_relaxation).member("ran", r.ran);
+  if (r.ran)
+    json.member("kept", r.kept)
+        .member("check", "consecutive scans' matching points within 5 cm of a same-label point: share, then RMS")
+        .member("share_before", r.share_before).member("share_after", r.share_after)
+        .member("rms_before_m", r.rms_before).member("rms_after_m", r.rms_after).member("proposed_move_m", r.moved);
+  json.endObject();
+}
+
 void
 writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequence& seq,
             double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error, bool paper,
@@ -224,6 +251,7 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
     if (odometry_error)
       json.member("odometry_ate_m", odometry_error->translation_rmse)
           .member("odometry_rotation_error_deg", odometry_error->rotation_rmse_deg);
+    writeMapperSettings(json, mapper);
     writeQuality(json, quality, seq);
     json.endObject();
     out << "\n";
@@ -256,8 +284,14 @@ parseSettings(const CommandLine& cl)
     throw UsageError("--paper excludes --exact, --cached, --uncached and --refine (the paper's search is fixed)");
   ScanMapper::Options options = paper ? ScanMapper::Options::paper(!cl.has("--no-semantic")) : ScanMapper::Options();
   options.metascan = cl.has("--metascan");
+  if (cl.has("--metascan-voxel"))
+    options.local_map.voxel_size = cl.getNumber("--metascan-voxel", 0.05, 0.0, 10.0);
+  if (cl.has("--whole-metascan"))
+    options.local_map.crop = false;
   options.semantic = !cl.has("--no-semantic");
   options.voxel_size = cl.getNumber("--reduce", 0.0, 0.0, 10.0);
+  if (cl.has("--median"))
+    options.median_all_points = true;
   options.global_relaxation = cl.has("--global");
   options.max_iterations = cl.getInteger("--max-iterations", 50, 1, 100000);
   if (cl.has("--schedule")) {
@@ -353,8 +387,21 @@ printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t 
   std::cout << std::fixed << std::setprecision(1) << "mapped " << mapper.size() << " scans (" << map_points
             << " points) in " << total_ms << " ms; registration " << mapper.getTotalRegistrationMs() << " ms, "
             << mapper.getTotalIterations() << " iterations; " << warnings << " warning(s)\n";
-  if (settings.options.global_relaxation)
-    std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100 << " cm on average\n";
+  if (settings.options.global_relaxation) {
+    const ScanMapper::Relaxation& r = mapper.getRelaxation();
+    if (!r.ran)
+      std::cout << "global relaxation (LUM) not run (fewer than 3 scans)\n";
+    else if (r.kept)
+      std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100
+                << " cm on average (kept: consecutive scans within 5 cm " << std::setprecision(2)
+                << r.share_before * 100 << " % -> " << r.share_after * 100 << " %, RMS " << r.rms_before * 100
+                << " -> " << r.rms_after * 100 << " cm)\n";
+    else
+      std::cout << "global relaxation (LUM) discarded: it would have made the map worse (consecutive scans within "
+                << "5 cm " << std::setprecision(2) << r.share_before * 100 << " % -> " << r.share_after * 100
+                << " %, RMS " << r.rms_before * 100 << " -> " << r.rms_after * 100
+                << " cm); the registered poses are kept\n";
+  }
   if (const TrajectoryError* error = accuracy.estimated.get()) {
     std::cout << std::setprecision(2) << "error vs ground truth: " << error->translation_rmse * 100 << " cm, "
               << std::setprecision(3) << error->rotation_rmse_deg << " deg";
@@ -459,7 +506,7 @@ main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
                  {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
-                  "--no-learn-self-hits", "--no-artefacts", "--paper"},
+                  "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
-                  "--robot-box"});
+                  "--robot-box", "--metascan-voxel"});
 }

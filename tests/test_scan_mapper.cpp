@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 using namespace pcl_semantic;
@@ -104,8 +105,14 @@ TEST(ScanMapper, GlobalRelaxationOnSameLabelPairsKeepsTheTrajectory)
   const TrajectoryError after = compareTrajectories(mapper.getPoses(), truth);
   RecordProperty("translation_rmse_before", std::to_string(before.translation_rmse));
   RecordProperty("translation_rmse_after", std::to_string(after.translation_rmse));
-  EXPECT_GT(moved, 0.0);  // LUM had edges: same-label pairs were found
-  EXPECT_LT(moved, 0.02); // and moved the registered poses a little only
+  const ScanMapper::Relaxation& r = mapper.getRelaxation();
+  RecordProperty("lum_kept", r.kept ? "yes" : "no");
+  EXPECT_TRUE(r.ran);
+  EXPECT_GT(r.moved, 0.0);  // LUM had edges: same-label pairs were found
+  EXPECT_LT(r.moved, 0.02); // and proposed to move the registered poses a little only
+  EXPECT_EQ(moved, r.kept ? r.moved : 0.0);
+  if (!r.kept) // the check found the consecutive scans less consistent: the registered poses stay
+    EXPECT_EQ(after.translation_rmse, before.translation_rmse);
   EXPECT_LT(after.translation_rmse, std::max(0.03, 1.5 * before.translation_rmse));
   EXPECT_LT(after.rotation_rmse_deg, std::max(0.5, 1.5 * before.rotation_rmse_deg));
 }
@@ -322,4 +329,193 @@ TEST(MapApp, AScanAtTheIterationCapSaysWhyInTheReport)
   const std::string report = test_support::slurp(dir / "map/report.json");
   EXPECT_NE(report.find("\"stop_reason\": \"iteration cap (3 iterations) before the last d_max: at step 1"),
             std::string::npos) << report;
+}
+
+namespace
+{
+/// Maps `n` simulated scans (seed 1) of `scene` in metascan mode with `local`.
+std::unique_ptr<ScanMapper>
+mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, double voxel = 0.0,
+            std::vector<Eigen::Isometry3d>* truth = nullptr)
+{
+  ScanSimulator sim(Scene::byName(scene), ScannerModel());
+  const auto scans = sim.simulateSequence(n, 1);
+  auto owner = std::make_unique<ScanMapper>();
+  ScanMapper& mapper = *owner;
+  ScanMapper::Options options;
+  options.metascan = true;
+  options.voxel_size = voxel;
+  options.local_map = local;
+  mapper.setOptions(options);
+  // The simulated Kurt3D's body, as pcl_semantic_map learns it from the sequence.
+  mapper.classifier().setArtefactRegion(0.40, -1.0, 0.20);
+  for (const auto& s : scans) {
+    mapper.addScan(s.cloud, s.odometry_pose);
+    if (truth)
+      truth->push_back(s.groundtruth_pose);
+  }
+  return owner;
+}
+} // namespace
+
+TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
+{
+  // 16 corridor scans (all points), 1 m apart, the last four in the lab beside the corridor:
+  // the metascan of every point grows by a scan per scan; the voxel map only where new space
+  // is seen (and where the noise reaches), and the part within a lab scan's reach is smaller.
+  const int n = 16;
+  ScanMapper::LocalMap whole;
+  whole.crop = false;
+  const auto all = mapMetascan("corridor", n, whole);
+  const auto cropped = mapMetascan("corridor", n, ScanMapper::LocalMap());
+  const auto& a = all->getRecords();
+  const auto& c = cropped->getRecords();
+  ASSERT_EQ(a.size(), std::size_t(n));
+  std::size_t every_point = 0; // the paper's metascan before the last scan
+  for (int i = 0; i + 1 < n; ++i)
+    every_point += a[i].reduced_points;
+  RecordProperty("every_point_metascan_last", std::to_string(every_point));
+  RecordProperty("voxel_map_last", std::to_string(a[n - 1].target_points));
+  RecordProperty("cropped_voxel_map_last", std::to_string(c[n - 1].target_points));
+  EXPECT_LT(a[n - 1].target_points, every_point / 3) << "the voxel map grows like the metascan of every point";
+  for (int i = n - 3; i < n; ++i)
+    EXPECT_LT(c[i].target_points, 0.8 * a[i].target_points) << "scan " << i << ": the crop kept what it cannot see";
+  // The pairwise target is the previous scan.
+  ScanMapper pairwise;
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto scans = sim.simulateSequence(2, 1);
+  pairwise.addScan(scans[0].cloud, scans[0].odometry_pose);
+  EXPECT_EQ(pairwise.addScan(scans[1].cloud, scans[1].odometry_pose).target_points,
+            pairwise.getRecords()[0].reduced_points);
+}
+
+TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
+{
+  // The demo's corridor (9 scans, seed 1) with all points: every point of the metascan kept
+  // (the paper's) ends 2.25 cm off, scan 4 at the iteration cap; the voxel map (default)
+  // measured 1.19 cm / 0.08 deg, no warning.
+  ScanMapper::LocalMap paper;
+  paper.crop = false;
+  paper.voxel_size = 0.0;
+  std::vector<Eigen::Isometry3d> truth;
+  const auto old = mapMetascan("corridor", 9, paper, 0.0, &truth);
+  std::vector<Eigen::Isometry3d> truth2;
+  const auto voxel = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth2);
+  const TrajectoryError e_old = compareTrajectories(old->getPoses(), truth);
+  const TrajectoryError e = compareTrajectories(voxel->getPoses(), truth2);
+  RecordProperty("every_point_ate_cm", std::to_string(e_old.translation_rmse * 100));
+  RecordProperty("voxel_map_ate_cm", std::to_string(e.translation_rmse * 100));
+  RecordProperty("voxel_map_rotation_deg", std::to_string(e.rotation_rmse_deg));
+  EXPECT_LT(e.translation_rmse, 0.015);
+  EXPECT_LT(e.rotation_rmse_deg, 0.15);
+  EXPECT_LT(e.translation_rmse, e_old.translation_rmse);
+  std::size_t warnings = 0;
+  for (const auto& r : voxel->getRecords())
+    warnings += r.warnings.size();
+  EXPECT_EQ(warnings, 0u) << "the demo's corridor maps without a warning";
+  // Every point kept: the target is the sum of the scans' points.
+  EXPECT_EQ(old->getRecords()[2].target_points,
+            old->getRecords()[0].reduced_points + old->getRecords()[1].reduced_points);
+  EXPECT_LT(voxel->getRecords()[2].target_points, old->getRecords()[2].target_points);
+}
+
+TEST(ScanMapper, LocalMapSettingsAreChecked)
+{
+  ScanMapper mapper;
+  ScanMapper::Options options;
+  options.local_map.margin = -1;
+  EXPECT_THROW(mapper.setOptions(options), InputError);
+  options.local_map.margin = 0.5;
+  options.local_map.voxel_size = -0.1;
+  EXPECT_THROW(mapper.setOptions(options), InputError);
+  options.local_map.voxel_size = NAN;
+  EXPECT_THROW(mapper.setOptions(options), InputError);
+  options.local_map.voxel_size = 0.0;
+  EXPECT_NO_THROW(mapper.setOptions(options));
+  EXPECT_FALSE(ScanMapper::Options::paper().local_map.crop);
+  EXPECT_EQ(ScanMapper::Options::paper().local_map.voxel_size, 0.0);
+}
+
+TEST(ScanMapper, GlobalRelaxationThatMakesTheMapWorseIsDiscarded)
+{
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "Eigen allocations cross into uninstrumented PCL code under ASan";
+#endif
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto scans = sim.simulateSequence(5, 2);
+  ScanMapper mapper;
+  ScanMapper::Options options;
+  options.voxel_size = 0.1;
+  mapper.setOptions(options);
+  std::vector<Eigen::Isometry3d> truth;
+  for (const auto& s : scans) {
+    mapper.addScan(s.cloud, s.odometry_pose);
+    truth.push_back(s.groundtruth_pose);
+  }
+  const std::vector<Eigen::Isometry3d> registered = mapper.getPoses();
+  const ScanMapper::Consistency good = mapper.consistency(registered);
+  EXPECT_GT(good.share, 0.2); // measured 0.38 (reduced points, 6 cm apart on average)
+  // Worse poses (scan 3 shifted 4 cm, scan 2 turned 0.5 deg) are detected and refused.
+  std::vector<Eigen::Isometry3d> worse = registered;
+  worse[3].translation() += Eigen::Vector3d(0.04, 0.0, 0.0);
+  worse[2].rotate(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()));
+  EXPECT_FALSE(mapper.proposePoses(worse));
+  EXPECT_FALSE(mapper.getRelaxation().kept);
+  EXPECT_LT(mapper.getRelaxation().share_after, mapper.getRelaxation().share_before);
+  for (std::size_t i = 0; i < registered.size(); ++i)
+    EXPECT_TRUE(mapper.getPoses()[i].isApprox(registered[i])) << "scan " << i << " moved";
+  // The same poses again are not worse: kept.
+  EXPECT_TRUE(mapper.proposePoses(registered));
+  EXPECT_THROW(mapper.proposePoses({registered[0]}), InputError);
+
+  // LUM with a pair distance far too large (pairs of different surfaces within 1 m): its
+  // result is checked like any proposal, and the map is never left worse than registered.
+  options.global_relaxation = true;
+  options.relaxation_pair_distance = 1.0;
+  ScanMapper bad;
+  bad.setOptions(options);
+  for (const auto& s : scans)
+    bad.addScan(s.cloud, s.odometry_pose);
+  const ScanMapper::Consistency before = bad.consistency(bad.getPoses());
+  const double moved = bad.finish();
+  const ScanMapper::Relaxation& r = bad.getRelaxation();
+  RecordProperty("lum_kept", r.kept ? "yes" : "no");
+  RecordProperty("lum_share_before", std::to_string(r.share_before));
+  RecordProperty("lum_share_after", std::to_string(r.share_after));
+  EXPECT_TRUE(r.ran);
+  EXPECT_GT(r.moved, 0.0);
+  const ScanMapper::Consistency final_c = bad.consistency(bad.getPoses());
+  EXPECT_GE(final_c.share, before.share - 1e-3);
+  if (!r.kept)
+    EXPECT_EQ(moved, 0.0);
+}
+
+TEST(MapApp, GlobalRelaxationSaysWhetherItWasKept)
+{
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "Eigen allocations cross into uninstrumented PCL code under ASan";
+#endif
+  test_support::TempDir dir("pcl_semantic_global");
+  const fs::path seq_dir = dir.path / "seq";
+  writeSequenceWithoutOdometry(seq_dir, "arena", 4, 1.0, 2.0);
+  const auto run = test_support::runTool(
+      "map", {seq_dir.string(), "--out", dir / "map", "--global", "--metascan", "--metascan-voxel", "0.1", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("global relaxation (LUM)"), std::string::npos) << run.out;
+  const bool kept = run.out.find("on average (kept") != std::string::npos;
+  const bool discarded = run.out.find("discarded: it would have made the map worse") != std::string::npos;
+  EXPECT_NE(kept, discarded) << run.out;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find(std::string("\"kept\": ") + (kept ? "true" : "false")), std::string::npos) << report;
+  EXPECT_NE(report.find("\"share_before\""), std::string::npos);
+  EXPECT_NE(report.find("\"voxel_size_m\": 0.1"), std::string::npos);
+  EXPECT_NE(report.find("\"target_points\""), std::string::npos);
+  // Bad local map flags.
+  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m2", "--metascan-voxel", "-1"}).exit_code, 2);
+  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m3", "--metascan-voxel", "0.0001"}).exit_code,
+            2);
+  const auto whole = test_support::runTool("map", {seq_dir.string(), "--out", dir / "m4", "--metascan",
+                                                   "--whole-metascan", "--metascan-voxel", "0", "--quiet"});
+  EXPECT_EQ(whole.exit_code, 0) << whole.err;
+  EXPECT_NE(test_support::slurp(dir / "m4/report.json").find("\"crop\": false"), std::string::npos);
 }

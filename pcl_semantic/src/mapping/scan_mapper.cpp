@@ -57,6 +57,8 @@ ScanMapper::Options::paper(bool forest)
   const auto schedule = paperDistanceSchedule();
   options.schedule.assign(schedule.begin(), schedule.end());
   options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
+  options.local_map.crop = false;     // the paper's metascan: all of it, every point
+  options.local_map.voxel_size = 0.0;
   return options;
 }
 
@@ -81,6 +83,13 @@ ScanMapper::setOptions(const Options& options)
     throw InputError("ScanMapper: the reduction voxel size must be >= 0");
   if (options.max_iterations < 1)
     throw InputError("ScanMapper: max_iterations must be >= 1");
+  if (!(options.local_map.margin >= 0) || !std::isfinite(options.local_map.margin))
+    throw InputError("ScanMapper: the local map margin must be >= 0");
+  if (!(options.local_map.voxel_size >= 0) || !std::isfinite(options.local_map.voxel_size) ||
+      (options.local_map.voxel_size > 0 && options.local_map.voxel_size < 1e-3))
+    throw InputError("ScanMapper: the metascan voxel size must be 0 or >= 0.001 m");
+  if (!records_.empty() && options.local_map.voxel_size != options_.local_map.voxel_size)
+    throw InputError("ScanMapper: the metascan voxel size cannot change once scans are mapped");
   if (options.adaptive.enabled) {
     // Validates the adaptive settings now, not at the first scan without odometry.
     DistanceSchedule::coarseToFine(3 * options.adaptive.initial_sigma, options.adaptive.final_max_distance,
@@ -98,7 +107,7 @@ ScanMapper::setOptions(const Options& options)
   icp_.setMaxDistanceSchedule(options.schedule);
   reduction_.setVoxelSize(options.voxel_size);
   // Without a voxel size the paper's "all points" rows: no median either, just usable points.
-  reduction_.setMedianFilter(options.voxel_size > 0);
+  reduction_.setMedianFilter(options.voxel_size > 0 || options.median_all_points);
 }
 
 Eigen::Isometry3d
@@ -170,11 +179,9 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
     checkMatch(record);
   }
   if (options_.metascan) {
-    if (!metascan_)
-      metascan_.reset(new LabelledCloud);
     LabelledCloud in_map;
     pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
-    *metascan_ += in_map;
+    addToMetascan(in_map);
   }
   labelled_.push_back(std::move(labelled));
   reduced_.push_back(reduced);
@@ -218,10 +225,16 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   icp_.setInputSource(reduced);
   Eigen::Matrix4f guess;
   if (options_.metascan) {
-    icp_.setInputTarget(metascan_);
+    const auto schedule = icp_.getMaxDistanceSchedule();
+    const LabelledCloud::Ptr target = metascanTarget(*reduced, guess_pose, schedule.front().max_distance);
+    record.target_points = target->size();
+    if (target->empty())
+      throw InputError(record.name + ": nothing of the metascan lies within the scan's reach at its predicted pose");
+    icp_.setInputTarget(target);
     guess = guess_pose.matrix().cast<float>();
   }
   else {
+    record.target_points = reduced_.back()->size();
     icp_.setInputTarget(reduced_.back());
     guess = (previous.pose.inverse() * guess_pose).matrix().cast<float>();
   }
@@ -240,6 +253,119 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range.
   if (record.prediction != Prediction::Odometry)
     threshold_.addDeviation(record.initial_pose.inverse() * record.pose, medianRange(*reduced));
+}
+
+namespace
+{
+std::int64_t
+cell(float v, double size)
+{
+  return static_cast<std::int64_t>(std::floor(v / size));
+}
+
+/// Three cells of 21 bits (two's complement, wrapped) and 1 spare bit; `label` (4 bits) in
+/// the top: unique within ±2^20 cells of the origin (±52 km at 5 cm).
+std::uint64_t
+packKey(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_t label = 0)
+{
+  constexpr std::uint64_t mask = (std::uint64_t(1) << 20) - 1;
+  return (std::uint64_t(x) & mask) | ((std::uint64_t(y) & mask) << 20) | ((std::uint64_t(z) & mask) << 40) |
+         (std::uint64_t(label & 0xF) << 60);
+}
+} // namespace
+
+void
+ScanMapper::addToMetascan(const LabelledCloud& in_map)
+{
+  const double voxel = options_.local_map.voxel_size;
+  if (voxel <= 0) {
+    Chunk chunk;
+    chunk.points.reset(new LabelledCloud);
+    chunk.points->reserve(in_map.size());
+    for (const auto& p : in_map)
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+        chunk.points->push_back(p);
+        chunk.box.extend(p.getVector3fMap());
+      }
+    if (!chunk.points->empty())
+      chunks_.push_back(std::move(chunk));
+    return;
+  }
+  for (const auto& p : in_map) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    const std::uint64_t key = packKey(cell(p.x, voxel), cell(p.y, voxel), cell(p.z, voxel), p.label);
+    auto [it, inserted] = voxel_index_.try_emplace(key, static_cast<std::uint32_t>(voxels_.size()));
+    if (inserted) {
+      voxels_.emplace_back();
+      voxels_.back().label = p.label;
+      blocks_[packKey(cell(p.x, kBlockSize), cell(p.y, kBlockSize), cell(p.z, kBlockSize))].push_back(it->second);
+    }
+    Voxel& v = voxels_[it->second];
+    v.x += p.x;
+    v.y += p.y;
+    v.z += p.z;
+    ++v.count;
+  }
+}
+
+ScanMapper::LabelledCloud::Ptr
+ScanMapper::metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
+                           double first_max_distance) const
+{
+  const LocalMap& local = options_.local_map;
+  Eigen::AlignedBox3f box; // empty: contains nothing
+  if (local.crop) {
+    const Eigen::Affine3f to_map(pose.matrix().cast<float>());
+    for (const auto& p : reduced)
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+        box.extend(to_map * p.getVector3fMap());
+    const float grow = static_cast<float>(first_max_distance + local.margin);
+    if (!box.isEmpty()) {
+      box.min().array() -= grow;
+      box.max().array() += grow;
+    }
+  }
+  const auto inside = [&](const Eigen::Vector3f& p) { return !local.crop || box.contains(p); };
+  LabelledCloud::Ptr target(new LabelledCloud);
+  if (local.voxel_size <= 0) {
+    for (const auto& chunk : chunks_) {
+      if (local.crop && !box.intersects(chunk.box))
+        continue;
+      for (const auto& p : *chunk.points)
+        if (inside(p.getVector3fMap()))
+          target->push_back(p);
+    }
+  }
+  else {
+    const auto add = [&](std::uint32_t index) {
+      const Voxel& v = voxels_[index];
+      const Eigen::Vector3f c(float(v.x / v.count), float(v.y / v.count), float(v.z / v.count));
+      if (inside(c))
+        target->push_back(PointXYZSemantic(c.x(), c.y(), c.z(), v.label));
+    };
+    if (!local.crop)
+      for (std::uint32_t i = 0; i < voxels_.size(); ++i)
+        add(i);
+    else if (!box.isEmpty()) {
+      // The blocks the box touches (a centroid lies in its voxel's block).
+      // Widened by a voxel: a voxel's block is its first point's, within a voxel of the centroid.
+      const Eigen::Vector3f lo = box.min().array() - float(local.voxel_size);
+      const Eigen::Vector3f hi = box.max().array() + float(local.voxel_size);
+      for (std::int64_t bx = cell(lo.x(), kBlockSize); bx <= cell(hi.x(), kBlockSize); ++bx)
+        for (std::int64_t by = cell(lo.y(), kBlockSize); by <= cell(hi.y(), kBlockSize); ++by)
+          for (std::int64_t bz = cell(lo.z(), kBlockSize); bz <= cell(hi.z(), kBlockSize); ++bz) {
+            const auto block = blocks_.find(packKey(bx, by, bz));
+            if (block != blocks_.end())
+              for (const std::uint32_t index : block->second)
+                add(index);
+          }
+    }
+  }
+  target->width = static_cast<std::uint32_t>(target->size());
+  target->height = 1;
+  target->is_dense = true;
+  return target;
 }
 
 void
@@ -261,8 +387,10 @@ ScanMapper::checkMatch(ScanRecord& record) const
 double
 ScanMapper::finish()
 {
+  relaxation_ = Relaxation();
   if (!options_.global_relaxation || records_.size() < 3)
     return 0.0;
+  const std::vector<Eigen::Isometry3d> registered = getPoses();
   using Lum = pcl::registration::LUM<pcl::PointXYZ>;
   // LUM warns that vertex 0's pose is taken as the reference: we rely on exactly that.
   const auto verbosity = pcl::console::getVerbosityLevel();
@@ -307,14 +435,67 @@ ScanMapper::finish()
   lum.compute();
   pcl::console::setVerbosityLevel(verbosity);
   double moved = 0.0;
+  std::vector<Eigen::Isometry3d> relaxed = registered;
   for (std::size_t i = 1; i < records_.size(); ++i) {
     Eigen::Isometry3d pose(lum.getTransformation(static_cast<Lum::Vertex>(i)).matrix().cast<double>());
     pose = anchor * pose;
     pose.linear() = Eigen::Quaterniond(pose.rotation()).normalized().toRotationMatrix();
     moved += (pose.translation() - records_[i].pose.translation()).norm();
-    records_[i].pose = pose;
+    relaxed[i] = pose;
   }
-  return moved / (records_.size() - 1);
+  moved /= (records_.size() - 1);
+  relaxation_.moved = moved;
+  relaxation_.ran = true;
+  return proposePoses(relaxed) ? moved : 0.0;
+}
+
+bool
+ScanMapper::proposePoses(const std::vector<Eigen::Isometry3d>& relaxed)
+{
+  const Consistency before = consistency(getPoses());
+  const Consistency after = consistency(relaxed);
+  relaxation_.share_before = before.share;
+  relaxation_.rms_before = before.rms;
+  relaxation_.share_after = after.share;
+  relaxation_.rms_after = after.rms;
+  // Not worse: at least the share within 5 cm (to a thousandth: round-off and noise), and no
+  // larger RMS where the share is the same.
+  const double share_tolerance = 1e-3;
+  relaxation_.kept = after.share > before.share + share_tolerance ||
+                     (after.share >= before.share - share_tolerance && after.rms <= before.rms);
+  if (relaxation_.kept)
+    for (std::size_t i = 0; i < records_.size(); ++i)
+      records_[i].pose = relaxed[i];
+  return relaxation_.kept;
+}
+
+ScanMapper::Consistency
+ScanMapper::consistency(const std::vector<Eigen::Isometry3d>& poses, double distance) const
+{
+  if (poses.size() != records_.size())
+    throw InputError("ScanMapper::consistency: one pose per scan expected");
+  PairingQuery query;
+  query.mode = KdSearchMode::Exact;
+  query.max_distance = distance;
+  std::size_t pairable = 0, paired = 0;
+  double sum_sq = 0.0;
+  for (std::size_t i = 1; i < records_.size(); ++i) {
+    LabelledCloud::Ptr previous(new LabelledCloud);
+    pcl::transformPointCloud(*reduced_[i - 1], *previous, poses[i - 1].matrix().cast<float>());
+    KdTreeForest<PointXYZSemantic> forest;
+    forest.setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
+    forest.setInputCloud(previous);
+    const Eigen::Matrix4f pose = poses[i].matrix().cast<float>();
+    pairable += SameLabelPairing<PointXYZSemantic>::pairable(forest, *reduced_[i], query).size();
+    const LabelPairs pairs = pairSameLabel(forest, *reduced_[i], pose, query);
+    paired += pairs.pairs.size();
+    for (const auto& c : pairs.pairs)
+      sum_sq += c.distance; // squared
+  }
+  Consistency c;
+  c.share = pairable ? double(paired) / pairable : 0.0;
+  c.rms = paired ? std::sqrt(sum_sq / paired) : 0.0;
+  return c;
 }
 
 std::vector<Eigen::Isometry3d>

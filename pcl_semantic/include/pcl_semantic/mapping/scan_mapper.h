@@ -12,7 +12,9 @@
 #include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
 
+#include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace pcl_semantic
@@ -50,6 +52,46 @@ public:
     int iterations_per_step = DistanceSchedule::kWithoutGuessIterationsPerStep;
   };
 
+  /// Metascan mode: what of the metascan a new scan is registered against.
+  struct LocalMap
+  {
+    /// Only the metascan within the new scan's reach: the bounding box of its matching points
+    /// at the predicted pose, grown by the first d_max and `margin`. Bounds the target (and
+    /// its trees) by what one scan can see, not by the length of the sequence. false: the
+    /// whole metascan (the paper's).
+    bool crop = true;
+    double margin = 0.5; ///< m beyond the first d_max: the ICP's own motion at the box's edge
+    /// Voxel map (m): the metascan holds, per voxel and label, the centroid of all the points
+    /// registered into it, instead of every point. A scan area seen by k scans otherwise holds
+    /// k noisy copies of each surface, and a nearest partner within that thick, dense slab
+    /// pulls a point hardly at all: the all-points metascan's drift (see README). 0: every
+    /// point kept (the paper's metascan).
+    double voxel_size = 0.05;
+  };
+
+  /// Global relaxation's check (after finish()): the consistency of consecutive scans before
+  /// and after LUM; LUM's poses are kept only if they are not worse.
+  struct Relaxation
+  {
+    bool ran = false;            ///< LUM ran (enabled, at least 3 scans)
+    bool kept = false;           ///< its poses were kept (else the registered ones stay)
+    double share_before = 0.0;   ///< share of points within 5 cm of a same-label partner in the previous scan
+    double share_after = 0.0;
+    double rms_before = 0.0;     ///< m, RMS of those pairs
+    double rms_after = 0.0;
+    double moved = 0.0;          ///< m, mean pose change LUM proposed
+  };
+
+  /// Consistency of consecutive scans at `poses` (map frame): over all scans i >= 1, the
+  /// share of scan i's matching points (artefacts excepted) with a same-label point of scan
+  /// i-1 within `distance`, and the RMS of those pairs (exact search).
+  struct Consistency
+  {
+    double share = 0.0;
+    double rms = 0.0;
+  };
+  Consistency consistency(const std::vector<Eigen::Isometry3d>& poses, double distance = 0.05) const;
+
   struct Options
   {
     bool semantic = true;                       ///< forest of trees (false: one tree)
@@ -60,7 +102,11 @@ public:
     /// d_max 0.15 m for all of the first 15 iterations).
     bool advance_on_convergence = true;
     bool metascan = false;                      ///< register against all scans so far
+    LocalMap local_map;                         ///< metascan mode: the part registered against
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
+    /// The reduction's median filter of the ranges along each profile (organized scans) also
+    /// with all points (voxel_size 0); with a voxel size it always runs.
+    bool median_all_points = false;
     int max_iterations = 50;
     /// d_max where odometry gives the guess (the paper's).
     std::vector<Icp::DistanceStep> schedule{{0, 0.15}, {15, 0.05}};
@@ -102,6 +148,7 @@ public:
     Prediction prediction = Prediction::Odometry;                    ///< how initial_pose came about
     /// σ of AdaptiveThreshold (m) the first d_max came from; 0 where Options::schedule was used.
     double predicted_sigma = 0.0;
+    std::size_t target_points = 0;   ///< points registered against (metascan: the cropped map)
     std::size_t points = 0;          ///< valid points of the scan
     std::size_t reduced_points = 0;  ///< points used for matching
     std::array<std::size_t, kNumLabels> label_counts{};
@@ -132,8 +179,16 @@ public:
   /// Global relaxation with pcl::registration::LUM over all overlapping scan pairs, if
   /// enabled. The edges are pairSameLabel's: each point's nearest point of its own label in
   /// the other scan within relaxation_pair_distance (exact search, artefacts never paired).
-  /// Returns the mean pose change it made (m), 0 when disabled.
+  /// LUM's poses are kept only if the consistency of consecutive scans (share within 5 cm,
+  /// then RMS) is not worse than before; getRelaxation() says what happened.
+  /// Returns the mean pose change it made (m), 0 when disabled or not kept.
   double finish();
+  const Relaxation& getRelaxation() const { return relaxation_; }
+  /// Replaces the poses by `poses` (one per scan, e.g. from a relaxation) only if the
+  /// consistency of consecutive scans is not worse: the share within 5 cm not lower (to
+  /// 0.001), or equal with no larger RMS. Fills the share and RMS fields of getRelaxation();
+  /// returns whether they were kept. Throws InputError for a wrong number of poses.
+  bool proposePoses(const std::vector<Eigen::Isometry3d>& poses);
 
   std::size_t size() const { return records_.size(); }
   const std::vector<ScanRecord>& getRecords() const { return records_; }
@@ -157,6 +212,11 @@ private:
   /// Registers the reduced scan against its predecessor or the metascan from the record's
   /// initial pose; sets the record's pose and registration result.
   void registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record);
+  /// Metascan mode: the target for a scan (the cropped map, or all of it).
+  LabelledCloud::Ptr metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
+                                    double first_max_distance) const;
+  /// Metascan mode: adds a registered scan's matching points (map frame).
+  void addToMetascan(const LabelledCloud& in_map);
   /// The doubtful-match warnings of a registered scan (the paper's RoboCup 2004 problem).
   void checkMatch(ScanRecord& record) const;
 
@@ -168,6 +228,23 @@ private:
   std::vector<ScanRecord> records_;
   std::vector<LabelledCloud> labelled_;  ///< full resolution, sensor frame
   std::vector<LabelledCloud::Ptr> reduced_; ///< matching points, sensor frame
-  LabelledCloud::Ptr metascan_;          ///< reduced points of all registered scans, map frame
+  // The metascan, map frame. Without a map voxel size: each scan's matching points and
+  // their box. With one: voxel centroids per label, indexed by blocks of kBlockSize.
+  struct Chunk
+  {
+    LabelledCloud::Ptr points;
+    Eigen::AlignedBox3f box;
+  };
+  struct Voxel
+  {
+    double x = 0, y = 0, z = 0; ///< sums
+    std::uint32_t count = 0, label = 0;
+  };
+  static constexpr double kBlockSize = 2.0; ///< m
+  std::vector<Chunk> chunks_;
+  std::vector<Voxel> voxels_;
+  std::unordered_map<std::uint64_t, std::uint32_t> voxel_index_;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> blocks_;
+  Relaxation relaxation_;
 };
 } // namespace pcl_semantic
