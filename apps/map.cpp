@@ -48,6 +48,10 @@ const char* kUsage =
     "                        the first d_max + 0.5 m, so time per scan does not grow with the map;\n"
     "                        --paper: whole)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
+    "  --metric point-to-plane|point-to-point   the ICP's error metric (default point-to-plane,\n"
+    "                        d_max 0:0.3,5:0.25, the first step point to point; point-to-point:\n"
+    "                        the paper's 0:0.15,15:0.05;\n"
+    "                        --paper: point-to-point)\n"
     "  --median              with all points, the reduction's median filter of the ranges along\n"
     "                        each profile all the same (it always runs with --reduce)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
@@ -217,6 +221,7 @@ void
 writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
 {
   const ScanMapper::Options& o = mapper.getOptions();
+  json.member("metric", errorMetricName(o.metric));
   json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
       .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size).endObject();
   const ScanMapper::Relaxation& r = mapper.getRelaxation();
@@ -288,6 +293,17 @@ parseSettings(const CommandLine& cl)
     options.local_map.voxel_size = cl.getNumber("--metascan-voxel", 0.05, 0.0, 10.0);
   if (cl.has("--whole-metascan"))
     options.local_map.crop = false;
+  if (cl.has("--metric")) {
+    ErrorMetric metric = ErrorMetric::PointToPlane;
+    if (!parseErrorMetric(cl.get("--metric", ""), metric))
+      throw UsageError("--metric must be point-to-point or point-to-plane, got '" + cl.get("--metric", "") + "'");
+    if (paper && metric != ErrorMetric::PointToPoint)
+      throw UsageError("--paper is point to point: it excludes --metric point-to-plane");
+    options.metric = metric;
+    options.schedule = DistanceSchedule::withGuess(metric).steps(); // --schedule below still applies
+    options.adaptive.final_max_distance =
+        metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
+  }
   options.semantic = !cl.has("--no-semantic");
   options.voxel_size = cl.getNumber("--reduce", 0.0, 0.0, 10.0);
   if (cl.has("--median"))
@@ -508,5 +524,5 @@ main(int argc, char** argv)
                  {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
                   "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
-                  "--robot-box", "--metascan-voxel"});
+                  "--robot-box", "--metascan-voxel", "--metric"});
 }

@@ -42,7 +42,7 @@ const char* kUsage =
     "                         the paper's gradient rule for unlabelled scans; excludes --exact,\n"
     "                         --cached, --uncached and --refine (--schedule still applies)\n"
     "  --schedule LIST        d_max steps ITER:METRES,... (default point-to-plane: with --guess\n"
-    "                         0:0.5,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
+    "                         0:0.3,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
     "                         0:0.15,15:0.05, the paper's, without 0:1,5:0.5,10:0.25,15:0.125,20:0.05;\n"
     "                         coarse to fine, a step ending early when it converges)\n"
     "  --max-iterations N     iteration cap (default 50; reaching it is reported with the reason:\n"

@@ -54,7 +54,7 @@ namespace
 {
 const char* kUsage =
     "usage: bench_registration [--scene corridor|arena] [--scans N] [--seed S] [--repeat R]\n"
-    "                          [--method-budget S] [--quick] [--ours-only] [--wait-quiet LOAD]\n"
+    "                          [--method-budget S] [--quick] [--ours-only] [--plane-sweep] [--wait-quiet LOAD]\n"
     "                          [--json FILE] [--md FILE] [--dat FILE]\n"
     "  Registers every consecutive pair of a simulated sequence (default corridor, 32 scans of\n"
     "  240 x 181 points, seed 1) with every method and prints markdown tables.\n"
@@ -63,6 +63,7 @@ const char* kUsage =
     "                   so the slow peers are timed once; the table gives the runs per row\n"
     "  --quick          8 scans, 1 run\n"
     "  --ours-only      skip the peers\n"
+    "  --plane-sweep    only the point-to-plane defaults and each of their values changed alone (1 thread)\n"
     "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n"
     "  --json FILE      all numbers, per pair too\n"
     "  --md FILE        the tables as printed\n"
@@ -180,7 +181,7 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                                   icp.setNumberOfThreads(1);
                                 }));
   const std::string all_extras =
-      "point-to-plane metric (point to point in the coarse step), d_max 0.5 m for iterations 0..4 then 0.25 m, "
+      "point-to-plane metric (point to point in the first step), d_max 0.3 m for iterations 0..4 then 0.25 m, "
       "leaf cache, acceleration, early drop, 2 threads";
   methods.push_back(ourMethod(set, "defaults: forest", "default-forest", all_extras, [](Icp&) {}));
   methods.push_back(ourMethod(set, "defaults: single tree", "default-tree", all_extras,
@@ -207,12 +208,58 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                                 icp.setErrorMetric(ErrorMetric::PointToPoint);
                                 icp.setNumberOfThreads(1);
                               }));
-  methods.push_back(ourMethod(set, "defaults, point-to-plane in the coarse step too", "default-plane-all",
+  methods.push_back(ourMethod(set, "defaults, point-to-plane in the first step too", "default-plane-all",
                               all_extras + " (no point-to-point step)",
                               [](Icp& icp) { icp.setCoarseStepsPointToPoint(false); }));
   methods.push_back(ourMethod(set, "defaults with the paper's schedule (0.15 m, then 0.05 m)", "default-paper-schedule",
-                              "point-to-plane metric (point to point in the coarse step), " + point_extras,
+                              "point-to-plane metric (point to point in the first step), " + point_extras,
                               [](Icp& icp) { icp.setMaxDistanceSchedule(paperDistanceSchedule()); }));
+}
+
+/// --plane-sweep: how the point-to-plane defaults were chosen, each value changed alone from the
+/// defaults (1 thread, so the rows compare on a loaded machine).
+void
+addPlaneSweep(const PointSet& set, std::vector<Method>& methods)
+{
+  using Options = PointToPlaneEstimation<PointXYZSemantic, float>::Options;
+  auto variant = [](std::vector<DistanceStep> steps, Options options, bool coarse_point_to_point) {
+    return [=](Icp& icp) {
+      icp.setNumberOfThreads(1);
+      if (!steps.empty())
+        icp.setMaxDistanceSchedule(steps);
+      icp.setPointToPlaneOptions(options);
+      icp.setCoarseStepsPointToPoint(coarse_point_to_point);
+    };
+  };
+  const Options defaults;
+  auto with = [&](double kernel_ratio, double point_weight) {
+    Options o = defaults;
+    o.kernel_ratio = kernel_ratio;
+    o.point_weight = point_weight;
+    return o;
+  };
+  const std::string one = "1 thread";
+  methods.push_back(ourMethod(set, "sweep: defaults, 1 thread", "sweep-defaults", one, variant({}, defaults, true)));
+  for (const double final_d : {0.05, 0.1, 0.15, 0.5})
+    methods.push_back(ourMethod(set, "sweep: last d_max " + fmt(final_d, 2) + " m", "sweep-final-" + fmt(final_d, 2), one,
+                                variant({{0, 0.3}, {5, final_d}}, defaults, true)));
+  for (const double first : {0.15, 0.5})
+    methods.push_back(ourMethod(set, "sweep: first d_max " + fmt(first, 2) + " m", "sweep-first-" + fmt(first, 2), one,
+                                variant({{0, first}, {5, 0.25}}, defaults, true)));
+  methods.push_back(ourMethod(set, "sweep: first step 15 iterations", "sweep-first-15", one,
+                              variant({{0, 0.3}, {15, 0.25}}, defaults, true)));
+  methods.push_back(ourMethod(set, "sweep: one step, d_max 0.25 m", "sweep-one-step", one,
+                              variant({{0, 0.25}}, defaults, true)));
+  methods.push_back(ourMethod(set, "sweep: first d_max 1 m, halved every 5 iterations", "sweep-first-1", one,
+                              variant(DistanceSchedule::coarseToFine(1.0, 0.25, 5).steps(), defaults, true)));
+  for (const double ratio : {0.0, 0.2, 0.5, 1.0})
+    methods.push_back(ourMethod(set, "sweep: kernel scale " + fmt(ratio, 2) + " d_max" + (ratio == 0 ? " (no kernel)" : ""),
+                                "sweep-kernel-" + fmt(ratio, 2), one, variant({}, with(ratio, defaults.point_weight), true)));
+  for (const double weight : {0.0, 0.001, 0.1})
+    methods.push_back(ourMethod(set, "sweep: point weight ε " + fmt(weight, 3), "sweep-eps-" + fmt(weight, 3), one,
+                                variant({}, with(defaults.kernel_ratio, weight), true)));
+  methods.push_back(ourMethod(set, "sweep: point to plane in the first step too", "sweep-plane-all", one,
+                              variant({}, defaults, false)));
 }
 
 Method
@@ -281,12 +328,12 @@ open3dMethod(const PointSet& set, Open3dIcp::Objective objective, int threads,
   const bool plane = objective == Open3dIcp::Objective::PointToPlane;
   const std::string name = std::string("Open3D RegistrationICP, point-to-") + (plane ? "plane" : "point") +
                            (threads == 1 ? ", 1 thread" : "") +
-                           (plane_schedule ? ", our point-to-plane schedule (0.5 m, then 0.25 m)" : "");
+                           (plane_schedule ? ", our point-to-plane schedule (0.3 m, then 0.25 m)" : "");
   Method m = peer(set, name,
                   std::string("open3d-") + (plane ? "plane" : "point") + (threads == 1 ? "-1t" : "") +
                       (plane_schedule ? "-plane-schedule" : ""),
                   std::string(plane ? "point-to-plane (target normals, 20 neighbours within 0.15 m), " : "") +
-                      (plane_schedule ? "d_max 0.5 m for 5 iterations, then 0.25 m, " : "") +
+                      (plane_schedule ? "d_max 0.3 m for 5 iterations, then 0.25 m, " : "") +
                       "exact search, stops on fitness / RMSE change < 1e-6, " +
                       (threads == 1 ? "1 thread" : "2 OpenMP threads") + ", no labels");
   if (!open3dAvailable()) {
@@ -590,8 +637,8 @@ confoundTable(const std::vector<Method>& methods, const std::vector<Summary>& su
                             {"defaults: leaf cache → plain descent", "default-forest", "default-plain"},
                             {"defaults: forest → single tree", "default-forest", "default-tree"},
                             {"defaults: point-to-plane → point-to-point (with the paper's schedule)", "default-forest", "default-p2p"},
-                            {"defaults: schedule 0.5 → 0.25 m → the paper's 0.15 → 0.05 m", "default-forest", "default-paper-schedule"},
-                            {"defaults: point to point in the coarse step → point to plane", "default-forest", "default-plane-all"},
+                            {"defaults: schedule 0.3 → 0.25 m → the paper's 0.15 → 0.05 m", "default-forest", "default-paper-schedule"},
+                            {"defaults: point to point in the first step → point to plane", "default-forest", "default-plane-all"},
                             {"paper mode: forest → single tree", "paper-forest", "paper-tree"}};
   auto find = [&](const std::string& points, const std::string& key) -> int {
     for (std::size_t j = 0; j < methods.size(); ++j)
@@ -680,8 +727,8 @@ mapTable(const std::vector<MapRun>& runs)
 
 const char* kSettings =
     "Settings. Every method: the same points, the same guess, d_max 0.15 m for iterations 0..14 then 0.05 m "
-    "(except our defaults' point-to-plane rows and the Open3D row that says so: 0.5 m for iterations 0..4, then "
-    "0.25 m, DistanceSchedule::withGuess(PointToPlane)), at most 50 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
+    "(except our defaults' point-to-plane rows and the Open3D row that says so: 0.3 m for iterations 0..4, "
+    "then 0.25 m, DistanceSchedule::withGuess(PointToPlane)), at most 50 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "
     "them. Paper mode = setPaperPreset(): plain approximate descent (no leaf cache), no Besl-McKay "
     "acceleration, d_max stays 0.15 m for all 15 first iterations (no early drop), no exact refinement, SVD "
     "(Arun) estimate; the paper gives no iteration cap and no epsilons, so ours are used. Defaults = "
@@ -827,6 +874,10 @@ body(const CommandLine& cl)
   const Sequence seq = makeSequence(scene, num_scans, seed);
   std::vector<Method> methods;
   for (const PointSet* set : {&seq.all, &seq.reduced}) {
+    if (cl.has("--plane-sweep")) {
+      addPlaneSweep(*set, methods);
+      continue;
+    }
     addOurMethods(*set, methods, set == &seq.all ? &seq.all_paper_rule : nullptr);
     if (cl.has("--ours-only"))
       continue;
@@ -874,7 +925,7 @@ main(int argc, char** argv)
   g_command = "bench_registration";
   for (int i = 1; i < argc; ++i)
     g_command += std::string(" ") + argv[i];
-  return runTool("bench_registration", kUsage, body, argc, argv, {"--quick", "--ours-only"},
+  return runTool("bench_registration", kUsage, body, argc, argv, {"--quick", "--ours-only", "--plane-sweep"},
                  {"--scene", "--scans", "--seed", "--repeat", "--method-budget", "--wait-quiet", "--json", "--md",
                   "--dat"});
 }

@@ -327,7 +327,7 @@ TEST(SemanticIcpPointToPlane, BeatsPointToPointAndPclsPointToPlaneOnSimulatedPai
     const SimulatedPair p = simulatePair(scene, seed);
     Icp plane;
     plane.setErrorMetric(ErrorMetric::PointToPlane);
-    plane.setMaxDistanceSchedule({{0, 0.5}, {5, 0.25}});
+    plane.setMaxDistanceSchedule(DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps());
     plane.setInputSource(p.source);
     plane.setInputTarget(p.target);
     Cloud aligned;
@@ -345,6 +345,15 @@ TEST(SemanticIcpPointToPlane, BeatsPointToPointAndPclsPointToPlaneOnSimulatedPai
     point.align(aligned, p.guess);
     const double point_cm = errorCm(point.getFinalTransformation(), p.truth);
     EXPECT_TRUE(point.getTargetNormals().empty());
+
+    // The residual within 5 cm means the same under both schedules.
+    const RegistrationResult& pr = plane.getResult();
+    EXPECT_LT(pr.close_pairs, pr.pairs) << "a 0.25 m d_max takes in pairs a 5 cm one does not";
+    EXPECT_GT(pr.close_pairs, pr.pairs / 2);
+    EXPECT_LE(pr.close_rms, 0.05);
+    EXPECT_LT(pr.close_rms, pr.rms);
+    EXPECT_EQ(point.getResult().close_pairs, point.getResult().pairs) << "d_max 0.05 m: every pair is close";
+    EXPECT_DOUBLE_EQ(point.getResult().close_rms, point.getResult().rms);
 
     const double pcl_cm = pclPointToPlaneErrorCm(p, 0.25);
     plane_sum += plane_cm;

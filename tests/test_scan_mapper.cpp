@@ -336,7 +336,7 @@ namespace
 /// Maps `n` simulated scans (seed 1) of `scene` in metascan mode with `local`.
 std::unique_ptr<ScanMapper>
 mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, double voxel = 0.0,
-            std::vector<Eigen::Isometry3d>* truth = nullptr)
+            std::vector<Eigen::Isometry3d>* truth = nullptr, ErrorMetric metric = ErrorMetric::PointToPlane)
 {
   ScanSimulator sim(Scene::byName(scene), ScannerModel());
   const auto scans = sim.simulateSequence(n, 1);
@@ -346,6 +346,8 @@ mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, 
   options.metascan = true;
   options.voxel_size = voxel;
   options.local_map = local;
+  options.metric = metric;
+  options.schedule = DistanceSchedule::withGuess(metric).steps();
   mapper.setOptions(options);
   // The simulated Kurt3D's body, as pcl_semantic_map learns it from the sequence.
   mapper.classifier().setArtefactRegion(0.40, -1.0, 0.20);
@@ -391,16 +393,17 @@ TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
 
 TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
 {
-  // The demo's corridor (9 scans, seed 1) with all points: every point of the metascan kept
-  // (the paper's) ends 2.25 cm off, scan 4 at the iteration cap; the voxel map (default)
-  // measured 1.19 cm / 0.08 deg, no warning.
+  // The demo's corridor (9 scans, seed 1) with all points, point to point: every point of the
+  // metascan kept (the paper's) ends 2.25 cm off, scan 4 at the iteration cap; the voxel map
+  // (default) measured 1.19 cm / 0.08 deg, no warning. (The point-to-plane default is checked
+  // below.)
   ScanMapper::LocalMap paper;
   paper.crop = false;
   paper.voxel_size = 0.0;
   std::vector<Eigen::Isometry3d> truth;
-  const auto old = mapMetascan("corridor", 9, paper, 0.0, &truth);
+  const auto old = mapMetascan("corridor", 9, paper, 0.0, &truth, ErrorMetric::PointToPoint);
   std::vector<Eigen::Isometry3d> truth2;
-  const auto voxel = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth2);
+  const auto voxel = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth2, ErrorMetric::PointToPoint);
   const TrajectoryError e_old = compareTrajectories(old->getPoses(), truth);
   const TrajectoryError e = compareTrajectories(voxel->getPoses(), truth2);
   RecordProperty("every_point_ate_cm", std::to_string(e_old.translation_rmse * 100));
@@ -417,6 +420,16 @@ TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
   EXPECT_EQ(old->getRecords()[2].target_points,
             old->getRecords()[0].reduced_points + old->getRecords()[1].reduced_points);
   EXPECT_LT(voxel->getRecords()[2].target_points, old->getRecords()[2].target_points);
+
+  // The defaults (point to plane, voxel map): issue 15's 1 cm / 0.2 deg, without a warning.
+  std::vector<Eigen::Isometry3d> truth3;
+  const auto plane = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth3);
+  const TrajectoryError ep = compareTrajectories(plane->getPoses(), truth3);
+  RecordProperty("point_to_plane_ate_cm", std::to_string(ep.translation_rmse * 100));
+  EXPECT_LT(ep.translation_rmse, 0.01);
+  EXPECT_LT(ep.rotation_rmse_deg, 0.2);
+  for (const auto& r : plane->getRecords())
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
 }
 
 TEST(ScanMapper, LocalMapSettingsAreChecked)

@@ -56,7 +56,9 @@ ScanMapper::Options::paper(bool forest)
   options.advance_on_convergence = false;
   const auto schedule = paperDistanceSchedule();
   options.schedule.assign(schedule.begin(), schedule.end());
+  options.metric = ErrorMetric::PointToPoint;
   options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
+  options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
   return options;
@@ -104,6 +106,7 @@ ScanMapper::setOptions(const Options& options)
   icp_.setAcceleration(options.acceleration);
   icp_.setAdvanceOnConvergence(options.advance_on_convergence);
   icp_.setMaximumIterations(options.max_iterations);
+  icp_.setErrorMetric(options.metric); // before the schedule, which it may validate
   icp_.setMaxDistanceSchedule(options.schedule);
   reduction_.setVoxelSize(options.voxel_size);
   // Without a voxel size the paper's "all points" rows: no median either, just usable points.
@@ -377,8 +380,11 @@ ScanMapper::checkMatch(ScanRecord& record) const
     record.warnings.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
   if (r.pairs < options_.min_pairs)
     record.warnings.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
-  if (r.rms > options_.max_rms)
-    record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.rms * 100, 1) + " cm");
+  // The pairs within 5 cm: comparable whatever the final d_max (0.25 m for the plane metric
+  // takes in pairs up to 25 cm apart, whose RMS is larger for a good match).
+  if (r.close_rms > options_.max_rms)
+    record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.close_rms * 100, 1) +
+                              " cm (pairs within 5 cm)");
   if (overlap < options_.min_overlap)
     record.warnings.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) +
                               " % of the points paired)");

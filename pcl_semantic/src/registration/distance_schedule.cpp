@@ -53,7 +53,7 @@ DistanceSchedule
 DistanceSchedule::withGuess(ErrorMetric metric)
 {
   if (metric == ErrorMetric::PointToPlane)
-    return coarseToFine(kPlaneGuessFirst, kPlaneFinal, kWithoutGuessIterationsPerStep);
+    return DistanceSchedule({{0, kPlaneGuessFirst}, {kWithoutGuessIterationsPerStep, kPlaneFinal}});
   return DistanceSchedule();
 }
 

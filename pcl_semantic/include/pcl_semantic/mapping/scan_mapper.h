@@ -6,6 +6,7 @@
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
 #include <pcl_semantic/mapping/adaptive_threshold.h>
+#include <pcl_semantic/registration/error_metric.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 
@@ -46,8 +47,9 @@ public:
     /// knows no velocity yet, and a car at 10 m/s moves 1 m per 10 Hz sweep.
     double initial_sigma = 1.0 / 3.0;
     double min_motion = 0.1;          ///< m: smaller prediction errors are not counted (KISS-ICP's)
-    /// m, the last step: the paper's, as DistanceSchedule::withoutGuess (measured there).
-    double final_max_distance = DistanceSchedule::kWithoutGuessFinal;
+    /// m, the last step, as DistanceSchedule::withoutGuess for the default point-to-plane
+    /// metric (measured there); Options::paper() and point to point: kWithoutGuessFinal.
+    double final_max_distance = DistanceSchedule::kPlaneFinal;
     /// Before halving d_max (earlier when a step converges).
     int iterations_per_step = DistanceSchedule::kWithoutGuessIterationsPerStep;
   };
@@ -108,8 +110,11 @@ public:
     /// with all points (voxel_size 0); with a voxel size it always runs.
     bool median_all_points = false;
     int max_iterations = 50;
-    /// d_max where odometry gives the guess (the paper's).
-    std::vector<Icp::DistanceStep> schedule{{0, 0.15}, {15, 0.05}};
+    /// The ICP's error metric (SemanticIterativeClosestPoint::setErrorMetric).
+    ErrorMetric metric = ErrorMetric::PointToPlane;
+    /// d_max where odometry gives the guess: DistanceSchedule::withGuess(metric), {0: 0.5, 5: 0.25}
+    /// for point to plane; Options::paper() and point to point: the paper's {0: 0.15, 15: 0.05}.
+    std::vector<Icp::DistanceStep> schedule = DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps();
     /// d_max where the guess is predicted (no odometry): see AdaptiveDistance.
     AdaptiveDistance adaptive;
     bool global_relaxation = false;             ///< pcl::registration::LUM after the sequence
@@ -117,7 +122,7 @@ public:
     double relaxation_pair_distance = 0.05;     ///< LUM pairs this close or closer (m)
     // Doubtful-match thresholds.
     std::size_t min_pairs = 200;
-    double max_rms = 0.04;                      ///< m
+    double max_rms = 0.04;                      ///< m, of the pairs within 5 cm (RegistrationResult::close_rms)
     double min_overlap = 0.25;                  ///< pairs / source points taking part
 
     /// The paper's method exactly (as setPaperPreset for the ICP): approximate forest

@@ -40,7 +40,8 @@ public:
   coarseToFine(double first, double final, int iterations_per_step);
   /// For a guess from odometry or a constant-velocity prediction:
   /// - point to point: the paper's {0: 0.15, 15: 0.05};
-  /// - point to plane: coarseToFine(kPlaneGuessFirst, kPlaneFinal, 5) = {0: 0.5, 5: 0.25}.
+  /// - point to plane: {0: kPlaneGuessFirst, 5: kPlaneFinal} = {0: 0.3, 5: 0.25}, the first step
+  ///   point to point (SemanticIterativeClosestPoint::setCoarseStepsPointToPoint).
   static DistanceSchedule
   withGuess(ErrorMetric metric);
   /// For a guess of unknown quality (none given: the identity), e.g. two sweeps of a car:
@@ -59,10 +60,13 @@ public:
   /// noisy pairs and biases the estimate (the paper's cut, and point to point's error floor);
   /// outliers are left to the robust kernel (scale d_max / 3 ≈ 8 cm ≈ 3σ).
   static constexpr double kPlaneFinal = 0.25;
-  /// m: the first d_max after a guess, for the point-to-plane metric: a robot's odometry over
-  /// one stop-and-go step (the paper's 0.15 m held for its odometry; the room sample's guess is
-  /// 0.7 m off and needs --schedule).
-  static constexpr double kPlaneGuessFirst = 0.5;
+  /// m: the first d_max after a guess, for the point-to-plane metric (point to point, 5
+  /// iterations): twice the paper's 0.15 m, so that the first step covers the worst odometry
+  /// error the tests start from (20 cm and 5°). Measured: 0.15 m left an arena pair from that
+  /// guess 6.9 cm off (5 iterations are too few to close it); 0.5 m let the simulated corridor,
+  /// which repeats along its axis, slide (a 9-scan metascan ended 37 cm off). A guess further
+  /// off (the room sample's 0.7 m) needs a schedule of its own.
+  static constexpr double kPlaneGuessFirst = 0.3;
 
   const std::vector<DistanceStep>&
   steps() const { return steps_; }

@@ -20,6 +20,11 @@ struct RegistrationIteration
   std::size_t pairs = 0;      ///< point pairs within d_max
   std::array<std::size_t, kNumLabels> pairs_per_label{}; ///< by the source point's label
   double rms = 0.0;           ///< sqrt(mean squared pair distance) at pairing time (m)
+  /// The pairs within kCloseDistance and their RMS: a residual that means the same whatever
+  /// the schedule's d_max (a 0.25 m d_max takes in outliers a 5 cm one never sees).
+  std::size_t close_pairs = 0;
+  double close_rms = 0.0;
+  static constexpr double kCloseDistance = 0.05; ///< m, the paper's final d_max
 };
 
 /// Why an align() call stopped.
@@ -49,6 +54,8 @@ struct RegistrationResult
   std::size_t pairs = 0;         ///< pairs of the last iteration
   std::array<std::size_t, kNumLabels> pairs_per_label{};
   double rms = 0.0;              ///< of the last iteration (m)
+  std::size_t close_pairs = 0;   ///< of the last iteration: pairs within 5 cm (RegistrationIteration)
+  double close_rms = 0.0;        ///< m, their RMS
   double build_ms = 0.0;         ///< search-tree build time (0 if the target's trees were reused)
   double time_ms = 0.0;          ///< whole align() including any tree build
   double search_ms = 0.0;        ///< of which: correspondence search

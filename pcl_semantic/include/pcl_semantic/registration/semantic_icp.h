@@ -35,16 +35,16 @@ namespace pcl_semantic
 /// - ErrorMetric::PointToPlane (default): each pair's distance along the partner's surface
 ///   normal, the normals from the target's labels and local geometry (LabelAwareNormals,
 ///   computed with the trees), robustly weighted, one Gauss–Newton step per iteration
-///   (PointToPlaneEstimation). The coarse schedule steps (d_max above the last step's) use
-///   point to point (setCoarseStepsPointToPoint): from far off, every pair pulls towards its
-///   partner, along walls too, where a plane's pair only pulls along its normal.
+///   (PointToPlaneEstimation). The coarse schedule steps (those whose d_max is not the last
+///   step's) use point to point (setCoarseStepsPointToPoint): from far off, every pair pulls
+///   towards its partner, along walls too, where a plane's pair only pulls along its normal.
 /// - ErrorMetric::PointToPoint (the paper's): E(R, t) = 1/N Σ ‖m_i − (R d_i + t)‖² (eq. 2),
 ///   solved by the transformation estimator (default ArunTransformationEstimation, Arun et al.).
 ///
 /// d_max schedule (DistanceSchedule): until setMaxDistanceSchedule or
-/// setMaxCorrespondenceDistance is called, the metric's DistanceSchedule::withGuess: 0.5 m for
-/// iterations 0..4, then 0.25 m (point to plane), or 0.15 m for iterations 0..14, then 0.05 m
-/// (point to point, the paper's).
+/// setMaxCorrespondenceDistance is called, the metric's DistanceSchedule::withGuess: 0.3 m for
+/// iterations 0..4 (point to point), then 0.25 m (point to plane), or 0.15 m for iterations
+/// 0..14, then 0.05 m (point to point, the paper's).
 /// Convergence (ConvergenceRule): at the LAST schedule step, the change of the estimate
 /// between two iterations is below the translation AND rotation epsilons (defaults 0.1 mm,
 /// 0.001 rad), or the mean squared pair distance changed by at most the relative epsilon
@@ -162,7 +162,8 @@ public:
   void setPointToPlaneOptions(const typename PointToPlaneEstimation<PointT, Scalar>::Options& options);
   const typename PointToPlaneEstimation<PointT, Scalar>::Options&
   getPointToPlaneOptions() const { return plane_estimation_.getOptions(); }
-  /// Point-to-plane metric: the steps before the last use point to point (default true).
+  /// Point-to-plane metric: the steps whose d_max is not the last step's use point to point
+  /// (default true).
   void setCoarseStepsPointToPoint(bool point_to_point) { coarse_point_to_point_ = point_to_point; }
   bool getCoarseStepsPointToPoint() const { return coarse_point_to_point_; }
   /// The target's surfaces the point-to-plane metric used in the last align() (empty before, or

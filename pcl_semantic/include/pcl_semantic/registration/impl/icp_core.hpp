@@ -151,11 +151,18 @@ IcpCore<Scalar>::statistics(const LabelPairs& pairs, const PairingQuery& query, 
   stats.search_ms = search_ms;
   stats.pairs = pairs.pairs.size();
   stats.pairs_per_label = pairs.per_label;
-  double sum_sq = 0.0;
-  for (const auto& c : pairs.pairs)
+  double sum_sq = 0.0, close_sum_sq = 0.0;
+  constexpr double close_sq = RegistrationIteration::kCloseDistance * RegistrationIteration::kCloseDistance;
+  for (const auto& c : pairs.pairs) {
     sum_sq += c.distance;
+    if (c.distance <= close_sq) {
+      close_sum_sq += c.distance;
+      ++stats.close_pairs;
+    }
+  }
   mse = pairs.pairs.empty() ? 0.0 : sum_sq / pairs.pairs.size(); // eq. (2) at pairing time
   stats.rms = std::sqrt(mse);
+  stats.close_rms = stats.close_pairs ? std::sqrt(close_sum_sq / stats.close_pairs) : 0.0;
   return stats;
 }
 
@@ -169,6 +176,8 @@ IcpCore<Scalar>::summarise(RegistrationResult& result, int iterations, const Sta
     result.pairs = last.pairs;
     result.pairs_per_label = last.pairs_per_label;
     result.rms = last.rms;
+    result.close_pairs = last.close_pairs;
+    result.close_rms = last.close_rms;
   }
   result.cache_hit_rate = state.cache_queries ? double(state.cache_hits) / state.cache_queries : 0.0;
 }

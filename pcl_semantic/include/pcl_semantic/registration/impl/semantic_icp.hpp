@@ -331,12 +331,12 @@ SemanticIterativeClosestPoint<PointT, Scalar>::estimator()
     arun->setNumberOfThreads(threads_);
   if (error_metric_ == ErrorMetric::PointToPlane) {
     plane_estimation_.setNumberOfThreads(threads_);
-    // Coarse steps point to point: their d_max is above the last step's.
-    const double coarse_above = coarse_point_to_point_ ? scheduleInForce().finalMaxDistance()
-                                                       : std::numeric_limits<double>::infinity();
-    return [this, coarse_above](const pcl::Correspondences& pairs, const Matrix4& current, double max_distance,
-                                Matrix4& transform) {
-      if (max_distance > coarse_above)
+    // Coarse steps point to point: every step whose d_max is not the last step's.
+    const double final_distance = scheduleInForce().finalMaxDistance();
+    const bool coarse_point_to_point = coarse_point_to_point_;
+    return [this, final_distance, coarse_point_to_point](const pcl::Correspondences& pairs, const Matrix4& current,
+                                                         double max_distance, Matrix4& transform) {
+      if (coarse_point_to_point && max_distance != final_distance)
         transformation_estimation_->estimateRigidTransformation(*input_, *target_, pairs, transform);
       else
         plane_estimation_.estimate(*input_, *target_, target_normals_, pairs, current, max_distance, transform);
