@@ -11,6 +11,7 @@ QUIET="${QUIET_LOAD:-2.5}"
 cd "$ROOT/docs/bench"
 "$BIN/bench_registration" --wait-quiet "$QUIET" --repeat 3 --method-budget 20 --md registration.md \
   --json registration.json --dat registration.dat >/dev/null
+"$BIN/bench_registration" --wait-quiet "$QUIET" --plane-sweep --repeat 3 --md registration_plane_sweep.md >/dev/null
 "$BIN/bench_real_pairs" --wait-quiet "$QUIET" --md real_pairs.md --json real_pairs.json >/dev/null
 "$BIN/bench_kdtree" --wait-quiet "$QUIET" --md kdtree.md >/dev/null
 { echo "Command: \`bench_classifier --scans 3\`"; echo; "$BIN/bench_classifier" --scans 3; } > classifier.md

@@ -31,13 +31,14 @@ PY
 
 for scene in corridor arena; do
   "$BIN/pcl_semantic_simulate" "$TMP/$scene" --scene "$scene" --scans 9 --seed 1 >/dev/null
+  "$BIN/pcl_semantic_simulate" "$TMP/${scene}32" --scene "$scene" --scans 32 --seed 1 >/dev/null
 done
 "$BIN/pcl_semantic_convert" --format kitti "$DATA/kitti00_frames_94_95" "$TMP/kitti" >/dev/null
 
 {
   echo "# Mapping results"
   echo
-  echo 'Command: `bash docs/bench/run_mapping.sh` (sequences from `pcl_semantic_simulate SEQ --scene S --scans 9 --seed 1`'
+  echo 'Command: `bash docs/bench/run_mapping.sh` (sequences from `pcl_semantic_simulate SEQ --scene S --scans 9 --seed 1` (and `--scans 32`)'
   echo 'and `pcl_semantic_convert --format kitti ../shared/data/kitti00_frames_94_95 SEQ`; each row one'
   echo '`pcl_semantic_map SEQ --out OUT FLAGS`, numbers from its report.json).'
   echo
@@ -53,6 +54,14 @@ done
     row "$scene" "$TMP/$scene" --global
     row "$scene" "$TMP/$scene" --paper
     row "$scene" "$TMP/$scene" --paper --metascan
+    row "$scene" "$TMP/$scene" --metric point-to-point
+    row "$scene" "$TMP/$scene" --metric point-to-point --metascan
+  done
+  for scene in corridor arena; do # 32 scans: does the map drift?
+    row "$scene, 32 scans" "$TMP/${scene}32"
+    row "$scene, 32 scans" "$TMP/${scene}32" --metascan
+    row "$scene, 32 scans" "$TMP/${scene}32" --metascan --reduce 0.1
+    row "$scene, 32 scans" "$TMP/${scene}32" --metric point-to-point --metascan
   done
   rm -f "$TMP/corridor/odometry.txt"
   row "corridor, odometry.txt removed" "$TMP/corridor"
