@@ -249,18 +249,30 @@ timed(int repeat, const std::function<Row()>& f)
   return row;
 }
 
-/// Our ICP on the case, in paper mode or with the defaults (or the defaults with the paper's
-/// point-to-point metric), forest or single tree.
+/// What a row of ours changes from the defaults.
+enum class OursVariant
+{
+  Defaults,
+  PointToPoint,    ///< the paper's metric (with the table's point-to-point schedule)
+  PlaneEveryStep   ///< point to plane in the coarse steps too
+};
+
+/// Our ICP on the case, in paper mode or with the defaults (or a variant of them), forest or
+/// single tree.
 Row
-oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest, bool point_to_point = false)
+oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest,
+        OursVariant variant = OursVariant::Defaults)
 {
   Icp icp;
   if (paper)
     setPaperPreset(icp, forest);
   else
     icp.setSemantic(forest);
+  const bool point_to_point = variant == OursVariant::PointToPoint;
   if (point_to_point)
     icp.setErrorMetric(ErrorMetric::PointToPoint);
+  if (variant == OursVariant::PlaneEveryStep)
+    icp.setCoarseStepsPointToPoint(false);
   icp.setMaxDistanceSchedule(schedule.steps());
   icp.setMaximumIterations(kMaxIterations);
   icp.setInputSource(c.source);
@@ -269,9 +281,15 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
   icp.align(aligned, c.guess);
   const RegistrationResult& r = icp.getResult();
   Row row;
-  row.method = std::string("ours, ") + (paper ? "paper mode" : point_to_point ? "defaults, point-to-point metric" : "defaults") +
+  const bool every_step = variant == OursVariant::PlaneEveryStep;
+  row.method = std::string("ours, ") +
+               (paper            ? "paper mode"
+                : point_to_point ? "defaults, point-to-point metric"
+                : every_step     ? "defaults, point to plane in every step"
+                                 : "defaults") +
                ", " + (forest ? "forest" : "single tree");
-  row.key = std::string(paper ? "paper-" : point_to_point ? "default-p2p-" : "default-") + (forest ? "forest" : "tree");
+  row.key = std::string(paper ? "paper-" : point_to_point ? "default-p2p-" : every_step ? "default-plane-all-" : "default-") +
+            (forest ? "forest" : "tree");
   row.transform = icp.getFinalTransformation();
   row.iterations = r.iterations;
   row.converged = r.converged;
@@ -308,7 +326,8 @@ runCase(const Case& c, int repeat)
     for (const bool paper : {true, false})
       for (const bool forest : {false, true})
         rows.push_back(timed(repeat, [&] { return oursRow(c, paper ? schedule : plane_schedule, paper, forest); }));
-    rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, false, true, true); }));
+    rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, false, true, OursVariant::PointToPoint); }));
+    rows.push_back(timed(repeat, [&] { return oursRow(c, plane_schedule, false, true, OursVariant::PlaneEveryStep); }));
   }
   rows.push_back(timed(repeat, [&] {
     CountingIcp icp;
