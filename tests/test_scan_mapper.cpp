@@ -387,8 +387,10 @@ TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
   ScanSimulator sim(Scene::byName("arena"), ScannerModel());
   const auto scans = sim.simulateSequence(2, 1);
   pairwise.addScan(scans[0].cloud, scans[0].odometry_pose);
-  EXPECT_EQ(pairwise.addScan(scans[1].cloud, scans[1].odometry_pose).target_points,
-            pairwise.getRecords()[0].reduced_points);
+  // Copies: the next addScan moves the records (the reference it returns is the new last one).
+  const std::size_t second_target = pairwise.addScan(scans[1].cloud, scans[1].odometry_pose).target_points;
+  const std::size_t first_reduced = pairwise.getRecords()[0].reduced_points;
+  EXPECT_EQ(second_target, first_reduced);
 }
 
 TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
