@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <pcl/common/transforms.h>
 #include <pcl/registration/icp.h>
 
@@ -820,24 +822,7 @@ struct Fnv
   }
 };
 
-/// Deterministic generator (no std:: distribution, whose output is implementation-defined).
-struct Lcg
-{
-  std::uint64_t s;
-  std::uint32_t
-  next()
-  {
-    s = s * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<std::uint32_t>(s >> 33);
-  }
-  /// A multiple of 1/64 in [-range, range): every difference, square and sum of three squares
-  /// below 10 m is exact in float, so the answers are the same on every platform and compiler.
-  float
-  dyadic(int range)
-  {
-    return static_cast<float>(static_cast<int>(next() % (128u * range)) - 64 * range) / 64.0f;
-  }
-};
+using test_support::Lcg;
 
 /// 6000 points on dyadic coordinates (duplicates included: ties), clustered on planes like a scan.
 Cloud::Ptr

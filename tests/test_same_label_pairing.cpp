@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -272,22 +274,7 @@ TEST(PairClosest, IsTheBruteForceNearestNeighbourOfAnyLabel)
 
 namespace
 {
-struct Lcg
-{
-  std::uint64_t s;
-  std::uint32_t
-  next()
-  {
-    s = s * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<std::uint32_t>(s >> 33);
-  }
-  /// A multiple of 1/64 in [-range, range): all distances below are exact in float.
-  float
-  dyadic(int range)
-  {
-    return static_cast<float>(static_cast<int>(next() % (128u * range)) - 64 * range) / 64.0f;
-  }
-};
+using test_support::Lcg;
 
 /// Labelled dyadic points: labels 0..4, 7 (outside SemanticLabel), a few NaN points.
 Cloud::Ptr

@@ -1,7 +1,8 @@
 #pragma once
 /// \file test_support.h
-/// Small helpers shared by the end-to-end tests that run the tools.
+/// Small helpers shared by the tests: running the tools, a deterministic generator.
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,25 @@
 
 namespace test_support
 {
+/// Deterministic generator (no std:: distribution, whose output is implementation-defined).
+struct Lcg
+{
+  std::uint64_t s;
+  std::uint32_t
+  next()
+  {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<std::uint32_t>(s >> 33);
+  }
+  /// A multiple of 1/64 in [-range, range): every difference, square and sum of three squares
+  /// below 10 m is exact in float, so the answers are the same on every platform and compiler.
+  float
+  dyadic(int range)
+  {
+    return static_cast<float>(static_cast<int>(next() % (128u * range)) - 64 * range) / 64.0f;
+  }
+};
+
 /// A fresh directory under the system temp folder, removed with everything in it at scope end.
 struct TempDir
 {
