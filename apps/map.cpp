@@ -47,6 +47,10 @@ const char* kUsage =
     "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
     "                        the first d_max + 0.5 m, so time per scan does not grow with the map;\n"
     "                        --paper: whole)\n"
+    "  --no-back-face-culling   register against every target point (default: only the surfaces\n"
+    "                        the new scan can see from its predicted pose, not the back of a wall\n"
+    "                        the map saw from its other side; --paper and --metric\n"
+    "                        point-to-point: every point)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
     "  --metric point-to-plane|point-to-point   the ICP's error metric (default point-to-plane,\n"
     "                        d_max 0:0.3,5:0.25, the first step point to point; point-to-point:\n"
@@ -224,6 +228,8 @@ writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
   json.member("metric", errorMetricName(o.metric));
   json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
       .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size).endObject();
+  json.key("visibility").beginObject(true).member("cull_back_faces", o.visibility.cull_back_faces)
+      .member("tolerance_m", o.visibility.tolerance).endObject();
   const ScanMapper::Relaxation& r = mapper.getRelaxation();
   json.key("global_relaxation").beginObject(true).member("enabled", o.global_relaxation).member("ran", r.ran);
   if (r.ran)
@@ -293,6 +299,8 @@ parseSettings(const CommandLine& cl)
     options.local_map.voxel_size = cl.getNumber("--metascan-voxel", 0.05, 0.0, 10.0);
   if (cl.has("--whole-metascan"))
     options.local_map.crop = false;
+  if (cl.has("--no-back-face-culling"))
+    options.visibility.cull_back_faces = false;
   if (cl.has("--metric")) {
     ErrorMetric metric = ErrorMetric::PointToPlane;
     if (!parseErrorMetric(cl.get("--metric", ""), metric))
@@ -301,6 +309,8 @@ parseSettings(const CommandLine& cl)
       throw UsageError("--paper is point to point: it excludes --metric point-to-plane");
     options.metric = metric;
     options.schedule = DistanceSchedule::withGuess(metric).steps(); // --schedule below still applies
+    if (metric == ErrorMetric::PointToPoint)
+      options.visibility.cull_back_faces = false; // as Options::paper(): see ScanMapper::Visibility
     options.adaptive.final_max_distance =
         metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
   }
@@ -522,7 +532,8 @@ main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
                  {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
-                  "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median"},
+                  "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median",
+                  "--no-back-face-culling"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
                   "--robot-box", "--metascan-voxel", "--metric"});
 }

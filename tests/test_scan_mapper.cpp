@@ -4,6 +4,7 @@
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
+#include <pcl_semantic/mapping/map_quality.h>
 
 #include <gtest/gtest.h>
 
@@ -348,6 +349,7 @@ mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, 
   options.local_map = local;
   options.metric = metric;
   options.schedule = DistanceSchedule::withGuess(metric).steps();
+  options.visibility.cull_back_faces = metric == ErrorMetric::PointToPlane; // as the map tool
   mapper.setOptions(options);
   // The simulated Kurt3D's body, as pcl_semantic_map learns it from the sequence.
   mapper.classifier().setArtefactRegion(0.40, -1.0, 0.20);
@@ -390,7 +392,9 @@ TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
   // Copies: the next addScan moves the records (the reference it returns is the new last one).
   const std::size_t second_target = pairwise.addScan(scans[1].cloud, scans[1].odometry_pose).target_points;
   const std::size_t first_reduced = pairwise.getRecords()[0].reduced_points;
-  EXPECT_EQ(second_target, first_reduced);
+  // Less the surfaces the second scan cannot see from its predicted pose (Visibility).
+  EXPECT_LE(second_target, first_reduced);
+  EXPECT_GT(second_target, first_reduced * 8 / 10); // measured 90 %
 }
 
 TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
@@ -533,4 +537,114 @@ TEST(MapApp, GlobalRelaxationSaysWhetherItWasKept)
                                                    "--whole-metascan", "--metascan-voxel", "0", "--quiet"});
   EXPECT_EQ(whole.exit_code, 0) << whole.err;
   EXPECT_NE(test_support::slurp(dir / "m4/report.json").find("\"crop\": false"), std::string::npos);
+}
+
+namespace
+{
+/// Stops first..last of the benchmark's 32-scan corridor (pcl_semantic_simulate --scene
+/// corridor --scans 32 --seed 1: the same scans, poses and odometry).
+std::vector<SimulatedScan>
+corridorStops(int first, int last)
+{
+  ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
+  const auto truth = sim.groundTruthPath(32, 1);
+  const auto odometry = sim.odometryFromPath(truth, 1);
+  std::vector<SimulatedScan> scans;
+  for (int k = first; k <= last; ++k) {
+    scans.push_back(sim.simulate(truth[k], ScanSimulator::scanSeed(1, k)));
+    scans.back().odometry_pose = odometry[k];
+  }
+  return scans;
+}
+
+/// How far each registered step (scan i−1 to scan i) is from the true one (m).
+std::vector<double>
+stepErrors(const ScanMapper& mapper, const std::vector<SimulatedScan>& scans)
+{
+  std::vector<double> errors;
+  const auto poses = mapper.getPoses();
+  for (std::size_t i = 1; i < scans.size(); ++i) {
+    const Eigen::Isometry3d truth = scans[i - 1].groundtruth_pose.inverse() * scans[i].groundtruth_pose;
+    const Eigen::Isometry3d step = poses[i - 1].inverse() * poses[i];
+    errors.push_back((truth.inverse() * step).translation().norm());
+  }
+  return errors;
+}
+
+std::vector<double>
+mapStops(const std::vector<SimulatedScan>& scans, ScanMapper::Options options)
+{
+  ScanMapper mapper;
+  mapper.setOptions(options);
+  mapper.classifier().setArtefactRegion(0.40, -1.0, 0.20); // the simulated Kurt3D's body
+  for (const auto& s : scans)
+    mapper.addScan(s.cloud, s.odometry_pose);
+  return stepErrors(mapper, scans);
+}
+} // namespace
+
+TEST(ScanMapper, AScanThroughADoorIsNotPulledOntoTheWallsOtherSide)
+{
+  // The 32-scan corridor's first door passage: stop 10 in the corridor in front of the lab
+  // door, stop 11 just through it, stop 12 in the lab. From the lab the scanner sees the lab
+  // side of the 10 cm corridor wall; the corridor scans saw its other side, 10 cm away and
+  // well within the plane metric's last d_max (0.25 m): paired with the wrong face, the scan
+  // slid back towards the corridor (3.1 cm for stop 11 against stop 10 with all points).
+  ScanMapper::Options options;
+  const auto pair = corridorStops(10, 11);
+  const double culled = mapStops(pair, options).front();
+  options.visibility.cull_back_faces = false;
+  const double every_point = mapStops(pair, options).front();
+  RecordProperty("pair_error_mm", std::to_string(culled * 1000));
+  RecordProperty("pair_error_mm_without_culling", std::to_string(every_point * 1000));
+  EXPECT_LT(culled, 0.005);       // measured 1.8 mm
+  EXPECT_GT(every_point, 0.02);   // measured 30.7 mm: the fix is what makes the difference
+
+  // Metascan mode (reduced points, fast), stops 9 to 12: the voxel map holds the corridor
+  // side of the wall; from stop 11 on the scans see its lab side.
+  const auto passage = corridorStops(9, 12);
+  options.metascan = true;
+  options.voxel_size = 0.1;
+  const std::vector<double> all = mapStops(passage, options);
+  options.visibility.cull_back_faces = true;
+  const std::vector<double> seen = mapStops(passage, options);
+  ASSERT_EQ(seen.size(), 3u);
+  RecordProperty("metascan_steps_11_12_mm", std::to_string((seen[1] + seen[2]) * 1000));
+  RecordProperty("metascan_steps_11_12_mm_without_culling", std::to_string((all[1] + all[2]) * 1000));
+  EXPECT_LT(seen[1] + seen[2], 0.006); // measured 1.9 + 1.8 mm
+  EXPECT_GT(all[1] + all[2], 0.010);   // measured 5.6 + 8.6 mm
+  for (std::size_t i = 0; i < seen.size(); ++i)
+    EXPECT_LT(seen[i], 0.006) << "stop " << i + 10; // measured 4.1, 1.9, 1.8 mm
+}
+
+TEST(ScanMapper, ConsistencyIsTheMapQualityYardstickPooledOverThePairs)
+{
+  // One way to count the share within 5 cm: ScanMapper::consistency (global relaxation's
+  // check) is measureConsecutiveOverlaps on the matching points, pooled over the pairs.
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  const auto scans = sim.simulateSequence(3, 1);
+  ScanMapper mapper; // all points: the matching points are the finite, labelled ones
+  for (const auto& s : scans)
+    mapper.addScan(s.cloud, s.odometry_pose);
+  std::vector<ScanMapper::LabelledCloud> matching(mapper.size());
+  std::vector<const ScanMapper::LabelledCloud*> clouds;
+  for (std::size_t i = 0; i < mapper.size(); ++i) {
+    for (const auto& p : mapper.getLabelledScan(i))
+      if (std::isfinite(p.x) && p.label != static_cast<std::uint32_t>(SemanticLabel::Unknown))
+        matching[i].push_back(p);
+    clouds.push_back(&matching[i]);
+  }
+  for (const double distance : {0.05, 0.02}) {
+    std::vector<Eigen::Isometry3d> poses = mapper.getPoses();
+    poses[2].translation().x() += 0.03; // not only at the registered poses
+    const std::vector<PairOverlap> pairs = measureConsecutiveOverlaps(clouds, poses, distance);
+    ASSERT_EQ(pairs.size(), 2u);
+    const std::size_t points = pairs[0].points + pairs[1].points;
+    const std::size_t within = pairs[0].within + pairs[1].within;
+    const double sum_sq = pairs[0].rms * pairs[0].rms * pairs[0].within + pairs[1].rms * pairs[1].rms * pairs[1].within;
+    const ScanMapper::Consistency c = mapper.consistency(poses, distance);
+    EXPECT_DOUBLE_EQ(c.share, double(within) / points) << distance;
+    EXPECT_DOUBLE_EQ(c.rms, std::sqrt(sum_sq / within)) << distance;
+    EXPECT_GT(c.share, 0.1);
+  }
 }

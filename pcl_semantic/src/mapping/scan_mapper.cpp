@@ -1,7 +1,9 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/common/stopwatch.h>
+#include <pcl_semantic/mapping/map_quality.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 
@@ -61,6 +63,7 @@ ScanMapper::Options::paper(bool forest)
   options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
+  options.visibility.cull_back_faces = false; // every target point
   return options;
 }
 
@@ -92,6 +95,10 @@ ScanMapper::setOptions(const Options& options)
     throw InputError("ScanMapper: the metascan voxel size must be 0 or >= 0.001 m");
   if (!records_.empty() && options.local_map.voxel_size != options_.local_map.voxel_size)
     throw InputError("ScanMapper: the metascan voxel size cannot change once scans are mapped");
+  if (!(options.visibility.tolerance >= 0) || !std::isfinite(options.visibility.tolerance))
+    throw InputError("ScanMapper: the visibility tolerance must be >= 0");
+  if (!records_.empty() && options.visibility.cull_back_faces && !options_.visibility.cull_back_faces)
+    throw InputError("ScanMapper: back-face culling cannot be switched on once scans are mapped");
   if (options.adaptive.enabled) {
     // Validates the adaptive settings now, not at the first scan without odometry.
     DistanceSchedule::coarseToFine(3 * options.adaptive.initial_sigma, options.adaptive.final_max_distance,
@@ -181,13 +188,20 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
     registerScan(reduced, record);
     checkMatch(record);
   }
+  std::vector<Eigen::Vector3f> normals = orientedNormals(*reduced);
   if (options_.metascan) {
     LabelledCloud in_map;
     pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
-    addToMetascan(in_map);
+    const Eigen::Matrix3f rotation = record.pose.rotation().cast<float>();
+    std::vector<Eigen::Vector3f> normals_in_map;
+    normals_in_map.reserve(normals.size());
+    for (const auto& n : normals)
+      normals_in_map.push_back(rotation * n);
+    addToMetascan(in_map, normals_in_map);
   }
   labelled_.push_back(std::move(labelled));
   reduced_.push_back(reduced);
+  normals_.push_back(std::move(normals));
   records_.push_back(record);
   return records_.back();
 }
@@ -237,9 +251,25 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
     guess = guess_pose.matrix().cast<float>();
   }
   else {
-    record.target_points = reduced_.back()->size();
-    icp_.setInputTarget(reduced_.back());
-    guess = (previous.pose.inverse() * guess_pose).matrix().cast<float>();
+    const Eigen::Isometry3d relative = previous.pose.inverse() * guess_pose;
+    LabelledCloud::Ptr target = reduced_.back();
+    const std::vector<Eigen::Vector3f>& normals = normals_.back();
+    if (!normals.empty()) { // the previous scan's surfaces the new sensor can see
+      const Eigen::Vector3f sensor = relative.translation().cast<float>();
+      target.reset(new LabelledCloud);
+      target->reserve(reduced_.back()->size());
+      for (std::size_t i = 0; i < reduced_.back()->size(); ++i) {
+        const PointXYZSemantic& p = (*reduced_.back())[i];
+        if (visible(p.getVector3fMap(), normals[i], sensor))
+          target->push_back(p);
+      }
+      target->width = static_cast<std::uint32_t>(target->size());
+      target->height = 1;
+      target->is_dense = reduced_.back()->is_dense;
+    }
+    record.target_points = target->size();
+    icp_.setInputTarget(target);
+    guess = relative.matrix().cast<float>();
   }
   LabelledCloud aligned;
   try {
@@ -277,24 +307,60 @@ packKey(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_t label = 0)
 }
 } // namespace
 
+std::vector<Eigen::Vector3f>
+ScanMapper::orientedNormals(const LabelledCloud& reduced) const
+{
+  std::vector<Eigen::Vector3f> oriented;
+  if (!options_.visibility.cull_back_faces)
+    return oriented;
+  LabelAwareNormals<PointXYZSemantic> estimator(icp_.getNormalOptions()); // the ICP's surfaces
+  const std::vector<SurfaceNormal> normals = estimator.compute(reduced);
+  oriented.assign(reduced.size(), Eigen::Vector3f::Zero());
+  for (std::size_t i = 0; i < reduced.size(); ++i) {
+    const Eigen::Vector3f p = reduced[i].getVector3fMap();
+    if (!(normals[i].weight > 0) || !p.allFinite())
+      continue;
+    // The sensor is at the origin of the scan's frame: the side it saw faces it.
+    const Eigen::Vector3f n = normals[i].normal.dot(p) > 0 ? Eigen::Vector3f(-normals[i].normal) : normals[i].normal;
+    oriented[i] = normals[i].weight * n;
+  }
+  return oriented;
+}
+
+bool
+ScanMapper::visible(const Eigen::Vector3f& point, const Eigen::Vector3f& normal, const Eigen::Vector3f& sensor) const
+{
+  const float length = normal.norm();
+  if (!options_.visibility.cull_back_faces || !(length > 0))
+    return true;
+  // The new sensor's signed distance from the surface's plane, on the side it was seen from.
+  return normal.dot(sensor - point) >= -options_.visibility.tolerance * length;
+}
+
 void
-ScanMapper::addToMetascan(const LabelledCloud& in_map)
+ScanMapper::addToMetascan(const LabelledCloud& in_map, const std::vector<Eigen::Vector3f>& normals)
 {
   const double voxel = options_.local_map.voxel_size;
+  const bool with_normals = normals.size() == in_map.size();
   if (voxel <= 0) {
     Chunk chunk;
     chunk.points.reset(new LabelledCloud);
     chunk.points->reserve(in_map.size());
-    for (const auto& p : in_map)
+    for (std::size_t i = 0; i < in_map.size(); ++i) {
+      const auto& p = in_map[i];
       if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
         chunk.points->push_back(p);
+        if (with_normals)
+          chunk.normals.push_back(normals[i]);
         chunk.box.extend(p.getVector3fMap());
       }
+    }
     if (!chunk.points->empty())
       chunks_.push_back(std::move(chunk));
     return;
   }
-  for (const auto& p : in_map) {
+  for (std::size_t i = 0; i < in_map.size(); ++i) {
+    const auto& p = in_map[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       continue;
     const std::uint64_t key = packKey(cell(p.x, voxel), cell(p.y, voxel), cell(p.z, voxel), p.label);
@@ -308,6 +374,11 @@ ScanMapper::addToMetascan(const LabelledCloud& in_map)
     v.x += p.x;
     v.y += p.y;
     v.z += p.z;
+    if (with_normals) {
+      v.nx += normals[i].x();
+      v.ny += normals[i].y();
+      v.nz += normals[i].z();
+    }
     ++v.count;
   }
 }
@@ -330,21 +401,25 @@ ScanMapper::metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d
     }
   }
   const auto inside = [&](const Eigen::Vector3f& p) { return !local.crop || box.contains(p); };
+  const Eigen::Vector3f sensor = pose.translation().cast<float>();
   LabelledCloud::Ptr target(new LabelledCloud);
   if (local.voxel_size <= 0) {
     for (const auto& chunk : chunks_) {
       if (local.crop && !box.intersects(chunk.box))
         continue;
-      for (const auto& p : *chunk.points)
-        if (inside(p.getVector3fMap()))
+      const bool with_normals = chunk.normals.size() == chunk.points->size();
+      for (std::size_t i = 0; i < chunk.points->size(); ++i) {
+        const auto& p = (*chunk.points)[i];
+        if (inside(p.getVector3fMap()) && (!with_normals || visible(p.getVector3fMap(), chunk.normals[i], sensor)))
           target->push_back(p);
+      }
     }
   }
   else {
     const auto add = [&](std::uint32_t index) {
       const Voxel& v = voxels_[index];
       const Eigen::Vector3f c(float(v.x / v.count), float(v.y / v.count), float(v.z / v.count));
-      if (inside(c))
+      if (inside(c) && visible(c, Eigen::Vector3f(v.nx, v.ny, v.nz), sensor))
         target->push_back(PointXYZSemantic(c.x(), c.y(), c.z(), v.label));
     };
     if (!local.crop)
@@ -480,27 +555,20 @@ ScanMapper::consistency(const std::vector<Eigen::Isometry3d>& poses, double dist
 {
   if (poses.size() != records_.size())
     throw InputError("ScanMapper::consistency: one pose per scan expected");
-  PairingQuery query;
-  query.mode = KdSearchMode::Exact;
-  query.max_distance = distance;
-  std::size_t pairable = 0, paired = 0;
+  // The map-quality yardstick (measureConsecutiveOverlaps) on the matching points, pooled.
+  std::vector<const LabelledCloud*> scans;
+  for (const auto& r : reduced_)
+    scans.push_back(r.get());
+  std::size_t points = 0, within = 0;
   double sum_sq = 0.0;
-  for (std::size_t i = 1; i < records_.size(); ++i) {
-    LabelledCloud::Ptr previous(new LabelledCloud);
-    pcl::transformPointCloud(*reduced_[i - 1], *previous, poses[i - 1].matrix().cast<float>());
-    KdTreeForest<PointXYZSemantic> forest;
-    forest.setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
-    forest.setInputCloud(previous);
-    const Eigen::Matrix4f pose = poses[i].matrix().cast<float>();
-    pairable += SameLabelPairing<PointXYZSemantic>::pairable(forest, *reduced_[i], query).size();
-    const LabelPairs pairs = pairSameLabel(forest, *reduced_[i], pose, query);
-    paired += pairs.pairs.size();
-    for (const auto& c : pairs.pairs)
-      sum_sq += c.distance; // squared
+  for (const PairOverlap& o : measureConsecutiveOverlaps(scans, poses, distance)) {
+    points += o.points;
+    within += o.within;
+    sum_sq += o.rms * o.rms * double(o.within);
   }
   Consistency c;
-  c.share = pairable ? double(paired) / pairable : 0.0;
-  c.rms = paired ? std::sqrt(sum_sq / paired) : 0.0;
+  c.share = points ? double(within) / points : 0.0;
+  c.rms = within ? std::sqrt(sum_sq / within) : 0.0;
   return c;
 }
 

@@ -71,6 +71,27 @@ public:
     double voxel_size = 0.05;
   };
 
+  /// What of a target (the previous scan, or the metascan) a new scan is registered against:
+  /// only the surfaces it can see from its predicted pose.
+  struct Visibility
+  {
+    /// Leave out the target points whose surface faces away from the new scan's predicted
+    /// sensor position: each registered scan's matching points get their surface normal
+    /// (LabelAwareNormals, as the ICP's, turned towards the sensor that saw them; in the
+    /// voxel map the sum over the voxel's points), and a point is left out when the new
+    /// sensor lies more than `tolerance` behind that surface's plane. A scan that has just
+    /// passed through a door sees the lab side of the 10 cm thick wall, and without this pairs
+    /// it with the corridor side the map holds, 10 cm away and well within the plane metric's
+    /// 0.25 m: the scan slid 2.5–3 cm back towards the corridor at every door passage of the
+    /// 32-scan corridor (see README). false: every target point (the paper's, and
+    /// Options::paper()'s). Meant for the plane metric: with point to point, whose last d_max
+    /// (5 cm) does not reach the other face, it measured mixed on that corridor (metascan
+    /// 3.63 cm / 0.59° against 4.60 cm / 0.20° without) and cost the 9-scan corridor two
+    /// iteration caps, so the map tool turns it off with --metric point-to-point.
+    bool cull_back_faces = true;
+    double tolerance = 0.1; ///< m: a sensor this close to a surface's plane still sees it
+  };
+
   /// Global relaxation's check (after finish()): the consistency of consecutive scans before
   /// and after LUM; LUM's poses are kept only if they are not worse.
   struct Relaxation
@@ -84,9 +105,11 @@ public:
     double moved = 0.0;          ///< m, mean pose change LUM proposed
   };
 
-  /// Consistency of consecutive scans at `poses` (map frame): over all scans i >= 1, the
-  /// share of scan i's matching points (artefacts excepted) with a same-label point of scan
-  /// i-1 within `distance`, and the RMS of those pairs (exact search).
+  /// Consistency of consecutive scans at `poses` (map frame): the map-quality yardstick
+  /// (measureConsecutiveOverlaps, map_quality.h) on the matching points, pooled over all
+  /// scans i >= 1: the share of scan i's finite, non-artefact matching points with a
+  /// same-label point of scan i-1 within `distance` (exact search; a label scan i-1 lacks
+  /// counts as not within), and the RMS of those pairs.
   struct Consistency
   {
     double share = 0.0;
@@ -105,6 +128,7 @@ public:
     bool advance_on_convergence = true;
     bool metascan = false;                      ///< register against all scans so far
     LocalMap local_map;                         ///< metascan mode: the part registered against
+    Visibility visibility;                      ///< both modes: only what the new scan can see
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
     /// The reduction's median filter of the ranges along each profile (organized scans) also
     /// with all points (voxel_size 0); with a voxel size it always runs.
@@ -220,8 +244,15 @@ private:
   /// Metascan mode: the target for a scan (the cropped map, or all of it).
   LabelledCloud::Ptr metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
                                     double first_max_distance) const;
-  /// Metascan mode: adds a registered scan's matching points (map frame).
-  void addToMetascan(const LabelledCloud& in_map);
+  /// Metascan mode: adds a registered scan's matching points (map frame) and their oriented
+  /// normals (map frame, weighted; zero: none).
+  void addToMetascan(const LabelledCloud& in_map, const std::vector<Eigen::Vector3f>& normals);
+  /// The matching points' surface normals (sensor frame), turned towards the sensor and
+  /// scaled by their weight (zero: no surface); empty without Visibility::cull_back_faces.
+  std::vector<Eigen::Vector3f> orientedNormals(const LabelledCloud& reduced) const;
+  /// Whether a sensor at `sensor` can see the surface through `point` with the oriented
+  /// normal `normal` (zero: unknown, seen).
+  bool visible(const Eigen::Vector3f& point, const Eigen::Vector3f& normal, const Eigen::Vector3f& sensor) const;
   /// The doubtful-match warnings of a registered scan (the paper's RoboCup 2004 problem).
   void checkMatch(ScanRecord& record) const;
 
@@ -233,16 +264,19 @@ private:
   std::vector<ScanRecord> records_;
   std::vector<LabelledCloud> labelled_;  ///< full resolution, sensor frame
   std::vector<LabelledCloud::Ptr> reduced_; ///< matching points, sensor frame
+  std::vector<std::vector<Eigen::Vector3f>> normals_; ///< their orientedNormals, sensor frame
   // The metascan, map frame. Without a map voxel size: each scan's matching points and
   // their box. With one: voxel centroids per label, indexed by blocks of kBlockSize.
   struct Chunk
   {
     LabelledCloud::Ptr points;
+    std::vector<Eigen::Vector3f> normals; ///< oriented, map frame (empty: none)
     Eigen::AlignedBox3f box;
   };
   struct Voxel
   {
     double x = 0, y = 0, z = 0; ///< sums
+    float nx = 0, ny = 0, nz = 0; ///< sum of the points' oriented, weighted normals
     std::uint32_t count = 0, label = 0;
   };
   static constexpr double kBlockSize = 2.0; ///< m
