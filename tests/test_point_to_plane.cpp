@@ -12,11 +12,14 @@
 
 #include <pcl/common/transforms.h>
 #include <pcl/features/normal_3d_omp.h>
+#include <Eigen/Eigenvalues>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation_svd.h>
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
+#include <unordered_map>
 
 using namespace pcl_semantic;
 using Cloud = pcl::PointCloud<PointXYZSemantic>;
@@ -244,6 +247,200 @@ TEST(PointToPlaneEstimation, FewerThanThreePairsKeepTheEstimate)
   Estimation::Options bad;
   bad.point_weight = -1;
   EXPECT_THROW(Estimation().setOptions(bad), InputError);
+}
+
+namespace
+{
+/// The old LabelAwareNormals::compute (three hash passes over the points per level, one
+/// std::unordered_map per level), kept to pin the patch-index version to it bit for bit.
+std::vector<SurfaceNormal>
+referenceNormals(const Cloud& cloud, const Normals::Options& options)
+{
+  struct Sums
+  {
+    int count = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+  };
+  struct Plane
+  {
+    bool is_plane = false;
+    Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
+    float planarity = 0.f;
+  };
+  const auto key = [](const Eigen::Vector3f& p, double size, std::uint32_t label) {
+    const auto cell = [size](float v) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / size)) & 0xFFFFF);
+    };
+    return (std::uint64_t(label & 0x7) << 60) | (cell(p.x()) << 40) | (cell(p.y()) << 20) | cell(p.z());
+  };
+  const std::size_t n = cloud.size();
+  std::vector<SurfaceNormal> normals(n);
+  std::vector<char> done(n, 0), usable(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = cloud[i];
+    usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+                p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact) && p.label < kNumLabels;
+    done[i] = !usable[i];
+  }
+  const auto horizontal = [](std::uint32_t label) {
+    return label == kFloor || label == static_cast<std::uint32_t>(SemanticLabel::Ceiling);
+  };
+  const float min_up_cos = static_cast<float>(std::cos(options.max_horizontal_tilt));
+  double size = options.voxel_size;
+  for (int level = 0; level < options.levels; ++level, size *= 2.0) {
+    std::unordered_map<std::uint64_t, Sums> sums;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!usable[i])
+        continue;
+      const Eigen::Vector3f p = cloud[i].getVector3fMap();
+      Sums& s = sums[key(p, size, cloud[i].label)];
+      const Eigen::Vector3d d = p.cast<double>();
+      ++s.count;
+      s.sum += d;
+      s.sum_sq += d * d.transpose();
+    }
+    std::unordered_map<std::uint64_t, Plane> planes;
+    for (const auto& [k, s] : sums) {
+      Plane plane;
+      if (s.count >= options.min_points) {
+        const Eigen::Vector3d mean = s.sum / s.count;
+        const Eigen::Matrix3d covariance = s.sum_sq / s.count - mean * mean.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+        eigen.computeDirect(covariance);
+        const Eigen::Vector3d lambda = eigen.eigenvalues().cwiseMax(0.0);
+        const double planarity = lambda(1) > 0 ? (lambda(1) - lambda(0)) / lambda(1) : 0.0;
+        plane.is_plane = lambda(1) >= options.line_ratio * lambda(2) && planarity >= options.min_planarity;
+        plane.normal = eigen.eigenvectors().col(0).cast<float>().normalized();
+        plane.planarity = static_cast<float>(planarity);
+      }
+      planes.emplace(k, plane);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (done[i])
+        continue;
+      const Plane& plane = planes.at(key(cloud[i].getVector3fMap(), size, cloud[i].label));
+      if (!plane.is_plane || (horizontal(cloud[i].label) && std::abs(plane.normal.z()) < min_up_cos))
+        continue;
+      normals[i].normal = plane.normal;
+      normals[i].weight = plane.planarity;
+      done[i] = 1;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!done[i] && horizontal(cloud[i].label)) {
+      normals[i].normal = Eigen::Vector3f::UnitZ();
+      normals[i].weight = options.horizontal_fallback_weight;
+    }
+  return normals;
+}
+
+void
+expectSameNormals(const std::vector<SurfaceNormal>& a, const std::vector<SurfaceNormal>& b)
+{
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::memcmp(a[i].normal.data(), b[i].normal.data(), 3 * sizeof(float)), 0) << "point " << i;
+    ASSERT_EQ(std::memcmp(&a[i].weight, &b[i].weight, sizeof(float)), 0) << "point " << i;
+  }
+}
+} // namespace
+
+TEST(LabelAwareNormals, EqualTheThreeHashPassesBitForBit)
+{
+  // Rooms with noise and clutter of every label, NaN points and artefacts, at three scales,
+  // and with more levels than the default: the coarser patches built from the finer ones give
+  // the same sums as summing the points again.
+  for (const std::uint32_t seed : {1u, 2u}) {
+    Cloud::Ptr cloud = room(3000, 0.01f, seed);
+    std::mt19937 rng(seed + 10);
+    std::uniform_real_distribution<float> u(-4.f, 4.f);
+    std::uniform_int_distribution<int> label(0, 6);
+    for (int i = 0; i < 3000; ++i)
+      cloud->push_back(PointXYZSemantic(u(rng), u(rng), 0.5f * u(rng) + 1.f, static_cast<std::uint32_t>(label(rng))));
+    (*cloud)[5].x = NAN;
+    for (const double voxel : {0.1, 0.25, 0.3}) {
+      for (const int levels : {1, 3, 5}) {
+        Normals::Options options;
+        options.voxel_size = voxel;
+        options.levels = levels;
+        expectSameNormals(Normals(options).compute(*cloud), referenceNormals(*cloud, options));
+      }
+    }
+  }
+  // Points 2^20 patches apart share a key at the finest level (and their coarser cells do not):
+  // the same answer as the hash passes over the points.
+  Cloud::Ptr far = room(400, 0.005f, 3);
+  const std::size_t near_points = far->size();
+  for (std::size_t i = 0; i < near_points; ++i) {
+    PointXYZSemantic p = (*far)[i];
+    p.x += 0.25f * float(1 << 20) + (i % 2 ? 0.25f : 0.f);
+    far->push_back(p);
+  }
+  expectSameNormals(Normals().compute(*far), referenceNormals(*far, Normals::Options()));
+}
+
+TEST(PointToPlaneEstimation, MomentNormalEquationsEqualThePerPairSums)
+{
+  // H = Σ g Jᵀ Ω J and b = Σ g Jᵀ Ω e straight from their definition on random pairs, against
+  // the moment / lower-triangle sums of normalEquations, also over several blocks and threads.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-3.f, 3.f), unit(0.f, 1.f);
+  for (const int n : {50, 10000}) {
+    Cloud source, target;
+    std::vector<SurfaceNormal> normals;
+    pcl::Correspondences pairs;
+    for (int i = 0; i < n; ++i) {
+      source.push_back(PointXYZSemantic(u(rng), u(rng), u(rng), kObject));
+      target.push_back(PointXYZSemantic(u(rng), u(rng), u(rng), kObject));
+      SurfaceNormal s;
+      s.normal = Eigen::Vector3f(u(rng), u(rng), u(rng)).normalized();
+      s.weight = i % 5 == 0 ? 0.f : unit(rng);
+      normals.push_back(s);
+    }
+    for (int i = 0; i < n; ++i)
+      pairs.emplace_back(i, (i * 7919) % n, 0.f);
+    const Eigen::Matrix4f current = motion(0.1f, -0.2f, 0.05f, 3.f, 1.f);
+    for (const double ratio : {0.0, 1.0 / 3.0}) {
+      Estimation::Options options;
+      options.kernel_ratio = ratio;
+      const double d_max = 0.25;
+      const double kappa = ratio * d_max;
+      Estimation::Matrix6d h_ref = Estimation::Matrix6d::Zero();
+      Estimation::Vector6d b_ref = Estimation::Vector6d::Zero();
+      const Eigen::Matrix3d r = current.topLeftCorner<3, 3>().cast<double>();
+      const Eigen::Vector3d t = current.topRightCorner<3, 1>().cast<double>();
+      for (const auto& c : pairs) {
+        const Eigen::Vector3d p = r * source[c.index_query].getVector3fMap().cast<double>() + t;
+        const Eigen::Vector3d e = p - target[c.index_match].getVector3fMap().cast<double>();
+        const Eigen::Vector3d nn = normals[c.index_match].normal.cast<double>();
+        const double w = normals[c.index_match].weight;
+        const Eigen::Matrix3d omega = w * nn * nn.transpose() + (1.0 - w + options.point_weight) * Eigen::Matrix3d::Identity();
+        Eigen::Matrix<double, 3, 6> j;
+        j.leftCols<3>() << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0; // −[p]×
+        j.rightCols<3>().setIdentity();
+        const double r_sq = e.dot(omega * e);
+        const double g = kappa > 0 ? 1.0 / std::pow(1.0 + r_sq / (kappa * kappa), 2) : 1.0;
+        h_ref += g * j.transpose() * omega * j;
+        b_ref += g * j.transpose() * omega * e;
+      }
+      for (const int threads : {1, 2, 3}) {
+        Estimation estimation(options);
+        estimation.setNumberOfThreads(threads);
+        Estimation::Matrix6d h;
+        Estimation::Vector6d b;
+        ASSERT_TRUE(estimation.normalEquations(source, target, normals, pairs, current, d_max, h, b));
+        EXPECT_TRUE(h.isApprox(h.transpose(), 0.0)) << "h is symmetric";
+        EXPECT_LE((h - h_ref).norm(), 1e-9 * h_ref.norm()) << n << " pairs, ratio " << ratio;
+        EXPECT_LE((b - b_ref).norm(), 1e-9 * b_ref.norm()) << n << " pairs, ratio " << ratio;
+        static Estimation::Matrix6d first_h;
+        if (threads == 1)
+          first_h = h;
+        else
+          EXPECT_EQ(std::memcmp(first_h.data(), h.data(), sizeof(double) * 36), 0) << threads << " threads";
+      }
+    }
+  }
 }
 
 namespace

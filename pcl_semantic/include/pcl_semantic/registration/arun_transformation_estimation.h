@@ -3,16 +3,14 @@
 /// Arun, Huang & Blostein's SVD transform estimate (paper section 3.1) for point pairs, in one
 /// pass over the pairs.
 
+#include <pcl_semantic/registration/block_sums.h>
+
 #include <pcl/registration/transformation_estimation_svd.h>
 
 #include <algorithm>
 #include <cstddef>
 #include <memory>
 #include <vector>
-
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace pcl_semantic
 {
@@ -50,34 +48,18 @@ public:
       return;
     }
     // Centroids c_d (source, "data") and c_m (target, "model"), eq. (3), and Σ d_i m_iᵀ.
-    // Summed in fixed blocks (in parallel) and the blocks in order: the result does not depend
-    // on the number of threads.
-    constexpr std::size_t kBlock = 4096;
-    const std::size_t blocks = (n + kBlock - 1) / kBlock;
-    std::vector<Sums> partial(blocks);
-#ifdef _OPENMP
-    const int threads = threads_ > 0 ? threads_ : omp_get_max_threads();
-#endif
-#pragma omp parallel for schedule(static) if (blocks > 1) num_threads(threads)
-    for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(blocks); ++b) {
-      Sums& sums = partial[b];
-      const std::size_t end = std::min(n, (b + 1) * kBlock);
-      for (std::size_t i = b * kBlock; i < end; ++i) {
-        const auto& c = correspondences[i];
-        const Eigen::Vector3d d = cloud_src[c.index_query].getVector3fMap().template cast<double>();
-        const Eigen::Vector3d m = cloud_tgt[c.index_match].getVector3fMap().template cast<double>();
-        sums.d += d;
-        sums.m += m;
-        sums.dm += d * m.transpose();
-      }
-    }
-    Eigen::Vector3d c_d = Eigen::Vector3d::Zero(), c_m = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d sum_dm = Eigen::Matrix3d::Zero();
-    for (const Sums& sums : partial) {
-      c_d += sums.d;
-      c_m += sums.m;
-      sum_dm += sums.dm;
-    }
+    // Summed in fixed blocks (blockSums, in parallel) and the blocks in order: the result does
+    // not depend on the number of threads.
+    const Sums total = blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
+      const auto& c = correspondences[i];
+      const Eigen::Vector3d d = cloud_src[c.index_query].getVector3fMap().template cast<double>();
+      const Eigen::Vector3d m = cloud_tgt[c.index_match].getVector3fMap().template cast<double>();
+      sums.d += d;
+      sums.m += m;
+      sums.dm += d * m.transpose();
+    });
+    Eigen::Vector3d c_d = total.d, c_m = total.m;
+    const Eigen::Matrix3d sum_dm = total.dm;
     c_d /= double(n);
     c_m /= double(n);
     // Σ d'_i m'_iᵀ = Σ d_i m_iᵀ − N c_d c_mᵀ (eqs. 4, 5); PCL's H = source · targetᵀ.
@@ -100,6 +82,14 @@ private:
     Eigen::Vector3d d = Eigen::Vector3d::Zero();
     Eigen::Vector3d m = Eigen::Vector3d::Zero();
     Eigen::Matrix3d dm = Eigen::Matrix3d::Zero();
+
+    void
+    add(const Sums& o)
+    {
+      d += o.d;
+      m += o.m;
+      dm += o.dm;
+    }
   };
 };
 } // namespace pcl_semantic

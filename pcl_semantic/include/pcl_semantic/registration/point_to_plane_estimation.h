@@ -33,6 +33,8 @@ class PointToPlaneEstimation
 public:
   using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
   using Cloud = pcl::PointCloud<PointT>;
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
 
   struct Options
   {
@@ -55,6 +57,15 @@ public:
   estimate(const Cloud& source, const Cloud& target, const std::vector<SurfaceNormal>& normals,
            const pcl::Correspondences& pairs, const Matrix4& current, double max_distance,
            Matrix4& updated) const;
+
+  /// The Gauss–Newton system of one step, H δ = −b (H = Σ g Jᵀ Ω J, b = Σ g Jᵀ Ω e), as
+  /// estimate() solves it: the isotropic part Σ c JᵀJ from the weighted moments Σ c, Σ c p,
+  /// Σ c p pᵀ, only lower triangles accumulated (h is returned symmetric). False (h, b
+  /// untouched) for fewer than 3 pairs.
+  bool
+  normalEquations(const Cloud& source, const Cloud& target, const std::vector<SurfaceNormal>& normals,
+                  const pcl::Correspondences& pairs, const Matrix4& current, double max_distance, Matrix6d& h,
+                  Vector6d& b) const;
 
 private:
   Options options_;

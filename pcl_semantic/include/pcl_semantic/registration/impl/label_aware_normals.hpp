@@ -8,7 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
+#include <vector>
 
 namespace pcl_semantic
 {
@@ -30,15 +30,106 @@ struct PatchPlane
   float planarity = 0.f;
 };
 
-/// Key of the patch holding `p` at edge `size`, per label (20 bits per axis: cells repeat every 2^20 patches).
+/// The patch cell of coordinate `v` at edge `size` (unbounded).
+inline std::int64_t
+patchCell(float v, double size)
+{
+  return static_cast<std::int64_t>(std::floor(v / size));
+}
+
+/// Key of a patch from its cell and label (20 bits per axis: cells repeat every 2^20 patches).
+inline std::uint64_t
+patchKey(const std::int64_t cell[3], std::uint32_t label)
+{
+  const auto bits = [](std::int64_t c) { return static_cast<std::uint64_t>(c & 0xFFFFF); };
+  return (std::uint64_t(label & 0x7) << 60) | (bits(cell[0]) << 40) | (bits(cell[1]) << 20) | bits(cell[2]);
+}
+
+/// Key of the patch holding `p` at edge `size`, per label.
 inline std::uint64_t
 patchKey(const Eigen::Vector3f& p, double size, std::uint32_t label)
 {
-  const auto cell = [size](float v) {
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / size)) & 0xFFFFF);
-  };
-  return (std::uint64_t(label & 0x7) << 60) | (cell(p.x()) << 40) | (cell(p.y()) << 20) | cell(p.z());
+  const std::int64_t cell[3] = {patchCell(p.x(), size), patchCell(p.y(), size), patchCell(p.z(), size)};
+  return patchKey(cell, label);
 }
+
+/// Patch numbers by key: open addressing, no allocation per patch. Keys never have bit 63
+/// set (patchKey), which marks a free slot.
+class PatchIndex
+{
+public:
+  static constexpr std::uint64_t kFree = ~std::uint64_t(0);
+
+  /// Empties the index for about `expected` patches.
+  void
+  reset(std::size_t expected)
+  {
+    std::size_t capacity = 16;
+    while (capacity < 2 * expected)
+      capacity *= 2;
+    keys_.assign(capacity, kFree);
+    values_.resize(capacity);
+    size_ = 0;
+  }
+
+  /// The number of `key`, `next` (and inserted) if it is new.
+  int
+  find(std::uint64_t key, int next)
+  {
+    if (2 * (size_ + 1) > keys_.size())
+      grow();
+    const std::size_t mask = keys_.size() - 1;
+    for (std::size_t slot = hash(key) & mask;; slot = (slot + 1) & mask) {
+      if (keys_[slot] == key)
+        return values_[slot];
+      if (keys_[slot] == kFree) {
+        keys_[slot] = key;
+        values_[slot] = next;
+        ++size_;
+        return next;
+      }
+    }
+  }
+
+private:
+  static std::size_t
+  hash(std::uint64_t key)
+  {
+    key ^= key >> 31;
+    key *= 0x9E3779B97F4A7C15ull;
+    return static_cast<std::size_t>(key ^ (key >> 29));
+  }
+  void
+  grow()
+  {
+    std::vector<std::uint64_t> keys(2 * keys_.size(), kFree);
+    std::vector<int> values(keys.size());
+    const std::size_t mask = keys.size() - 1;
+    for (std::size_t i = 0; i < keys_.size(); ++i) {
+      if (keys_[i] == kFree)
+        continue;
+      std::size_t slot = hash(keys_[i]) & mask;
+      while (keys[slot] != kFree)
+        slot = (slot + 1) & mask;
+      keys[slot] = keys_[i];
+      values[slot] = values_[i];
+    }
+    keys_.swap(keys);
+    values_.swap(values);
+  }
+
+  std::vector<std::uint64_t> keys_;
+  std::vector<int> values_;
+  std::size_t size_ = 0;
+};
+
+/// One patch of a level: its cell (the first point's), label and point sums.
+struct Patch
+{
+  std::int64_t cell[3];
+  std::uint32_t label;
+  PatchSums sums;
+};
 } // namespace normals_detail
 
 template <typename PointT>
@@ -74,44 +165,96 @@ LabelAwareNormals<PointT>::compute(const pcl::PointCloud<PointT>& cloud) const
   };
   const float min_up_cos = static_cast<float>(std::cos(options_.max_horizontal_tilt));
 
-  std::unordered_map<std::uint64_t, PatchSums> sums;
-  std::unordered_map<std::uint64_t, PatchPlane> planes;
+  // Per level: each usable point's patch number (patch_of), the patches' sums in the order
+  // of their first point, then the planes of the patches a point still needs. Every patch
+  // sums its points in point order, as one pass over the points would. The finest level
+  // hashes the points; a coarser level hashes the finer patches (the cell of edge 2s holding a
+  // cell c of edge s is floor(c / 2): v / 2s is exactly (v / s) / 2) unless two cells of one
+  // level share a key (clouds wider than 2^20 patches), which sends that level and the
+  // coarser ones through the points.
+  std::vector<int> patch_of(n, -1);
+  std::vector<Patch> patches, finer;
+  std::vector<PatchPlane> planes;
+  std::vector<char> needed;
+  PatchIndex index;
+  bool aliased = false;
   double size = options_.voxel_size;
   for (int level = 0; level < options_.levels; ++level, size *= 2.0) {
-    sums.clear();
-    sums.reserve(n / 4 + 16);
+    finer.swap(patches);
+    patches.clear();
+    const auto by_points = [&] {
+      patches.clear();
+      index.reset(n / 8 + 16);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!usable[i])
+          continue;
+        const Eigen::Vector3f p = cloud[i].getVector3fMap();
+        const std::int64_t cell[3] = {patchCell(p.x(), size), patchCell(p.y(), size), patchCell(p.z(), size)};
+        const std::uint32_t label = cloud[i].label;
+        const int number = index.find(patchKey(cell, label), static_cast<int>(patches.size()));
+        if (number == static_cast<int>(patches.size()))
+          patches.push_back({{cell[0], cell[1], cell[2]}, label, PatchSums()});
+        else if (patches[number].cell[0] != cell[0] || patches[number].cell[1] != cell[1] ||
+                 patches[number].cell[2] != cell[2])
+          aliased = true;
+        patch_of[i] = number;
+      }
+    };
+    if (level == 0 || aliased)
+      by_points();
+    else {
+      // The coarser patch of each finer patch, then of each point.
+      std::vector<int> parent(finer.size());
+      index.reset(finer.size() / 4 + 16);
+      for (std::size_t f = 0; f < finer.size() && !aliased; ++f) {
+        const std::int64_t cell[3] = {finer[f].cell[0] >> 1, finer[f].cell[1] >> 1, finer[f].cell[2] >> 1};
+        const int number = index.find(patchKey(cell, finer[f].label), static_cast<int>(patches.size()));
+        if (number == static_cast<int>(patches.size()))
+          patches.push_back({{cell[0], cell[1], cell[2]}, finer[f].label, PatchSums()});
+        else if (patches[number].cell[0] != cell[0] || patches[number].cell[1] != cell[1] ||
+                 patches[number].cell[2] != cell[2])
+          aliased = true;
+        parent[f] = number;
+      }
+      if (aliased)
+        by_points(); // the patch_of of the finer level are still there: by_points overwrites them
+      else
+        for (std::size_t i = 0; i < n; ++i)
+          if (usable[i])
+            patch_of[i] = parent[patch_of[i]];
+    }
+    // The sums, in point order.
+    needed.assign(patches.size(), 0);
     for (std::size_t i = 0; i < n; ++i) {
       if (!usable[i])
         continue;
-      const Eigen::Vector3f p = cloud[i].getVector3fMap();
-      PatchSums& s = sums[patchKey(p, size, cloud[i].label)];
-      const Eigen::Vector3d d = p.cast<double>();
+      PatchSums& s = patches[patch_of[i]].sums;
+      const Eigen::Vector3d d = cloud[i].getVector3fMap().template cast<double>();
       ++s.count;
       s.sum += d;
       s.sum_sq += d * d.transpose();
+      needed[patch_of[i]] |= !done[i];
     }
-    planes.clear();
-    planes.reserve(sums.size());
-    for (const auto& [key, s] : sums) {
-      PatchPlane plane;
-      if (s.count >= options_.min_points) {
-        const Eigen::Vector3d mean = s.sum / s.count;
-        const Eigen::Matrix3d covariance = s.sum_sq / s.count - mean * mean.transpose();
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
-        eigen.computeDirect(covariance);
-        const Eigen::Vector3d lambda = eigen.eigenvalues().cwiseMax(0.0); // ascending
-        const double planarity = lambda(1) > 0 ? (lambda(1) - lambda(0)) / lambda(1) : 0.0;
-        plane.is_plane = lambda(1) >= options_.line_ratio * lambda(2) && planarity >= options_.min_planarity;
-        plane.normal = eigen.eigenvectors().col(0).cast<float>().normalized();
-        plane.planarity = static_cast<float>(planarity);
-      }
-      planes.emplace(key, plane);
+    planes.assign(patches.size(), PatchPlane());
+    for (std::size_t k = 0; k < patches.size(); ++k) {
+      const PatchSums& s = patches[k].sums;
+      if (!needed[k] || s.count < options_.min_points)
+        continue;
+      PatchPlane& plane = planes[k];
+      const Eigen::Vector3d mean = s.sum / s.count;
+      const Eigen::Matrix3d covariance = s.sum_sq / s.count - mean * mean.transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+      eigen.computeDirect(covariance);
+      const Eigen::Vector3d lambda = eigen.eigenvalues().cwiseMax(0.0); // ascending
+      const double planarity = lambda(1) > 0 ? (lambda(1) - lambda(0)) / lambda(1) : 0.0;
+      plane.is_plane = lambda(1) >= options_.line_ratio * lambda(2) && planarity >= options_.min_planarity;
+      plane.normal = eigen.eigenvectors().col(0).cast<float>().normalized();
+      plane.planarity = static_cast<float>(planarity);
     }
     for (std::size_t i = 0; i < n; ++i) {
       if (done[i])
         continue;
-      const Eigen::Vector3f p = cloud[i].getVector3fMap();
-      const PatchPlane& plane = planes.at(patchKey(p, size, cloud[i].label));
+      const PatchPlane& plane = planes[patch_of[i]];
       if (!plane.is_plane)
         continue;
       if (horizontal(cloud[i].label) && std::abs(plane.normal.z()) < min_up_cos)

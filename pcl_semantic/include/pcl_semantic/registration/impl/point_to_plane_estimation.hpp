@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/block_sums.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 
 #include <Eigen/Cholesky>
@@ -9,39 +10,40 @@
 #include <algorithm>
 #include <cmath>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace pcl_semantic
 {
 namespace point_to_plane_detail
 {
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-
 /// Σ over a block of pairs of the pieces of H = Σ g Jᵀ Ω J and b = Σ g Jᵀ Ω e. The isotropic
-/// part c·JᵀJ (c = g (1 − w + ε)) depends on p only through 1, p and p pᵀ.
+/// part c·JᵀJ (c = g (1 − w + ε)) depends on p only through 1, p and p pᵀ. Only the lower
+/// triangles of the symmetric sums are kept (LDLT reads no more), column by column:
+/// (0,0), (1,0), ..., (5,0), (1,1), ... The terms are the same products as the full
+/// outer products', so the lower triangles have the same bits.
 struct Sums
 {
-  Matrix6d plane_h = Matrix6d::Zero(); ///< Σ g w a aᵀ, a = Jᵀ n = (p × n, n)
-  Vector6d plane_b = Vector6d::Zero(); ///< Σ g w (n·e) a
+  double plane_h[21] = {}; ///< Σ g w a aᵀ, a = Jᵀ n = (p × n, n)
+  double plane_b[6] = {};  ///< Σ g w (n·e) a
   double c = 0.0;
-  Eigen::Vector3d c_p = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d c_pp = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d c_p_cross_e = Eigen::Vector3d::Zero();
-  Eigen::Vector3d c_e = Eigen::Vector3d::Zero();
+  double c_p[3] = {};
+  double c_pp[6] = {}; ///< (0,0), (1,0), (2,0), (1,1), (2,1), (2,2)
+  double c_p_cross_e[3] = {};
+  double c_e[3] = {};
 
   void
   add(const Sums& o)
   {
-    plane_h += o.plane_h;
-    plane_b += o.plane_b;
+    for (int k = 0; k < 21; ++k)
+      plane_h[k] += o.plane_h[k];
+    for (int k = 0; k < 6; ++k)
+      plane_b[k] += o.plane_b[k];
     c += o.c;
-    c_p += o.c_p;
-    c_pp += o.c_pp;
-    c_p_cross_e += o.c_p_cross_e;
-    c_e += o.c_e;
+    for (int k = 0; k < 3; ++k) {
+      c_p[k] += o.c_p[k];
+      c_p_cross_e[k] += o.c_p_cross_e[k];
+      c_e[k] += o.c_e[k];
+    }
+    for (int k = 0; k < 6; ++k)
+      c_pp[k] += o.c_pp[k];
   }
 };
 
@@ -64,74 +66,108 @@ PointToPlaneEstimation<PointT, Scalar>::setOptions(const Options& options)
 }
 
 template <typename PointT, typename Scalar>
-void
-PointToPlaneEstimation<PointT, Scalar>::estimate(const Cloud& source, const Cloud& target,
-                                                 const std::vector<SurfaceNormal>& normals,
-                                                 const pcl::Correspondences& pairs, const Matrix4& current,
-                                                 double max_distance, Matrix4& updated) const
+bool
+PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, const Cloud& target,
+                                                        const std::vector<SurfaceNormal>& normals,
+                                                        const pcl::Correspondences& pairs, const Matrix4& current,
+                                                        double max_distance, Matrix6d& h, Vector6d& b) const
 {
   using namespace point_to_plane_detail;
-  updated = current;
   const std::size_t n = pairs.size();
   if (n < 3)
-    return;
+    return false;
   const Eigen::Matrix3d rotation = current.template topLeftCorner<3, 3>().template cast<double>();
   const Eigen::Vector3d translation = current.template topRightCorner<3, 1>().template cast<double>();
   const double kappa = options_.kernel_ratio * max_distance;
   const double inv_kappa_sq = kappa > 0 && std::isfinite(kappa) ? 1.0 / (kappa * kappa) : 0.0;
   const double epsilon = options_.point_weight;
 
-  constexpr std::size_t kBlock = 4096;
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-  std::vector<Sums> partial(blocks);
-#ifdef _OPENMP
-  const int threads = threads_ > 0 ? threads_ : omp_get_max_threads();
-#endif
-#pragma omp parallel for schedule(static) if (blocks > 1) num_threads(threads)
-  for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(blocks); ++b) {
-    Sums& sums = partial[b];
-    const std::size_t end = std::min(n, (b + 1) * kBlock);
-    for (std::size_t i = b * kBlock; i < end; ++i) {
-      const auto& pair = pairs[i];
-      const Eigen::Vector3d p =
-          rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
-      const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
-      const SurfaceNormal& surface = normals[pair.index_match];
-      const Eigen::Vector3d normal = surface.normal.template cast<double>();
-      const double w = surface.weight;
-      const double along_normal = normal.dot(e);
-      const double isotropic = 1.0 - w + epsilon;
-      const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
-      const double q = 1.0 + r_sq * inv_kappa_sq;
-      const double g = 1.0 / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²)
-      if (w > 0) {
-        Vector6d a;
-        a << p.cross(normal), normal;
-        sums.plane_h.noalias() += (g * w) * a * a.transpose();
-        sums.plane_b += (g * w * along_normal) * a;
-      }
-      const double c = g * isotropic;
-      sums.c += c;
-      sums.c_p += c * p;
-      sums.c_pp.noalias() += c * p * p.transpose();
-      sums.c_p_cross_e += c * p.cross(e);
-      sums.c_e += c * e;
+  // Sums in double, in fixed blocks (blockSums): the result does not depend on the thread count.
+  const Sums total = blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
+    const auto& pair = pairs[i];
+    const Eigen::Vector3d p =
+        rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
+    const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
+    const SurfaceNormal& surface = normals[pair.index_match];
+    const Eigen::Vector3d normal = surface.normal.template cast<double>();
+    const double w = surface.weight;
+    const double along_normal = normal.dot(e);
+    const double isotropic = 1.0 - w + epsilon;
+    const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
+    const double q = 1.0 + r_sq * inv_kappa_sq;
+    const double g = 1.0 / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²)
+    if (w > 0) {
+      const Eigen::Vector3d p_cross_n = p.cross(normal);
+      const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), normal.x(), normal.y(), normal.z()};
+      const double gw = g * w;
+      const double gw_e = gw * along_normal;
+      double gw_a[6];
+      for (int k = 0; k < 6; ++k)
+        gw_a[k] = gw * a[k];
+      double* h_col = sums.plane_h;
+      for (int j = 0; j < 6; ++j)
+        for (int k = j; k < 6; ++k)
+          *h_col++ += gw_a[k] * a[j]; // ((g w) a_k) a_j, as in (g w) a aᵀ
+      for (int k = 0; k < 6; ++k)
+        sums.plane_b[k] += gw_e * a[k];
     }
-  }
-  Sums total;
-  for (const Sums& s : partial)
-    total.add(s);
+    const double c = g * isotropic;
+    sums.c += c;
+    const double c_p[3] = {c * p.x(), c * p.y(), c * p.z()};
+    for (int k = 0; k < 3; ++k)
+      sums.c_p[k] += c_p[k];
+    sums.c_pp[0] += c_p[0] * p.x();
+    sums.c_pp[1] += c_p[1] * p.x();
+    sums.c_pp[2] += c_p[2] * p.x();
+    sums.c_pp[3] += c_p[1] * p.y();
+    sums.c_pp[4] += c_p[2] * p.y();
+    sums.c_pp[5] += c_p[2] * p.z();
+    const Eigen::Vector3d p_cross_e = p.cross(e);
+    for (int k = 0; k < 3; ++k) {
+      sums.c_p_cross_e[k] += c * p_cross_e[k];
+      sums.c_e[k] += c * e[k];
+    }
+  });
 
-  // H = Σ g w a aᵀ + Σ c JᵀJ, JᵀJ = [[|p|² I − p pᵀ, [p]×], [−[p]×, I]]; b likewise.
-  Matrix6d h = total.plane_h;
-  h.template topLeftCorner<3, 3>() += total.c_pp.trace() * Eigen::Matrix3d::Identity() - total.c_pp;
-  h.template topRightCorner<3, 3>() += skew(total.c_p);
-  h.template bottomLeftCorner<3, 3>() -= skew(total.c_p);
+  // H = Σ g w a aᵀ + Σ c JᵀJ, JᵀJ = [[|p|² I − p pᵀ, [p]×], [−[p]×, I]]; b likewise. The
+  // upper triangles are mirrored from the lower ones.
+  Matrix6d plane_h;
+  for (int j = 0, k = 0; j < 6; ++j)
+    for (int i = j; i < 6; ++i, ++k)
+      plane_h(i, j) = plane_h(j, i) = total.plane_h[k];
+  Eigen::Matrix3d c_pp;
+  c_pp << total.c_pp[0], total.c_pp[1], total.c_pp[2], //
+      total.c_pp[1], total.c_pp[3], total.c_pp[4],     //
+      total.c_pp[2], total.c_pp[4], total.c_pp[5];
+  const Eigen::Vector3d c_p(total.c_p[0], total.c_p[1], total.c_p[2]);
+  h = plane_h;
+  h.template topLeftCorner<3, 3>() += c_pp.trace() * Eigen::Matrix3d::Identity() - c_pp;
+  h.template topRightCorner<3, 3>() += skew(c_p);
+  h.template bottomLeftCorner<3, 3>() -= skew(c_p);
   h.template bottomRightCorner<3, 3>() += total.c * Eigen::Matrix3d::Identity();
-  Vector6d b = total.plane_b;
-  b.template head<3>() += total.c_p_cross_e;
-  b.template tail<3>() += total.c_e;
+  for (int k = 0; k < 6; ++k)
+    b(k) = total.plane_b[k];
+  for (int k = 0; k < 3; ++k) {
+    b(k) += total.c_p_cross_e[k];
+    b(3 + k) += total.c_e[k];
+  }
+  return true;
+}
 
+template <typename PointT, typename Scalar>
+void
+PointToPlaneEstimation<PointT, Scalar>::estimate(const Cloud& source, const Cloud& target,
+                                                 const std::vector<SurfaceNormal>& normals,
+                                                 const pcl::Correspondences& pairs, const Matrix4& current,
+                                                 double max_distance, Matrix4& updated) const
+{
+  updated = current;
+  Matrix6d h;
+  Vector6d b;
+  if (!normalEquations(source, target, normals, pairs, current, max_distance, h, b))
+    return;
+  const Eigen::Matrix3d rotation = current.template topLeftCorner<3, 3>().template cast<double>();
+  const Eigen::Vector3d translation = current.template topRightCorner<3, 1>().template cast<double>();
   const Eigen::LDLT<Matrix6d> ldlt(h);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
     return;
