@@ -957,3 +957,117 @@ TEST(ApproximateKdTree, ApproximateAnswersArePinned)
                                 c.max_distance);
   }
 }
+
+namespace
+{
+/// nearestHinted against nearestCached on the same moving queries: the same index, the same
+/// squared distance bits, the same cache_hit and leaf hint; returns the ball hits.
+std::size_t
+expectHintedEqualsCached(const Tree& tree, std::vector<pcl::PointXYZ> queries, float sigma, int rounds,
+                         unsigned seed, std::vector<pcl_semantic::KdNearestHint>& hinted, std::vector<int>& hints)
+{
+  const KdSearchParams approximate{KdSearchMode::Approximate, 0.5f};
+  if (hints.size() != queries.size())
+    hints.assign(queries.size(), -1);
+  if (hinted.size() != queries.size())
+    hinted.assign(queries.size(), pcl_semantic::KdNearestHint());
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> step(0.0f, sigma);
+  std::size_t ball_hits = 0;
+  for (int round = 0; round < rounds; ++round) {
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      float d = -1.0f, hinted_d = -1.0f;
+      bool hit = false, hinted_hit = false;
+      const int cached = tree.nearestCached(queries[i], approximate, hints[i], d, hit);
+      const pcl_semantic::KdNearestHint before = hinted[i];
+      const int answer = tree.nearestHinted(queries[i], approximate, hinted[i], hinted_d, hinted_hit);
+      EXPECT_EQ(answer, cached) << "round " << round << " query " << i;
+      if (cached >= 0)
+        EXPECT_EQ(std::memcmp(&d, &hinted_d, sizeof d), 0) << d << " " << hinted_d;
+      EXPECT_EQ(hinted_hit, hit);
+      EXPECT_EQ(hinted[i].leaf, hints[i]);
+      // A ball hit leaves the hint as it was.
+      if (before.radius_sq > 0.f && before.tree == hinted[i].tree && hinted_hit &&
+          std::memcmp(&before, &hinted[i], sizeof before) == 0)
+        ++ball_hits;
+      queries[i].x += step(rng);
+      queries[i].y += step(rng);
+      queries[i].z += step(rng);
+    }
+  }
+  return ball_hits;
+}
+} // namespace
+
+TEST(ApproximateKdTree, HintedEqualsCached)
+{
+  const Cloud::Ptr cloud = randomCloud(5000, 81);
+  Tree tree;
+  tree.setInputCloud(cloud);
+  std::vector<pcl::PointXYZ> queries = randomQueries(3000, 82, 10.0f);
+  // Some queries on the points themselves, and between two points (ties of the scan).
+  for (std::size_t i = 0; i < 200; ++i)
+    queries[i] = (*cloud)[i];
+  std::vector<pcl_semantic::KdNearestHint> hinted;
+  std::vector<int> hints;
+  // ICP-like moves: large first, then small, then tiny.
+  for (const float sigma : {0.05f, 0.005f, 0.0005f, 0.0f}) {
+    const std::size_t ball_hits = expectHintedEqualsCached(tree, queries, sigma, 3, 83, hinted, hints);
+    if (sigma < 0.001f)
+      EXPECT_GT(ball_hits, queries.size()); // small moves mostly stay in their ball
+  }
+}
+
+TEST(ApproximateKdTree, HintedHandlesTiesDuplicatesAndOtherTrees)
+{
+  // A dyadic grid with duplicates: many exactly equal distances.
+  Cloud::Ptr cloud(new Cloud);
+  for (int x = 0; x < 16; ++x)
+    for (int y = 0; y < 16; ++y)
+      for (int k = 0; k < 1 + (x + y) % 3; ++k)
+        cloud->push_back(pcl::PointXYZ(0.125f * x, 0.125f * y, 0.0f));
+  Tree tree;
+  tree.setInputCloud(cloud);
+  std::vector<pcl::PointXYZ> queries;
+  for (int x = 0; x < 64; ++x)
+    for (int y = 0; y < 64; ++y)
+      queries.emplace_back(0.03125f * x - 0.1f, 0.03125f * y - 0.1f, 0.0625f * (x % 3));
+  std::vector<pcl_semantic::KdNearestHint> hinted;
+  std::vector<int> hints;
+  expectHintedEqualsCached(tree, queries, 0.001f, 4, 91, hinted, hints);
+  // Hints of another tree (and of this tree before a rebuild) are misses, never answers (the
+  // leaf cache starts afresh with them).
+  Tree other;
+  other.setInputCloud(randomCloud(2000, 92, 2.0f));
+  std::vector<int> other_hints;
+  expectHintedEqualsCached(other, queries, 0.001f, 2, 93, hinted, other_hints);
+  tree.setBucketSize(4); // a rebuild
+  std::vector<int> rebuilt_hints;
+  expectHintedEqualsCached(tree, queries, 0.001f, 2, 94, hinted, rebuilt_hints);
+  // Far-off queries, beyond the max distance: -1, the hint still kept up.
+  std::vector<pcl::PointXYZ> far(queries.size(), pcl::PointXYZ(50.0f, 50.0f, 50.0f));
+  expectHintedEqualsCached(tree, far, 0.001f, 3, 95, hinted, rebuilt_hints);
+  // A non-finite query finds nothing and keeps the hint.
+  pcl_semantic::KdNearestHint hint;
+  float d;
+  bool hit;
+  EXPECT_GE(tree.nearestHinted(pcl::PointXYZ(0.1f, 0.1f, 0.f), KdSearchParams{}, hint, d, hit), 0);
+  const pcl_semantic::KdNearestHint kept = hint;
+  EXPECT_EQ(tree.nearestHinted(pcl::PointXYZ(kNaN, 0.f, 0.f), KdSearchParams{}, hint, d, hit), -1);
+  EXPECT_FALSE(hit);
+  EXPECT_EQ(std::memcmp(&kept, &hint, sizeof hint), 0);
+}
+
+TEST(ApproximateKdTree, HintedOnOneLeafTree)
+{
+  // One bucket, an infinite cell: every later query is a ball hit (or a tie).
+  Cloud::Ptr cloud(new Cloud);
+  cloud->push_back(pcl::PointXYZ(1.f, 2.f, 3.f));
+  cloud->push_back(pcl::PointXYZ(-1.f, 0.5f, 0.f));
+  Tree tree;
+  tree.setInputCloud(cloud);
+  std::vector<pcl::PointXYZ> queries = randomQueries(500, 101, 4.0f);
+  std::vector<pcl_semantic::KdNearestHint> hinted;
+  std::vector<int> hints;
+  expectHintedEqualsCached(tree, queries, 0.01f, 4, 102, hinted, hints);
+}

@@ -373,3 +373,42 @@ TEST(PairSameLabel, PairsArePinned)
     EXPECT_EQ(h, 0x8cf5cf05f6fdece3ull);
   }
 }
+
+TEST(PairSameLabel, NearestHintsGiveTheLeafCachesPairs)
+{
+  // An ICP-like sequence of poses, moving less and less: the ball hints (nearest_hints) give
+  // the same pairs, distances and cache counts as the leaf hints, for any thread count.
+  const auto target = randomCloud(6000, 21);
+  const auto source = randomCloud(5000, 22);
+  Forest forest;
+  buildForest(forest, target);
+  for (const int threads : {1, 2}) {
+    std::vector<int> leaf_hints;
+    std::vector<KdNearestHint> nearest_hints;
+    Eigen::Matrix4f pose = smallPose();
+    for (int pass = 0; pass < 8; ++pass) {
+      const float step = 0.02f / float(1 << pass);
+      pose(0, 3) += step;
+      pose(1, 3) -= 0.5f * step;
+      const float angle = 0.01f * step;
+      pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisf(angle, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+      PairingQuery query;
+      query.threads = threads;
+      query.max_distance = pass < 3 ? 0.3 : 0.2;
+      query.leaf_hints = &leaf_hints;
+      const LabelPairs cached = pairSameLabel(forest, *source, pose, query);
+      query.nearest_hints = &nearest_hints;
+      const LabelPairs hinted = pairSameLabel(forest, *source, pose, query);
+      ASSERT_EQ(hinted.pairs.size(), cached.pairs.size());
+      for (std::size_t i = 0; i < cached.pairs.size(); ++i) {
+        ASSERT_EQ(hinted.pairs[i].index_query, cached.pairs[i].index_query);
+        ASSERT_EQ(hinted.pairs[i].index_match, cached.pairs[i].index_match);
+        ASSERT_EQ(std::memcmp(&hinted.pairs[i].distance, &cached.pairs[i].distance, sizeof(float)), 0);
+      }
+      EXPECT_EQ(hinted.per_label, cached.per_label);
+      EXPECT_EQ(hinted.cache_queries, cached.cache_queries);
+      EXPECT_EQ(hinted.cache_hits, cached.cache_hits);
+    }
+    EXPECT_EQ(nearest_hints.size(), source->size());
+  }
+}

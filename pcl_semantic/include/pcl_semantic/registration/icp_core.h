@@ -26,7 +26,8 @@ namespace pcl_semantic
 /// How the ICP searches partners: the paper's approximate tree (descend from the root every
 /// time), the same tree with backtracking (exact), or the paper's approximate answers with a
 /// leaf cache per source point (the same pairs, ~40 % less search time, because a point that
-/// stays inside its last leaf's cell needs no descent).
+/// stays inside its last leaf's cell needs no descent, and one that stays inside the ball in
+/// which its last scan's answer holds needs no scan: KdNearestHint).
 enum class IcpSearchMode
 {
   Approximate,
@@ -76,7 +77,7 @@ public:
   int max_iterations = 50;
   std::size_t min_pairs = 3;
   /// The fixed part of every iteration's query (indices, match_artefacts, threads); the loop
-  /// sets max_distance, mode and leaf_hints.
+  /// sets max_distance, mode and nearest_hints.
   PairingQuery pairing;
 
   /// Runs the loop from `guess`; `estimate` is the final transform. The result has all fields
@@ -92,7 +93,7 @@ private:
     std::size_t step = 0;
     double previous_mse = ConvergenceRule::kNoMse;
     bool refining = false; ///< the exact-search refinement after approximate convergence
-    std::vector<int> leaf_hints;
+    std::vector<KdNearestHint> nearest_hints; ///< of the cached search (IcpSearchMode::Cached)
     std::size_t cache_queries = 0, cache_hits = 0;
   };
 

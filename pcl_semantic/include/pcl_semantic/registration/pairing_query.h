@@ -24,6 +24,9 @@ struct PairingQuery
   /// query point (per entry of `indices`), kept by the caller between passes; sized and set
   /// to -1 on first use. nullptr: no cache.
   std::vector<int>* leaf_hints = nullptr;
+  /// As leaf_hints with more memory per query point (KdNearestHint: also the ball in which the
+  /// last scan's answer still holds), the same pairs; used instead of leaf_hints when given.
+  std::vector<KdNearestHint>* nearest_hints = nullptr;
   /// The source points to pair (nullptr: all of them).
   const pcl::Indices* indices = nullptr;
   /// Pair points labelled artefact (robot, scanner mount) too.

@@ -21,7 +21,7 @@ namespace pcl_semantic
 /// query.match_artefacts) and its label has a tree (the forest's MissingLabelPolicy decides
 /// for labels without one). Each such point, moved by `pose`, is paired with its nearest
 /// target point within query.max_distance (exact or approximate per query.mode, through a
-/// leaf cache when query.leaf_hints is given). Runs in parallel over the points (OpenMP): each
+/// leaf cache when query.leaf_hints or query.nearest_hints is given). Runs in parallel over the points (OpenMP): each
 /// thread pairs one contiguous range (at least 1024 points per thread, else fewer threads), the
 /// first straight into the result, the others into buffers kept per thread between passes, then
 /// appended in order, so the result is the same whatever the thread count. The target

@@ -2,6 +2,8 @@
 /// \file approximate_kd_tree.h
 /// The paper's optimized, approximate kd-tree (section 3.2) as a drop-in pcl::search::KdTree.
 
+#include <algorithm>
+#include <atomic>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -204,6 +206,60 @@ public:
     return point_index_[slot];
   }
 
+  /// nearestCached with more memory per query point (KdNearestHint): besides the leaf of the
+  /// last descent, a ball about the position where the bucket was last scanned, inside which
+  /// the query stays in that leaf's cell and the scanned closest point stays the closest (its
+  /// radius is half the gap between the closest and the second closest point's distance, and
+  /// at most the distance to the cell's sides, less a margin for float rounding). A query in
+  /// the ball only computes its distance to that point. Always the same answer, squared
+  /// distance and cache_hit as nearestCached with hint.leaf as the leaf hint; a hint made by
+  /// another tree (or a rebuild of this one) is a miss. Returns the index into the cloud or -1.
+  int
+  nearestHinted(const PointT& query, const KdSearchParams& params, KdNearestHint& hint, float& sq_dist,
+                bool& cache_hit) const
+  {
+    float q[3];
+    cache_hit = false;
+    if (nodes_.empty() || !kd_detail::loadFinite(query, q))
+      return -1;
+    const float max_sq = kd_detail::squaredBound(params.max_distance);
+    if (hint.tree != tree_id_) {
+      hint = KdNearestHint();
+      hint.tree = tree_id_;
+    }
+    else if (hint.radius_sq > 0.f) {
+      const float dx = q[0] - hint.center[0], dy = q[1] - hint.center[1], dz = q[2] - hint.center[2];
+      if (dx * dx + dy * dy + dz * dz < hint.radius_sq) {
+        cache_hit = true;
+        const float d = squaredDistance(hint.point, q);
+        if (!(d <= max_sq))
+          return -1;
+        sq_dist = d;
+        return hint.index;
+      }
+    }
+    std::uint32_t leaf;
+    if (static_cast<unsigned>(hint.leaf) < leaves_.size()) {
+      const Box& c = leaves_[hint.leaf].cell;
+      cache_hit = (q[0] >= c.min[0]) & (q[0] < c.max[0]) & (q[1] >= c.min[1]) & (q[1] < c.max[1]) &
+                  (q[2] >= c.min[2]) & (q[2] < c.max[2]);
+    }
+    if (cache_hit)
+      leaf = static_cast<std::uint32_t>(hint.leaf);
+    else {
+      leaf = descend(q);
+      hint.leaf = static_cast<int>(leaf);
+    }
+    float d, second;
+    std::uint32_t slot;
+    nearestInLeaf(leaves_[leaf], q, d, slot, &second);
+    setBall(hint, leaves_[leaf].cell, q, d, second, slot);
+    if (!(d <= max_sq))
+      return -1;
+    sq_dist = d;
+    return point_index_[slot];
+  }
+
   /// The k nearest neighbours (mode-dependent, see the class comment) within
   /// params.max_distance, sorted by distance.  Returns the number found; k_indices /
   /// k_sqr_distances are resized to it.  k <= 0 finds 0.
@@ -364,8 +420,11 @@ private:
   void
   layOut();
   /// The closest point of a leaf (smallest index on ties): its slot and squared distance.
+  /// `second`: if given, the smallest squared distance of the other slots (the best distance
+  /// again when two slots tie; +infinity for a single point).
   void
-  nearestInLeaf(const Leaf& leaf, const float q[3], float& best_d, std::uint32_t& best_slot) const
+  nearestInLeaf(const Leaf& leaf, const float q[3], float& best_d, std::uint32_t& best_slot,
+                float* second = nullptr) const
   {
     // The lexicographically smallest (squared distance, slot) of the bucket; slots are in index
     // order, so ties go to the smaller index.  Padding slots are at +infinity, after the points:
@@ -374,7 +433,7 @@ private:
     const std::uint32_t groups = (leaf.end - leaf.begin + kLanes - 1) / kLanes;
 #ifdef __SSE2__
     const __m128 qx = _mm_set1_ps(q[0]), qy = _mm_set1_ps(q[1]), qz = _mm_set1_ps(q[2]);
-    __m128 best = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    __m128 best = _mm_set1_ps(std::numeric_limits<float>::infinity()), next = best;
     __m128i slot = _mm_setr_epi32(0, 1, 2, 3), current = slot;
     const __m128i step = _mm_set1_epi32(static_cast<int>(kLanes));
     for (std::uint32_t g = 0; g < groups; ++g, c += 3 * kLanes) {
@@ -383,6 +442,8 @@ private:
       const __m128 dz = _mm_sub_ps(_mm_loadu_ps(c + 2 * kLanes), qz);
       const __m128 d = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
       const __m128i closer = _mm_castps_si128(_mm_cmplt_ps(d, best)); // the earlier group wins ties
+      if (second)
+        next = _mm_min_ps(next, _mm_max_ps(d, best)); // the lane's second smallest
       best = _mm_min_ps(d, best);
       slot = _mm_or_si128(_mm_and_si128(closer, current), _mm_andnot_si128(closer, slot));
       current = _mm_add_epi32(current, step);
@@ -399,8 +460,22 @@ private:
       s = (lanes >> l & 1u) && slots[l] < s ? slots[l] : s;
     best_d = _mm_cvtss_f32(m);
     best_slot = leaf.begin + static_cast<std::uint32_t>(s);
+    if (second) {
+      // The other lanes' best and every lane's second best.
+      alignas(16) float lane_best[4], lane_next[4];
+      _mm_store_ps(lane_best, best);
+      _mm_store_ps(lane_next, next);
+      float other = std::numeric_limits<float>::infinity();
+      for (int l = 0; l < 4; ++l) {
+        other = lane_next[l] < other ? lane_next[l] : other;
+        if (slots[l] != s)
+          other = lane_best[l] < other ? lane_best[l] : other;
+      }
+      *second = other;
+    }
 #else
     best_d = std::numeric_limits<float>::infinity();
+    float next = best_d;
     std::uint32_t best_j = 0;
     for (std::uint32_t j = 0; j < groups * kLanes; ++j) {
       const float* g = c + 3 * (j - j % kLanes) + j % kLanes;
@@ -408,12 +483,35 @@ private:
       const float dy = g[kLanes] - q[1];
       const float dz = g[2 * kLanes] - q[2];
       const float d = dx * dx + dy * dy + dz * dz;
+      next = d < best_d ? best_d : (d < next ? d : next);
       best_j = d < best_d ? j : best_j;
       best_d = d < best_d ? d : best_d;
     }
     best_slot = leaf.begin + best_j;
+    if (second)
+      *second = next;
 #endif
   }
+  /// The squared distance of point `c` to `q`, the same float expression as nearestInLeaf's.
+  static float
+  squaredDistance(const float c[3], const float q[3])
+  {
+#ifdef __SSE2__
+    const __m128 dx = _mm_sub_ps(_mm_set_ss(c[0]), _mm_set_ss(q[0]));
+    const __m128 dy = _mm_sub_ps(_mm_set_ss(c[1]), _mm_set_ss(q[1]));
+    const __m128 dz = _mm_sub_ps(_mm_set_ss(c[2]), _mm_set_ss(q[2]));
+    return _mm_cvtss_f32(_mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz)));
+#else
+    const float dx = c[0] - q[0];
+    const float dy = c[1] - q[1];
+    const float dz = c[2] - q[2];
+    return dx * dx + dy * dy + dz * dz;
+#endif
+  }
+  /// The ball of nearestHinted after a scan at q in a leaf of `cell`: closest point `slot` at
+  /// squared distance d, the next at `second`.
+  void
+  setBall(KdNearestHint& hint, const Box& cell, const float q[3], float d, float second, std::uint32_t slot) const;
   /// Exact nearest for a finite query (tree not empty).
   bool
   nearestExact(const float q[3], float max_sq, int& index, float& sq_dist) const;
@@ -450,7 +548,42 @@ private:
   std::size_t num_points_ = 0;
   std::vector<BuildPoint> build_;  ///< scratch for building, kept to avoid reallocation
   int depth_ = 0;
+  std::uint32_t tree_id_ = 0;      ///< unique per build (KdNearestHint::tree), 0 before any
 };
+
+template <typename PointT>
+inline void
+ApproximateKdTree<PointT>::setBall(KdNearestHint& hint, const Box& cell, const float q[3], float d, float second,
+                                   std::uint32_t slot) const
+{
+  hint.radius_sq = -1.f;
+  if (!(d < second) || !std::isfinite(d))
+    return; // a tie (or nothing): no ball
+  // A float squared distance errs by less than 4e-7 of itself, so with S = √D at the center the
+  // closest point stays the closest (in float) within (S₂ − (1 + 1e-6) S₁) / (2 + 1e-6) of it,
+  // S₁ rounded up and S₂ down by 1e-6 (and 1e-12 m, for distances near float underflow).
+  const double s1 = std::sqrt(static_cast<double>(d)) * (1.0 + 1e-6) + 1e-12;
+  const double s2 = std::isfinite(second) ? std::sqrt(static_cast<double>(second)) * (1.0 - 1e-6) - 1e-12
+                                          : std::numeric_limits<double>::infinity();
+  double radius = (s2 - (1.0 + 1e-6) * s1) / (2.0 + 1e-6);
+  // ... and the query stays inside the cell (min inclusive, max exclusive).
+  for (int a = 0; a < 3; ++a) {
+    const double qa = q[a];
+    radius = std::min(radius, (qa - static_cast<double>(cell.min[a])) * (1.0 - 1e-9));
+    radius = std::min(radius, (static_cast<double>(cell.max[a]) - qa) * (1.0 - 1e-9));
+  }
+  if (!(radius > 1e-12))
+    return;
+  // Squared and shrunk, so that the float test |q' − center|² < radius_sq (which errs by less
+  // than 4e-7) only passes for q' closer than `radius`.
+  hint.radius_sq = static_cast<float>(radius * radius * (1.0 - 1e-5));
+  const float* const group = coords_.data() + 3 * static_cast<std::size_t>(slot - slot % kLanes) + slot % kLanes;
+  for (int a = 0; a < 3; ++a) {
+    hint.center[a] = q[a];
+    hint.point[a] = group[a * kLanes];
+  }
+  hint.index = point_index_[slot];
+}
 
 } // namespace pcl_semantic
 

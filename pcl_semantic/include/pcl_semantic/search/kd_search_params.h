@@ -3,6 +3,7 @@
 /// Per-call parameters of the kd-tree queries (as nanoflann's SearchParameters and small_gicp's
 /// KnnSetting): a built tree is immutable, every query says how it wants to be answered.
 
+#include <cstdint>
 #include <limits>
 
 namespace pcl_semantic
@@ -28,6 +29,21 @@ struct KdSearchParams
   /// coinciding with the query; negative or NaN finds nothing (no exception: queries run
   /// inside parallel loops).
   float max_distance = std::numeric_limits<float>::infinity();
+};
+
+/// What the ICP's cached search (ApproximateKdTree::nearestHinted) remembers of one query point
+/// between passes: the leaf of its last descent (as nearestCached's leaf hint) and a ball about
+/// the point where its last bucket scan ran, inside which the query lies in the same leaf and
+/// has the same closest point of the bucket, so that the scan need not run again. Start with a
+/// default-constructed hint; a hint of another tree is a miss.
+struct KdNearestHint
+{
+  float center[3] = {0.f, 0.f, 0.f}; ///< where the ball's scan ran
+  float radius_sq = -1.f;            ///< squared radius of the ball; <= 0: no ball
+  float point[3] = {0.f, 0.f, 0.f};  ///< the closest point of the bucket
+  int index = -1;                    ///< its index into the tree's cloud
+  int leaf = -1;                     ///< the leaf of the last descent, -1: none
+  std::uint32_t tree = 0;            ///< the tree that made the hint (0: none)
 };
 
 } // namespace pcl_semantic

@@ -137,7 +137,8 @@ IcpCore<Scalar>::queryFor(State& state) const
   query.max_distance = schedule.maxDistance(state.step);
   const bool exact = search_mode == IcpSearchMode::Exact || state.refining;
   query.mode = exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
-  query.leaf_hints = search_mode == IcpSearchMode::Cached && !state.refining ? &state.leaf_hints : nullptr;
+  query.leaf_hints = nullptr;
+  query.nearest_hints = search_mode == IcpSearchMode::Cached && !state.refining ? &state.nearest_hints : nullptr;
   return query;
 }
 

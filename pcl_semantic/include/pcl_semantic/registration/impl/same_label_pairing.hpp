@@ -68,9 +68,12 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
 {
   const pcl::Indices* indices = query.indices;
   const int n = static_cast<int>(indices ? indices->size() : source.size());
-  std::vector<int>* hints = query.leaf_hints;
+  std::vector<KdNearestHint>* nearest_hints = query.nearest_hints;
+  std::vector<int>* hints = nearest_hints ? nullptr : query.leaf_hints;
   if (hints && hints->size() != static_cast<std::size_t>(n))
     hints->assign(n, -1);
+  if (nearest_hints && nearest_hints->size() != static_cast<std::size_t>(n))
+    nearest_hints->assign(n, KdNearestHint());
   const Eigen::Matrix3f rotation = pose.topLeftCorner<3, 3>();
   const Eigen::Vector3f translation = pose.topRightCorner<3, 1>();
   const KdSearchParams params = query.searchParams();
@@ -122,7 +125,13 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
       moved.getVector3fMap() = rotation * moved.getVector3fMap() + translation;
       int found = -1;
       float sq_dist = 0.f;
-      if (hints) {
+      if (nearest_hints) {
+        bool hit = false;
+        found = tree->nearestHinted(moved, params, (*nearest_hints)[i], sq_dist, hit);
+        ++c.queries;
+        c.hits += hit ? 1 : 0;
+      }
+      else if (hints) {
         bool hit = false;
         found = tree->nearestCached(moved, params, (*hints)[i], sq_dist, hit);
         ++c.queries;

@@ -210,6 +210,11 @@ void
 ApproximateKdTree<PointT>::rebuild()
 {
   const PointCloud& cloud = *input_;
+  // A new identity: hints of the old layout are misses now.
+  static std::atomic<std::uint32_t> builds{0};
+  do
+    tree_id_ = ++builds;
+  while (tree_id_ == 0);
   build_.clear();
   auto gather = [&](int i) {
     BuildPoint b;
