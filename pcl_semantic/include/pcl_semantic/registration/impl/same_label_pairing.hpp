@@ -95,10 +95,13 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
     pcl::Correspondences* out = &result.pairs;
     if (t > 0) {
       out = &pairing_detail::threadBuffer(t);
-      out->clear();
-      out->reserve(end - begin);
       buffers[t] = out;
     }
+    // Room for every point of the range, written through a pointer (no emplace_back call per
+    // pair), cut to the pairs found after the loop.
+    out->resize(end - begin);
+    pcl::Correspondence* const first_pair = out->data();
+    pcl::Correspondence* next_pair = first_pair;
     pairing_detail::Counts c;
     // The tree of each SemanticLabel value, looked up once per pass.
     const Tree* label_tree[kNumLabels];
@@ -141,10 +144,14 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
         found = -1;
       if (found < 0 || sq_dist > max_sq_dist)
         continue;
-      out->emplace_back(s, found, sq_dist);
+      next_pair->index_query = s;
+      next_pair->index_match = found;
+      next_pair->distance = sq_dist;
+      ++next_pair;
       if (label < kNumLabels)
         ++c.per_label[label];
     }
+    out->resize(static_cast<std::size_t>(next_pair - first_pair));
     counts[t] = c;
   };
   if (threads == 1)
