@@ -47,6 +47,10 @@ const char* kUsage =
     "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
     "                        the first d_max + 0.5 m, so time per scan does not grow with the map;\n"
     "                        --paper: whole)\n"
+    "  --raw-metascan        with all points, the metascan takes the matched points as they are\n"
+    "                        (default: their ranges median-filtered along each profile, as\n"
+    "                        --median does for the matching; --paper and --metric\n"
+    "                        point-to-point: as they are)\n"
     "  --no-back-face-culling   register against every target point (default: only the surfaces\n"
     "                        the new scan can see from its predicted pose, not the back of a wall\n"
     "                        the map saw from its other side; --paper and --metric\n"
@@ -227,7 +231,8 @@ writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
   const ScanMapper::Options& o = mapper.getOptions();
   json.member("metric", errorMetricName(o.metric));
   json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
-      .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size).endObject();
+      .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size)
+      .member("median", o.local_map.median).endObject();
   json.key("visibility").beginObject(true).member("cull_back_faces", o.visibility.cull_back_faces)
       .member("tolerance_m", o.visibility.tolerance).endObject();
   const ScanMapper::Relaxation& r = mapper.getRelaxation();
@@ -301,6 +306,8 @@ parseSettings(const CommandLine& cl)
     options.local_map.crop = false;
   if (cl.has("--no-back-face-culling"))
     options.visibility.cull_back_faces = false;
+  if (cl.has("--raw-metascan"))
+    options.local_map.median = false;
   if (cl.has("--metric")) {
     ErrorMetric metric = ErrorMetric::PointToPlane;
     if (!parseErrorMetric(cl.get("--metric", ""), metric))
@@ -309,8 +316,10 @@ parseSettings(const CommandLine& cl)
       throw UsageError("--paper is point to point: it excludes --metric point-to-plane");
     options.metric = metric;
     options.schedule = DistanceSchedule::withGuess(metric).steps(); // --schedule below still applies
-    if (metric == ErrorMetric::PointToPoint)
-      options.visibility.cull_back_faces = false; // as Options::paper(): see ScanMapper::Visibility
+    if (metric == ErrorMetric::PointToPoint) { // as Options::paper(): see ScanMapper::Visibility, LocalMap
+      options.visibility.cull_back_faces = false;
+      options.local_map.median = false;
+    }
     options.adaptive.final_max_distance =
         metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
   }
@@ -533,7 +542,7 @@ main(int argc, char** argv)
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
                  {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
                   "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median",
-                  "--no-back-face-culling"},
+                  "--no-back-face-culling", "--raw-metascan"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
                   "--robot-box", "--metascan-voxel", "--metric"});
 }

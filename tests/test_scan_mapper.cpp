@@ -350,6 +350,7 @@ mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, 
   options.metric = metric;
   options.schedule = DistanceSchedule::withGuess(metric).steps();
   options.visibility.cull_back_faces = metric == ErrorMetric::PointToPlane; // as the map tool
+  options.local_map.median = metric == ErrorMetric::PointToPlane;
   mapper.setOptions(options);
   // The simulated Kurt3D's body, as pcl_semantic_map learns it from the sequence.
   mapper.classifier().setArtefactRegion(0.40, -1.0, 0.20);
@@ -589,7 +590,8 @@ TEST(ScanMapper, AScanThroughADoorIsNotPulledOntoTheWallsOtherSide)
   // door, stop 11 just through it, stop 12 in the lab. From the lab the scanner sees the lab
   // side of the 10 cm corridor wall; the corridor scans saw its other side, 10 cm away and
   // well within the plane metric's last d_max (0.25 m): paired with the wrong face, the scan
-  // slid back towards the corridor (3.1 cm for stop 11 against stop 10 with all points).
+  // slid back towards the corridor (2.6 cm for stop 11 against stop 10 with all points).
+  // Measured at PointToPlaneEstimation's kernel_ratio 0.25 (3.1 cm at 1/3).
   ScanMapper::Options options;
   const auto pair = corridorStops(10, 11);
   const double culled = mapStops(pair, options).front();
@@ -597,8 +599,8 @@ TEST(ScanMapper, AScanThroughADoorIsNotPulledOntoTheWallsOtherSide)
   const double every_point = mapStops(pair, options).front();
   RecordProperty("pair_error_mm", std::to_string(culled * 1000));
   RecordProperty("pair_error_mm_without_culling", std::to_string(every_point * 1000));
-  EXPECT_LT(culled, 0.005);       // measured 1.8 mm
-  EXPECT_GT(every_point, 0.02);   // measured 30.7 mm: the fix is what makes the difference
+  EXPECT_LT(culled, 0.005);       // measured 1.5 mm
+  EXPECT_GT(every_point, 0.02);   // measured 25.8 mm: the fix is what makes the difference
 
   // Metascan mode (reduced points, fast), stops 9 to 12: the voxel map holds the corridor
   // side of the wall; from stop 11 on the scans see its lab side.
@@ -611,10 +613,10 @@ TEST(ScanMapper, AScanThroughADoorIsNotPulledOntoTheWallsOtherSide)
   ASSERT_EQ(seen.size(), 3u);
   RecordProperty("metascan_steps_11_12_mm", std::to_string((seen[1] + seen[2]) * 1000));
   RecordProperty("metascan_steps_11_12_mm_without_culling", std::to_string((all[1] + all[2]) * 1000));
-  EXPECT_LT(seen[1] + seen[2], 0.006); // measured 1.9 + 1.8 mm
-  EXPECT_GT(all[1] + all[2], 0.010);   // measured 5.6 + 8.6 mm
+  EXPECT_LT(seen[1] + seen[2], 0.005); // measured 3.1 mm
+  EXPECT_GT(all[1] + all[2], 0.006);   // measured 7.6 mm
   for (std::size_t i = 0; i < seen.size(); ++i)
-    EXPECT_LT(seen[i], 0.006) << "stop " << i + 10; // measured 4.1, 1.9, 1.8 mm
+    EXPECT_LT(seen[i], 0.006) << "stop " << i + 10;
 }
 
 TEST(ScanMapper, ConsistencyIsTheMapQualityYardstickPooledOverThePairs)
@@ -647,4 +649,31 @@ TEST(ScanMapper, ConsistencyIsTheMapQualityYardstickPooledOverThePairs)
     EXPECT_DOUBLE_EQ(c.rms, std::sqrt(sum_sq / within)) << distance;
     EXPECT_GT(c.share, 0.1);
   }
+}
+
+TEST(ScanMapper, WithAllPointsTheMetascanHoldsMedianFilteredRanges)
+{
+  // Matched with its raw points, a scan goes into the metascan with its ranges median-filtered
+  // along each profile (LocalMap::median): 3 cm of range noise spreads a wall over several
+  // 5 cm voxels, the filtered wall over fewer, so the second scan's target is smaller. With
+  // reduced points the matching points are filtered already: the same map either way.
+  ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
+  const auto scans = sim.simulateSequence(2, 1);
+  const auto secondTarget = [&](double voxel, bool median) {
+    ScanMapper mapper;
+    ScanMapper::Options options;
+    options.metascan = true;
+    options.voxel_size = voxel;
+    options.local_map.median = median;
+    mapper.setOptions(options);
+    mapper.addScan(scans[0].cloud, scans[0].odometry_pose);
+    return mapper.addScan(scans[1].cloud, scans[1].odometry_pose).target_points; // a copy
+  };
+  const std::size_t filtered = secondTarget(0.0, true), raw = secondTarget(0.0, false);
+  RecordProperty("target_filtered", std::to_string(filtered));
+  RecordProperty("target_raw", std::to_string(raw));
+  EXPECT_LT(filtered, raw * 95 / 100); // measured 19121 against 20556 voxels
+  EXPECT_EQ(secondTarget(0.1, true), secondTarget(0.1, false));
+  EXPECT_FALSE(ScanMapper::Options::paper().local_map.median);
+  EXPECT_FALSE(ScanMapper::Options::paper().visibility.cull_back_faces);
 }

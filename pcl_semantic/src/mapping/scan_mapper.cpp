@@ -63,6 +63,7 @@ ScanMapper::Options::paper(bool forest)
   options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
+  options.local_map.median = false;           // the matching points
   options.visibility.cull_back_faces = false; // every target point
   return options;
 }
@@ -118,6 +119,8 @@ ScanMapper::setOptions(const Options& options)
   reduction_.setVoxelSize(options.voxel_size);
   // Without a voxel size the paper's "all points" rows: no median either, just usable points.
   reduction_.setMedianFilter(options.voxel_size > 0 || options.median_all_points);
+  map_reduction_.setVoxelSize(0.0);
+  map_reduction_.setMedianFilter(true);
 }
 
 Eigen::Isometry3d
@@ -188,15 +191,21 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
     registerScan(reduced, record);
     checkMatch(record);
   }
-  std::vector<Eigen::Vector3f> normals = orientedNormals(*reduced);
+  // Pairwise mode: the next scan's target and the surfaces it can see.
+  std::vector<Eigen::Vector3f> normals = options_.metascan ? std::vector<Eigen::Vector3f>() : orientedNormals(*reduced);
   if (options_.metascan) {
+    LabelledCloud::ConstPtr into = reduced;
+    if (options_.local_map.median && !reduction_.getMedianFilter()) { // raw points matched: a filtered map
+      LabelledCloud::Ptr filtered(new LabelledCloud);
+      map_reduction_.reduce(labelled, *filtered);
+      into = filtered;
+    }
     LabelledCloud in_map;
-    pcl::transformPointCloud(*reduced, in_map, record.pose.matrix().cast<float>());
+    pcl::transformPointCloud(*into, in_map, record.pose.matrix().cast<float>());
     const Eigen::Matrix3f rotation = record.pose.rotation().cast<float>();
-    std::vector<Eigen::Vector3f> normals_in_map;
-    normals_in_map.reserve(normals.size());
-    for (const auto& n : normals)
-      normals_in_map.push_back(rotation * n);
+    std::vector<Eigen::Vector3f> normals_in_map = orientedNormals(*into);
+    for (auto& n : normals_in_map)
+      n = rotation * n;
     addToMetascan(in_map, normals_in_map);
   }
   labelled_.push_back(std::move(labelled));

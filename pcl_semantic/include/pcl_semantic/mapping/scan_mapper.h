@@ -69,6 +69,14 @@ public:
     /// pulls a point hardly at all: the all-points metascan's drift (see README). 0: every
     /// point kept (the paper's metascan).
     double voxel_size = 0.05;
+    /// The metascan takes each scan's points with the reduction's median filter of the ranges
+    /// along each profile (organized scans) even where the scan is matched with its raw
+    /// points (Options::voxel_size 0 without median_all_points): the map is what every later
+    /// scan pairs with, and 3 cm of range noise in it biased those pairs. Corridor, 32 scans,
+    /// all points, kernel_ratio 1/3: 1.13 -> 0.61 cm (see README). false: the matching points (the paper's;
+    /// the map tool's --metric point-to-point too: the 9-scan corridor's metascan measured
+    /// 1.19 -> 1.62 cm with it, one iteration cap).
+    bool median = true;
   };
 
   /// What of a target (the previous scan, or the metascan) a new scan is registered against:
@@ -260,11 +268,12 @@ private:
   AdaptiveThreshold threshold_;
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier_;
   LabelPreservingReduction reduction_;
+  LabelPreservingReduction map_reduction_; ///< LocalMap::median: all points, median-filtered
   Icp icp_;
   std::vector<ScanRecord> records_;
   std::vector<LabelledCloud> labelled_;  ///< full resolution, sensor frame
   std::vector<LabelledCloud::Ptr> reduced_; ///< matching points, sensor frame
-  std::vector<std::vector<Eigen::Vector3f>> normals_; ///< their orientedNormals, sensor frame
+  std::vector<std::vector<Eigen::Vector3f>> normals_; ///< their orientedNormals, sensor frame (pairwise mode)
   // The metascan, map frame. Without a map voxel size: each scan's matching points and
   // their box. With one: voxel centroids per label, indexed by blocks of kBlockSize.
   struct Chunk
