@@ -41,11 +41,12 @@ using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
 namespace
 {
 const char* kUsage =
-    "usage: bench_real_pairs [DATA_DIR] [--repeat R] [--md FILE] [--json FILE] [--wait-quiet LOAD]\n"
+    "usage: bench_real_pairs [DATA_DIR] [--repeat R] [--md FILE] [--json FILE] [--wait-quiet LOAD] [--ours-only]\n"
     "  DATA_DIR      the shared sample data (default: ../shared/data beside the source tree)\n"
     "  --repeat R    runs of each fast method (< 10 s), the median time is reported (default 3)\n"
     "  --md FILE     the tables as printed;  --json FILE  the numbers\n"
-    "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n";
+    "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n"
+    "  --ours-only   only our rows (no PCL or Open3D peers): minutes instead of an hour\n";
 
 std::string g_command;
 constexpr int kMaxIterations = 100;
@@ -312,7 +313,7 @@ peerRow(const std::string& method, const std::string& key, const PeerOutcome& o)
 
 /// Every method on one case.
 std::vector<Row>
-runCase(const Case& c, int repeat)
+runCase(const Case& c, int repeat, bool ours_only)
 {
   const DistanceSchedule schedule =
       c.no_guess ? DistanceSchedule::withoutGuess(ErrorMetric::PointToPoint) : DistanceSchedule({{0, c.first_max_distance}, {15, 0.05}});
@@ -329,6 +330,8 @@ runCase(const Case& c, int repeat)
     rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, false, true, OursVariant::PointToPoint); }));
     rows.push_back(timed(repeat, [&] { return oursRow(c, plane_schedule, false, true, OursVariant::PlaneEveryStep); }));
   }
+  if (ours_only)
+    return rows;
   rows.push_back(timed(repeat, [&] {
     CountingIcp icp;
     setPclEpsilons(icp, kRule);
@@ -510,7 +513,7 @@ run(const CommandLine& cl)
   js << "{\n  \"command\": " << jsonString(g_command) << ",\n  \"pairs\": [\n";
   for (std::size_t k = 0; k < cases.size(); ++k) {
     std::cerr << "bench_real_pairs: " << cases[k].title << "\n";
-    const std::vector<Row> rows = runCase(cases[k], repeat);
+    const std::vector<Row> rows = runCase(cases[k], repeat, cl.has("--ours-only"));
     Eigen::Matrix4f reference;
     tables += caseTable(cases[k], rows, reference);
     addForestVsTree(ft, cases[k], rows);
@@ -537,5 +540,5 @@ main(int argc, char** argv)
   g_command = "bench_real_pairs";
   for (int i = 1; i < argc; ++i)
     g_command += std::string(" ") + argv[i];
-  return runTool("bench_real_pairs", kUsage, run, argc, argv, {}, {"--repeat", "--md", "--json", "--wait-quiet"});
+  return runTool("bench_real_pairs", kUsage, run, argc, argv, {"--ours-only"}, {"--repeat", "--md", "--json", "--wait-quiet"});
 }

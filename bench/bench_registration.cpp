@@ -260,6 +260,12 @@ addPlaneSweep(const PointSet& set, std::vector<Method>& methods)
                                 variant({}, with(defaults.kernel_ratio, weight), true)));
   methods.push_back(ourMethod(set, "sweep: point to plane in the first step too", "sweep-plane-all", one,
                               variant({}, defaults, false)));
+  // The two best single changes together.
+  for (const double final_d : {0.15, 0.25})
+    for (const double ratio : {0.08, 0.12, 0.16, 0.2, 0.27})
+      methods.push_back(ourMethod(set, "sweep: last d_max " + fmt(final_d, 2) + " m and kernel scale " + fmt(ratio, 2) + " d_max",
+                                  "sweep-final-" + fmt(final_d, 2) + "-kernel-" + fmt(ratio, 2), one,
+                                  variant({{0, 0.3}, {5, final_d}}, with(ratio, defaults.point_weight), true)));
 }
 
 Method

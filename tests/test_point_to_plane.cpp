@@ -6,6 +6,7 @@
 #include <pcl_semantic/mapping/trajectory_error.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/paper_preset.h>
+#include <pcl_semantic/registration/back_face.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
@@ -235,6 +236,91 @@ TEST(PointToPlaneEstimation, TheKernelKeepsOutliersFromPulling)
   EXPECT_LT(shift(robust), 0.25 * shift(plain));
 }
 
+namespace
+{
+/// The room with a partition 0.1 m thick at x = 1.5 .. 1.6: the target holds the face its
+/// sensor (at the origin) sees, the source the other face, seen from (2.5, -1, 1); every
+/// source point is paired with the target point at the same place (the partition's with the
+/// other face's, 0.1 m away along its normal), and the truth is the identity.
+struct ThinWallPair
+{
+  Cloud::Ptr source, target;
+  pcl::Correspondences pairs;
+};
+
+ThinWallPair
+thinWallPair()
+{
+  ThinWallPair p;
+  p.target = room(1500, 0.f);
+  p.source.reset(new Cloud(*p.target));
+  std::mt19937 target_rng(7), source_rng(7); // the same (u, v) on both faces
+  addPlane(*p.target, {1.5f, -2, 0}, {0, 2, 0}, {0, 0, 2.5f}, 1500, 0.f, kObject, target_rng);
+  addPlane(*p.source, {1.6f, -2, 0}, {0, 2, 0}, {0, 0, 2.5f}, 1500, 0.f, kObject, source_rng);
+  p.source->sensor_origin_ = Eigen::Vector4f(2.5f, -1.f, 1.f, 0.f);
+  for (std::size_t i = 0; i < p.target->size(); ++i)
+    p.pairs.emplace_back(int(i), int(i), 0.f);
+  return p;
+}
+} // namespace
+
+TEST(PointToPlaneEstimation, LeavesOutThePartnersOnTheFaceTheSourceSensorCannotSee)
+{
+  const ThinWallPair p = thinWallPair();
+  const auto normals = Normals().compute(*p.target);
+  Estimation::Options keep_all;
+  keep_all.reject_back_faces = false;
+  Eigen::Matrix4f culled, pulled;
+  // d_max 0.5 m: the kernel (d_max / 4) still gives the other face a weight of 0.37.
+  Estimation().estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, culled);
+  Estimation(keep_all).estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, pulled);
+  EXPECT_GT(shift(pulled), 0.003); // pulled towards the face the target saw
+  // What is left: the few partition points whose patch reaches round the wall corner.
+  EXPECT_LT(shift(culled), 0.1 * shift(pulled));
+  // The same source sensor on the target's side sees the target's face: nothing left out.
+  ThinWallPair same_side = thinWallPair();
+  same_side.source->sensor_origin_ = Eigen::Vector4f(-1.f, 0.f, 1.f, 0.f);
+  Estimation().estimate(*same_side.source, *same_side.target, normals, same_side.pairs, Eigen::Matrix4f::Identity(),
+                        0.5, culled);
+  EXPECT_LT(translationError(culled, pulled), 0.02 * shift(pulled));
+}
+
+TEST(PointToPlaneEstimation, ViewpointsThatCannotBeTheSensorsLeaveNoPairOut)
+{
+  // A source viewpoint outside the room, behind three of its walls (clouds in a map frame
+  // without a VIEWPOINT): more than a quarter of the plane pairs would be back faces.
+  ThinWallPair p = thinWallPair();
+  p.source->sensor_origin_ = Eigen::Vector4f(10.f, 10.f, 10.f, 0.f);
+  const auto normals = Normals().compute(*p.target);
+  Estimation::Options keep_all;
+  keep_all.reject_back_faces = false;
+  Eigen::Matrix4f guarded, pulled;
+  Estimation().estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, guarded);
+  Estimation(keep_all).estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, pulled);
+  EXPECT_EQ(guarded, pulled);
+  Estimation::Options bad;
+  bad.max_back_face_share = 1.5;
+  EXPECT_THROW(Estimation().setOptions(bad), InputError);
+  bad = Estimation::Options();
+  bad.back_face_tolerance = -0.1;
+  EXPECT_THROW(Estimation().setOptions(bad), InputError);
+}
+
+TEST(BackFace, SeesSameFaceOnlyFromTheMeasuringSide)
+{
+  const Eigen::Vector3d point(1, 0, 0), normal(-1, 0, 0), target_sensor(0, 0, 0);
+  EXPECT_TRUE(seesSameFace<double>(point, normal, target_sensor, {0.5, 3, 0}, 0.1));
+  EXPECT_TRUE(seesSameFace<double>(point, -normal, target_sensor, {0.5, 3, 0}, 0.1)); // either sign
+  EXPECT_TRUE(seesSameFace<double>(point, normal, target_sensor, {1.05, 3, 0}, 0.1)); // grazing
+  EXPECT_FALSE(seesSameFace<double>(point, normal, target_sensor, {1.2, 0, 0}, 0.1));
+  EXPECT_FALSE(seesSameFace<double>(point, -normal, target_sensor, {1.2, 0, 0}, 0.1));
+  // The weight fades from 1 in the plane to 0 one tolerance behind it.
+  EXPECT_DOUBLE_EQ(sameFaceWeight<double>(point, normal, target_sensor, {0.5, 3, 0}, 0.1), 1.0);
+  EXPECT_DOUBLE_EQ(sameFaceWeight<double>(point, normal, target_sensor, {1.0, 3, 0}, 0.1), 1.0);
+  EXPECT_NEAR(sameFaceWeight<double>(point, -normal, target_sensor, {1.05, 3, 0}, 0.1), 0.5, 1e-12);
+  EXPECT_DOUBLE_EQ(sameFaceWeight<double>(point, normal, target_sensor, {1.2, 0, 0}, 0.1), 0.0);
+}
+
 TEST(PointToPlaneEstimation, FewerThanThreePairsKeepTheEstimate)
 {
   const Cloud::Ptr target = room(100, 0.f);
@@ -404,6 +490,7 @@ TEST(PointToPlaneEstimation, MomentNormalEquationsEqualThePerPairSums)
     for (const double ratio : {0.0, 1.0 / 3.0}) {
       Estimation::Options options;
       options.kernel_ratio = ratio;
+      options.reject_back_faces = false; // every pair (back faces: their own tests above)
       const double d_max = 0.25;
       const double kappa = ratio * d_max;
       Estimation::Matrix6d h_ref = Estimation::Matrix6d::Zero();

@@ -3,6 +3,7 @@
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/mapping/map_quality.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/registration/back_face.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
@@ -115,6 +116,11 @@ ScanMapper::setOptions(const Options& options)
   icp_.setAdvanceOnConvergence(options.advance_on_convergence);
   icp_.setMaximumIterations(options.max_iterations);
   icp_.setErrorMetric(options.metric); // before the schedule, which it may validate
+  // What of its target a scan can see is the mapper's (Visibility): the metascan lies in the
+  // map frame and has no one viewpoint for the ICP's own back-face test.
+  auto plane = icp_.getPointToPlaneOptions();
+  plane.reject_back_faces = false;
+  icp_.setPointToPlaneOptions(plane);
   icp_.setMaxDistanceSchedule(options.schedule);
   reduction_.setVoxelSize(options.voxel_size);
   // Without a voxel size the paper's "all points" rows: no median either, just usable points.
@@ -342,8 +348,9 @@ ScanMapper::visible(const Eigen::Vector3f& point, const Eigen::Vector3f& normal,
   const float length = normal.norm();
   if (!options_.visibility.cull_back_faces || !(length > 0))
     return true;
-  // The new sensor's signed distance from the surface's plane, on the side it was seen from.
-  return normal.dot(sensor - point) >= -options_.visibility.tolerance * length;
+  const Eigen::Vector3f towards_seen_from = normal / length; // turned towards the sensor that saw it
+  return seesSameFace<float>(point, towards_seen_from, point + towards_seen_from, sensor,
+                             static_cast<float>(options_.visibility.tolerance));
 }
 
 void

@@ -24,6 +24,18 @@ namespace pcl_semantic
 /// weighted g_i = 1 / (1 + r_i²/κ²)², so partners at occlusion edges and on clutter, whose
 /// residual is as large as d_max, count little.
 ///
+/// Back faces (reject_back_faces): a pair is left out when its partner's plane faces away
+/// from the source sensor, i.e. the source sensor (source.sensor_origin_, moved by the current
+/// estimate) lies back_face_tolerance or more behind the plane as the target sensor
+/// (target.sensor_origin_) saw it; between the plane and that, its weight fades linearly
+/// (sameFaceWeight), so that the estimate does not oscillate between two pair sets. Both faces of a thin wall lie within d_max
+/// of each other; a scan that has passed through a door sees the other face, and without this
+/// its points pulled it 2.5–3 cm back towards the face the target saw (corridor benchmark, lab
+/// door). The viewpoints are PCL's sensor_origin_ (a PCD file's VIEWPOINT): a scan in its own
+/// frame has it at the origin. If more than max_back_face_share of the plane pairs' weight would
+/// be left out, the viewpoints cannot be the sensors (clouds in a map frame without a
+/// VIEWPOINT), and no pair is left out.
+///
 /// Linearised about the current estimate T_c (p_i = T_c d_i): e_i(δ) ≈ e_i − [p_i]× ω + v, δ =
 /// (ω, v), solved from (Σ g Jᵀ Ω J) δ = −Σ g Jᵀ Ω e, J_i = [−[p_i]×, I]; the new estimate is
 /// exp(δ)·T_c. Sums in double, in fixed blocks, so the result does not depend on the thread count.
@@ -39,13 +51,18 @@ public:
   struct Options
   {
     double point_weight = 0.01; ///< ε
-    double kernel_ratio = 1.0 / 3.0; ///< κ / d_max; 0 = no kernel (least squares)
+    /// κ / d_max; 0 = no kernel (least squares). d_max/4 = 6 cm at the last d_max 0.25 m
+    /// (README, "How the defaults were chosen").
+    double kernel_ratio = 0.25;
+    bool reject_back_faces = true;
+    double back_face_tolerance = 0.1; ///< m: a sensor this close to a plane still sees it
+    double max_back_face_share = 0.25; ///< above it the viewpoints are taken to be wrong
   };
 
   PointToPlaneEstimation() = default;
   explicit PointToPlaneEstimation(const Options& options) { setOptions(options); }
 
-  /// Throws InputError for a negative or NaN weight or ratio.
+  /// Throws InputError for a negative or NaN weight, ratio or tolerance, or a share outside [0, 1].
   void setOptions(const Options& options);
   const Options& getOptions() const { return options_; }
   /// Threads for the sums (0 = OpenMP default).

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/registration/back_face.h>
 #include <pcl_semantic/registration/block_sums.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 
@@ -60,8 +61,10 @@ template <typename PointT, typename Scalar>
 void
 PointToPlaneEstimation<PointT, Scalar>::setOptions(const Options& options)
 {
-  if (!(options.point_weight >= 0) || !(options.kernel_ratio >= 0))
-    throw InputError("PointToPlaneEstimation: point_weight and kernel_ratio must be >= 0");
+  if (!(options.point_weight >= 0) || !(options.kernel_ratio >= 0) || !(options.back_face_tolerance >= 0))
+    throw InputError("PointToPlaneEstimation: point_weight, kernel_ratio and back_face_tolerance must be >= 0");
+  if (!(options.max_back_face_share >= 0 && options.max_back_face_share <= 1))
+    throw InputError("PointToPlaneEstimation: max_back_face_share must be in [0, 1]");
   options_ = options;
 }
 
@@ -82,9 +85,35 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
   const double inv_kappa_sq = kappa > 0 && std::isfinite(kappa) ? 1.0 / (kappa * kappa) : 0.0;
   const double epsilon = options_.point_weight;
 
+  // Back faces: the target's planes as its sensor saw them, against the source sensor's
+  // current position (both in the target frame).
+  const Eigen::Vector3d target_view = target.sensor_origin_.template head<3>().template cast<double>();
+  const Eigen::Vector3d source_view =
+      rotation * source.sensor_origin_.template head<3>().template cast<double>() + translation;
+  const double tolerance = options_.back_face_tolerance;
+  auto same_face = [&](const pcl::Correspondence& pair) { // 1: seen; 0: a back face
+    const SurfaceNormal& surface = normals[pair.index_match];
+    if (!(surface.weight > 0))
+      return 1.0;
+    const Eigen::Vector3d m = target[pair.index_match].getVector3fMap().template cast<double>();
+    return sameFaceWeight<double>(m, surface.normal.template cast<double>(), target_view, source_view, tolerance);
+  };
+  bool weigh_faces = false;
+  if (options_.reject_back_faces) {
+    double plane_pairs = 0, back_faces = 0;
+    for (const auto& pair : pairs) {
+      plane_pairs += normals[pair.index_match].weight > 0;
+      back_faces += 1.0 - same_face(pair);
+    }
+    weigh_faces = back_faces <= options_.max_back_face_share * plane_pairs;
+  }
+
   // Sums in double, in fixed blocks (blockSums): the result does not depend on the thread count.
   const Sums total = blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
     const auto& pair = pairs[i];
+    const double face = weigh_faces ? same_face(pair) : 1.0;
+    if (face == 0)
+      return;
     const Eigen::Vector3d p =
         rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
     const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
@@ -95,7 +124,7 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
     const double isotropic = 1.0 - w + epsilon;
     const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
     const double q = 1.0 + r_sq * inv_kappa_sq;
-    const double g = 1.0 / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²)
+    const double g = face / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²); back faces fade out
     if (w > 0) {
       const Eigen::Vector3d p_cross_n = p.cross(normal);
       const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), normal.x(), normal.y(), normal.z()};
