@@ -262,26 +262,32 @@ thinWallPair()
     p.pairs.emplace_back(int(i), int(i), 0.f);
   return p;
 }
+/// One estimate() from the identity at d_max 0.5 m (the kernel, d_max / 4, still gives the
+/// other face a weight of 0.37), with or without the back-face fade.
+Eigen::Matrix4f
+estimateFromIdentity(const ThinWallPair& p, const std::vector<SurfaceNormal>& normals, bool reject_back_faces)
+{
+  Estimation::Options options;
+  options.reject_back_faces = reject_back_faces;
+  Eigen::Matrix4f updated;
+  Estimation(options).estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, updated);
+  return updated;
+}
 } // namespace
 
 TEST(PointToPlaneEstimation, LeavesOutThePartnersOnTheFaceTheSourceSensorCannotSee)
 {
   const ThinWallPair p = thinWallPair();
   const auto normals = Normals().compute(*p.target);
-  Estimation::Options keep_all;
-  keep_all.reject_back_faces = false;
-  Eigen::Matrix4f culled, pulled;
-  // d_max 0.5 m: the kernel (d_max / 4) still gives the other face a weight of 0.37.
-  Estimation().estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, culled);
-  Estimation(keep_all).estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, pulled);
+  Eigen::Matrix4f culled = estimateFromIdentity(p, normals, true);
+  const Eigen::Matrix4f pulled = estimateFromIdentity(p, normals, false);
   EXPECT_GT(shift(pulled), 0.003); // pulled towards the face the target saw
   // What is left: the few partition points whose patch reaches round the wall corner.
   EXPECT_LT(shift(culled), 0.1 * shift(pulled));
   // The same source sensor on the target's side sees the target's face: nothing left out.
   ThinWallPair same_side = thinWallPair();
   same_side.source->sensor_origin_ = Eigen::Vector4f(-1.f, 0.f, 1.f, 0.f);
-  Estimation().estimate(*same_side.source, *same_side.target, normals, same_side.pairs, Eigen::Matrix4f::Identity(),
-                        0.5, culled);
+  culled = estimateFromIdentity(same_side, normals, true);
   EXPECT_LT(translationError(culled, pulled), 0.02 * shift(pulled));
 }
 
@@ -292,12 +298,7 @@ TEST(PointToPlaneEstimation, ViewpointsThatCannotBeTheSensorsLeaveNoPairOut)
   ThinWallPair p = thinWallPair();
   p.source->sensor_origin_ = Eigen::Vector4f(10.f, 10.f, 10.f, 0.f);
   const auto normals = Normals().compute(*p.target);
-  Estimation::Options keep_all;
-  keep_all.reject_back_faces = false;
-  Eigen::Matrix4f guarded, pulled;
-  Estimation().estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, guarded);
-  Estimation(keep_all).estimate(*p.source, *p.target, normals, p.pairs, Eigen::Matrix4f::Identity(), 0.5, pulled);
-  EXPECT_EQ(guarded, pulled);
+  EXPECT_EQ(estimateFromIdentity(p, normals, true), estimateFromIdentity(p, normals, false));
   Estimation::Options bad;
   bad.max_back_face_share = 1.5;
   EXPECT_THROW(Estimation().setOptions(bad), InputError);

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace pcl_semantic
 {
@@ -98,20 +99,24 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
     const Eigen::Vector3d m = target[pair.index_match].getVector3fMap().template cast<double>();
     return sameFaceWeight<double>(m, surface.normal.template cast<double>(), target_view, source_view, tolerance);
   };
-  bool weigh_faces = false;
+  // Each pair's face weight, once: the guard needs their sum before the sums below use them.
+  std::vector<double> faces;
   if (options_.reject_back_faces) {
+    faces.resize(n);
     double plane_pairs = 0, back_faces = 0;
-    for (const auto& pair : pairs) {
-      plane_pairs += normals[pair.index_match].weight > 0;
-      back_faces += 1.0 - same_face(pair);
+    for (std::size_t i = 0; i < n; ++i) {
+      plane_pairs += normals[pairs[i].index_match].weight > 0;
+      faces[i] = same_face(pairs[i]);
+      back_faces += 1.0 - faces[i];
     }
-    weigh_faces = back_faces <= options_.max_back_face_share * plane_pairs;
+    if (back_faces > options_.max_back_face_share * plane_pairs)
+      faces.clear(); // the viewpoints cannot be the sensors
   }
 
   // Sums in double, in fixed blocks (blockSums): the result does not depend on the thread count.
   const Sums total = blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
     const auto& pair = pairs[i];
-    const double face = weigh_faces ? same_face(pair) : 1.0;
+    const double face = faces.empty() ? 1.0 : faces[i];
     if (face == 0)
       return;
     const Eigen::Vector3d p =
