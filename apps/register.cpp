@@ -36,11 +36,14 @@ const char* kUsage =
     "  --exact | --uncached   exact nearest neighbours / approximate without the leaf cache\n"
     "                         (default --cached: the paper's approximate answers, leaf cache)\n"
     "  --refine               after approximate convergence, iterate on with exact search\n"
+    "  --all-points           pair every source point in every iteration (default with point to\n"
+    "                         plane: every 8th until the last d_max settles under 5x the epsilons,\n"
+    "                         then all of them)\n"
     "  --paper                the paper's method exactly (setPaperPreset): approximate forest (or\n"
     "                         tree, --no-semantic) by plain descent, no acceleration, d_max 0.15 m\n"
     "                         for all of the first 15 iterations then 0.05 m, no refinement, SVD;\n"
-    "                         the paper's gradient rule for unlabelled scans; excludes --exact,\n"
-    "                         --cached, --uncached and --refine (--schedule still applies)\n"
+    "                         all points; the paper's gradient rule for unlabelled scans; excludes\n"
+    "                         --exact, --cached, --uncached and --refine (--schedule still applies)\n"
     "  --schedule LIST        d_max steps ITER:METRES,... (default point-to-plane: with --guess\n"
     "                         0:0.3,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
     "                         0:0.15,15:0.05, the paper's, without 0:1,5:0.5,10:0.25,15:0.125,20:0.05;\n"
@@ -185,6 +188,8 @@ run(const CommandLine& cl)
   if (cl.has("--uncached"))
     icp.setSearchMode(Icp::SearchMode::Approximate);
   icp.setExactRefinement(cl.has("--refine") && !paper);
+  if (cl.has("--all-points"))
+    icp.setSourceSubset(SourceSubset{1, 1.0});
   icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
   if (cl.has("--schedule")) {
     std::vector<Icp::DistanceStep> schedule;
@@ -224,10 +229,10 @@ run(const CommandLine& cl)
   std::printf("transform (source -> target):\n");
   for (int i = 0; i < 4; ++i)
     std::printf("  %12.6f %12.6f %12.6f %12.6f\n", t(i, 0), t(i, 1), t(i, 2), t(i, 3));
-  std::printf("converged: %s (%s), iterations %d, pairs %zu of %zu source points, RMS %.4f m, %.1f ms "
-              "(tree build %.1f ms)\n",
-              r.converged ? "yes" : "no", r.stop_reason.c_str(), r.iterations, r.pairs, r.source_points, r.rms,
-              r.time_ms, r.build_ms);
+  std::printf("converged: %s (%s), iterations %d (%d on the source subset), pairs %zu of %zu source points, "
+              "RMS %.4f m, %.1f ms (tree build %.1f ms)\n",
+              r.converged ? "yes" : "no", r.stop_reason.c_str(), r.iterations, r.subset_iterations, r.pairs,
+              r.source_points, r.rms, r.time_ms, r.build_ms);
   std::printf("pairs per label:");
   for (std::uint32_t l = 0; l < kNumLabels; ++l)
     std::printf(" %s %zu", labelName(l), r.pairs_per_label[l]);
@@ -246,7 +251,7 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--paper",
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--paper", "--all-points",
                   "--no-artefacts"},
                  {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial", "--robot-box", "--metric"});
 }

@@ -75,6 +75,7 @@ struct Row
   std::string method, key;
   Eigen::Matrix4f transform = Eigen::Matrix4f::Identity();
   int iterations = -1;
+  int subset_iterations = 0; ///< ours: of which on the source subset
   bool converged = false;
   double ms = 0.0;
   std::string split; ///< ours: build / search / estimation / other
@@ -255,7 +256,8 @@ enum class OursVariant
 {
   Defaults,
   PointToPoint,    ///< the paper's metric (with the table's point-to-point schedule)
-  PlaneEveryStep   ///< point to plane in the coarse steps too
+  PlaneEveryStep,  ///< point to plane in the coarse steps too
+  AllPoints        ///< no source subset: every point in every iteration
 };
 
 /// Our ICP on the case, in paper mode or with the defaults (or a variant of them), forest or
@@ -274,6 +276,9 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
     icp.setErrorMetric(ErrorMetric::PointToPoint);
   if (variant == OursVariant::PlaneEveryStep)
     icp.setCoarseStepsPointToPoint(false);
+  const bool all_points = variant == OursVariant::AllPoints;
+  if (all_points)
+    icp.setSourceSubset(SourceSubset{1, 1.0});
   icp.setMaxDistanceSchedule(schedule.steps());
   icp.setMaximumIterations(kMaxIterations);
   icp.setInputSource(c.source);
@@ -287,12 +292,18 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
                (paper            ? "paper mode"
                 : point_to_point ? "defaults, point-to-point metric"
                 : every_step     ? "defaults, point to plane in every step"
+                : all_points     ? "defaults, source subset off (all points in every iteration)"
                                  : "defaults") +
                ", " + (forest ? "forest" : "single tree");
-  row.key = std::string(paper ? "paper-" : point_to_point ? "default-p2p-" : every_step ? "default-plane-all-" : "default-") +
+  row.key = std::string(paper            ? "paper-"
+                        : point_to_point ? "default-p2p-"
+                        : every_step     ? "default-plane-all-"
+                        : all_points     ? "default-nosubset-"
+                                         : "default-") +
             (forest ? "forest" : "tree");
   row.transform = icp.getFinalTransformation();
   row.iterations = r.iterations;
+  row.subset_iterations = r.subset_iterations;
   row.converged = r.converged;
   row.split = fmt(r.build_ms, 1) + " / " + fmt(r.search_ms, 1) + " / " + fmt(r.estimation_ms, 1) + " / " +
               fmt(r.time_ms - r.build_ms - r.search_ms - r.estimation_ms, 1);
@@ -329,6 +340,7 @@ runCase(const Case& c, int repeat, bool ours_only)
         rows.push_back(timed(repeat, [&] { return oursRow(c, paper ? schedule : plane_schedule, paper, forest); }));
     rows.push_back(timed(repeat, [&] { return oursRow(c, schedule, false, true, OursVariant::PointToPoint); }));
     rows.push_back(timed(repeat, [&] { return oursRow(c, plane_schedule, false, true, OursVariant::PlaneEveryStep); }));
+    rows.push_back(timed(repeat, [&] { return oursRow(c, plane_schedule, false, true, OursVariant::AllPoints); }));
   }
   if (ours_only)
     return rows;
@@ -419,7 +431,11 @@ caseTable(const Case& c, const std::vector<Row>& rows, Eigen::Matrix4f& referenc
     const bool registered = !r.key.empty();
     t.addRow({r.method, fmt(m(0, 3), 4) + " " + fmt(m(1, 3), 4) + " " + fmt(m(2, 3), 4),
               fmt(std::atan2(m(1, 0), m(0, 0)) * 180.0 / M_PI, 3),
-              registered ? (r.iterations < 0 ? "—" : std::to_string(r.iterations)) : "—",
+              registered ? (r.iterations < 0           ? "—"
+                            : r.subset_iterations > 0 ? std::to_string(r.iterations) + " (" +
+                                                            std::to_string(r.subset_iterations) + " on the subset)"
+                                                      : std::to_string(r.iterations))
+                         : "—",
               registered ? (r.converged ? "yes" : "no") : "—", registered ? fmt(r.ms, 0) : "—",
               r.split.empty() ? "—" : r.split, fmt(e.translation_cm, 2) + " / " + fmt(e.rotation_deg, 3),
               overlapCell(*c.source_xyz, target_tree, m)});
@@ -465,7 +481,8 @@ rowsJson(const std::string& title, const std::vector<Row>& rows, const Eigen::Ma
     const Row& r = rows[i];
     const PoseError e = relativePoseError(r.transform, Eigen::Isometry3d(reference.cast<double>()));
     js << "      {\"method\": " << jsonString(r.method) << ", \"key\": " << jsonString(r.key)
-       << ", \"iterations\": " << r.iterations << ", \"converged\": " << (r.converged ? "true" : "false")
+       << ", \"iterations\": " << r.iterations << ", \"subset_iterations\": " << r.subset_iterations
+       << ", \"converged\": " << (r.converged ? "true" : "false")
        << ", \"ms\": " << fmt(r.ms, 2) << ", \"vs_reference_cm\": " << fmt(e.translation_cm, 3)
        << ", \"vs_reference_deg\": " << fmt(e.rotation_deg, 4) << ", \"note\": " << jsonString(r.note) << "}"
        << (i + 1 < rows.size() ? "," : "") << "\n";
@@ -478,7 +495,8 @@ const char* kNotes =
     "Every method: the same points, the same guess, the same d_max schedule: with a guess, the table's first "
     "d_max for iterations 0..14 then 0.05 m; from the identity (KITTI, ETH), the tools' point-to-point no-guess "
     "schedule (DistanceSchedule::withoutGuess(PointToPoint): 1 m, halved every 5 iterations or when a step "
-    "converges, to 0.05 m). Except the point-to-plane metric (ours, defaults; and the Open3D row that says so): "
+    "converges, to 0.05 m). Our defaults pair every 8th source point until the last d_max settles under 5x the "
+    "epsilons, then all points (SourceSubset; the iterations count both). Except the point-to-plane metric (ours, defaults; and the Open3D row that says so): "
     "the same first d_max, halved every 5 iterations down to 0.25 m (DistanceSchedule::kPlaneFinal; from the "
     "identity DistanceSchedule::withoutGuess(PointToPlane): 1, 0.5, 0.25 m, what pcl_semantic_register does "
     "without --guess), because a 5 cm cut inside the range noise biases it. at most 100 iterations, the epsilons 0.1 mm / 0.001 rad / relative MSE change 1e-6 where the method has "

@@ -97,6 +97,7 @@ struct Outcome
 {
   Eigen::Matrix4f transform = Eigen::Matrix4f::Identity();
   int iterations = 0;     ///< -1: the method does not say
+  int subset_iterations = 0; ///< ours: of which on the source subset (SourceSubset)
   bool converged = false; ///< the convergence test passed (the iteration cap never counts)
   double build_ms = 0.0, search_ms = 0.0, estimation_ms = 0.0; ///< ours: where the time went
   double normals_ms = 0.0; ///< Open3D point-to-plane: the target's normals
@@ -151,6 +152,7 @@ ourMethod(const PointSet& set, const std::string& name, const std::string& key, 
     Outcome o;
     o.transform = icp->getFinalTransformation();
     o.iterations = r.iterations;
+    o.subset_iterations = r.subset_iterations;
     o.converged = r.converged;
     o.build_ms = r.build_ms;
     o.search_ms = r.search_ms;
@@ -182,25 +184,34 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                                 }));
   const std::string all_extras =
       "point-to-plane metric (point to point in the first step), d_max 0.3 m for iterations 0..4 then 0.25 m, "
-      "leaf cache, acceleration, early drop, 2 threads";
+      "source subset (every 8th point until the last d_max settles), leaf cache, acceleration, early drop, 2 threads";
   methods.push_back(ourMethod(set, "defaults: forest", "default-forest", all_extras, [](Icp&) {}));
   methods.push_back(ourMethod(set, "defaults: single tree", "default-tree", all_extras,
                               [](Icp& icp) { icp.setSemantic(false); }));
-  methods.push_back(ourMethod(set, "defaults, 1 thread", "default-1t", "leaf cache, acceleration, early drop",
+  methods.push_back(ourMethod(set, "defaults, 1 thread", "default-1t", "source subset, leaf cache, acceleration, early drop",
                               [](Icp& icp) { icp.setNumberOfThreads(1); }));
-  methods.push_back(ourMethod(set, "defaults, acceleration off", "default-noaccel", "leaf cache, early drop, 2 threads",
+  methods.push_back(ourMethod(set, "defaults, acceleration off", "default-noaccel", "source subset, leaf cache, early drop, 2 threads",
                               [](Icp& icp) { icp.setAcceleration(false); }));
-  methods.push_back(ourMethod(set, "defaults, early drop off", "default-nodrop", "leaf cache, acceleration, 2 threads",
+  methods.push_back(ourMethod(set, "defaults, early drop off", "default-nodrop", "source subset, leaf cache, acceleration, 2 threads",
                               [](Icp& icp) { icp.setAdvanceOnConvergence(false); }));
   methods.push_back(ourMethod(set, "defaults, plain descent (no leaf cache)", "default-plain",
-                              "acceleration, early drop, 2 threads",
+                              "source subset, acceleration, early drop, 2 threads",
                               [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Approximate); }));
-  methods.push_back(ourMethod(set, "defaults, exact search", "default-exact", "exact search, acceleration, early drop, 2 threads",
+  methods.push_back(ourMethod(set, "defaults, exact search", "default-exact", "exact search, source subset, acceleration, early drop, 2 threads",
                               [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Exact); }));
+  methods.push_back(ourMethod(set, "defaults, source subset off (all points in every iteration)", "default-nosubset",
+                              "point-to-plane metric (point to point in the first step), d_max 0.3 m for iterations "
+                              "0..4 then 0.25 m, leaf cache, acceleration, early drop, 2 threads",
+                              [](Icp& icp) { icp.setSourceSubset(SourceSubset{1, 1.0}); }));
+  methods.push_back(ourMethod(set, "defaults, source subset off, 1 thread", "default-nosubset-1t",
+                              "leaf cache, acceleration, early drop", [](Icp& icp) {
+                                icp.setSourceSubset(SourceSubset{1, 1.0});
+                                icp.setNumberOfThreads(1);
+                              }));
   methods.push_back(ourMethod(set, "defaults + exact refinement", "default-refine", all_extras + ", exact refinement",
                               [](Icp& icp) { icp.setExactRefinement(true); }));
   // The metric and its schedule, each changed alone.
-  const std::string point_extras = "leaf cache, acceleration, early drop, 2 threads";
+  const std::string point_extras = "leaf cache, acceleration, early drop, 2 threads"; // no subset: SourceSubset
   methods.push_back(ourMethod(set, "defaults, point-to-point metric and the paper's schedule", "default-p2p", point_extras,
                               [](Icp& icp) { icp.setErrorMetric(ErrorMetric::PointToPoint); }));
   methods.push_back(ourMethod(set, "defaults, point-to-point metric, 1 thread", "default-p2p-1t",
@@ -212,7 +223,7 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                               all_extras + " (no point-to-point step)",
                               [](Icp& icp) { icp.setCoarseStepsPointToPoint(false); }));
   methods.push_back(ourMethod(set, "defaults with the paper's schedule (0.15 m, then 0.05 m)", "default-paper-schedule",
-                              "point-to-plane metric (point to point in the first step), " + point_extras,
+                              "point-to-plane metric (point to point in the first step), source subset, " + point_extras,
                               [](Icp& icp) { icp.setMaxDistanceSchedule(paperDistanceSchedule()); }));
 }
 
@@ -472,6 +483,7 @@ struct Summary
   double ms = 0.0; ///< per pair: median over runs of the mean over pairs
   double build = 0.0, search = 0.0, estimation = 0.0, normals = 0.0, other = 0.0;
   int iterations = -1; ///< total over pairs; -1 unknown
+  int subset_iterations = 0; ///< of which on the source subset, total over pairs
   int converged = 0;
   std::vector<double> t_cm, r_deg; ///< per pair (first run)
 };
@@ -510,6 +522,7 @@ summarise(const Method& m, const std::vector<Pair>& pairs)
   s.iterations = 0;
   for (const Outcome& o : counted) {
     s.iterations = o.iterations < 0 || s.iterations < 0 ? -1 : s.iterations + o.iterations;
+    s.subset_iterations += o.subset_iterations;
     s.converged += o.converged ? 1 : 0;
   }
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -622,7 +635,9 @@ mainTable(const std::vector<Method>& methods, const std::vector<Summary>& sums, 
     for (std::size_t k = 0; k < methods.size(); ++k)
       if (methods[k].key == "pcl-icp" && methods[k].points == m.points)
         pcl_ms = sums[k].ms;
-    const std::string iterations = s.iterations < 0 ? "—" : fmt(double(s.iterations) / n, 1);
+    std::string iterations = s.iterations < 0 ? "—" : fmt(double(s.iterations) / n, 1);
+    if (s.subset_iterations > 0)
+      iterations += " (" + fmt(double(s.subset_iterations) / n, 1) + " on the subset)";
     t.addRow({used, name, m.differs, fmt(s.ms, 1), std::to_string(m.pair_ms.size()), iterations,
               std::to_string(s.converged) + "/" + std::to_string(n), meanMax(s.t_cm, 2), meanMax(s.r_deg, 3),
               splitCell(m, s), pcl_ms > 0 ? fmt(pcl_ms / s.ms, 1) + "×" : "—"});
@@ -640,6 +655,8 @@ confoundTable(const std::vector<Method>& methods, const std::vector<Summary>& su
                             {"defaults: 2 threads → 1 thread", "default-forest", "default-1t"},
                             {"defaults: acceleration on → off", "default-forest", "default-noaccel"},
                             {"defaults: early drop on → off", "default-forest", "default-nodrop"},
+                            {"defaults: source subset on → off", "default-forest", "default-nosubset"},
+                            {"defaults, 1 thread: source subset on → off", "default-1t", "default-nosubset-1t"},
                             {"defaults: leaf cache → plain descent", "default-forest", "default-plain"},
                             {"defaults: forest → single tree", "default-forest", "default-tree"},
                             {"defaults: point-to-plane → point-to-point (with the paper's schedule)", "default-forest", "default-p2p"},
@@ -740,7 +757,10 @@ const char* kSettings =
     "(Arun) estimate; the paper gives no iteration cap and no epsilons, so ours are used. Defaults = "
     "SemanticIterativeClosestPoint as constructed: the point-to-plane metric (label-aware normals, robust "
     "Gauss-Newton; point to point while d_max is above the last step's), leaf-cached approximate search, "
-    "acceleration on, d_max drops to the last step's as soon as the first stage converges, 2 OpenMP threads. pcl::IterativeClosestPoint and GICP: "
+    "acceleration on, d_max drops to the last step's as soon as the first stage converges, source subset (point to plane "
+    "only: every 8th source point, the epsilons x5 at the last d_max, until it settles, then all points to the "
+    "epsilons above; the iterations columns count both, and say how many were on the subset), 2 OpenMP threads. "
+    "pcl::IterativeClosestPoint and GICP: "
     "one align() per d_max step, chained through the guess, the first capped at 15 iterations (it stops earlier "
     "when its test passes, like our early drop), the second at 50 minus those used; ICP: "
     "setTransformationEpsilon(1e-8) (PCL compares the squared translation), "
@@ -789,7 +809,8 @@ toJson(const std::vector<Method>& methods, const std::vector<Summary>& sums, con
     js << ", \"runs\": " << m.pair_ms.size() << ", \"ms_per_pair\": " << fmt(s.ms, 3) << ", \"build_ms\": "
        << fmt(s.build, 3) << ", \"search_ms\": " << fmt(s.search, 3) << ", \"estimation_ms\": " << fmt(s.estimation, 3)
        << ", \"normals_ms\": " << fmt(s.normals, 3) << ", \"other_ms\": " << fmt(s.other, 3)
-       << ", \"iterations_total\": " << s.iterations << ", \"converged\": " << s.converged
+       << ", \"iterations_total\": " << s.iterations << ", \"subset_iterations_total\": " << s.subset_iterations
+       << ", \"converged\": " << s.converged
        << ",\n     \"translation_error_cm\": " << jsonNumbers(s.t_cm, 4)
        << ",\n     \"rotation_error_deg\": " << jsonNumbers(s.r_deg, 5);
     std::vector<double> per_pair, iterations, counted_t;

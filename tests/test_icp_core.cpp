@@ -285,3 +285,75 @@ TEST(IcpCore, CallbacksSeeEveryIterationAndRejectionIsUsed)
   EXPECT_EQ(sum, r.pairs);
   EXPECT_LE(r.pairs, problem.source->size() / 2);
 }
+
+TEST(SourceSubset, StrideShrinksForSmallCloudsAndTheRuleLoosens)
+{
+  const SourceSubset subset{8, 5.0};
+  EXPECT_EQ(subset.strideFor(100000), 8u);
+  EXPECT_EQ(subset.strideFor(12000), 2u); // keeps kMinPoints = 4096
+  EXPECT_EQ(subset.strideFor(8000), 1u);
+  EXPECT_EQ((SourceSubset{1, 5.0}).strideFor(100000), 1u);
+
+  pcl::Indices all(9000), picked;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all[i] = static_cast<pcl::index_t>(3 * i);
+  ASSERT_TRUE(subset.subset(all, picked));
+  ASSERT_EQ(picked.size(), 4500u);
+  EXPECT_EQ(picked[1], 6);
+  EXPECT_EQ(picked.back(), 3 * 8998);
+  EXPECT_FALSE(subset.subset(pcl::Indices(5000), picked));
+  EXPECT_TRUE(picked.empty());
+
+  ConvergenceRule rule;
+  rule.relative_mse_epsilon = -1.0; // off stays off
+  const ConvergenceRule looser = subset.subsetRule(rule);
+  EXPECT_DOUBLE_EQ(looser.translation_epsilon, 5 * rule.translation_epsilon);
+  EXPECT_DOUBLE_EQ(looser.rotation_epsilon, 5 * rule.rotation_epsilon);
+  EXPECT_LT(looser.relative_mse_epsilon, 0.0);
+
+  EXPECT_THROW((SourceSubset{0, 5.0}).validate(), InputError);
+  EXPECT_THROW((SourceSubset{8, 0.5}).validate(), InputError);
+  EXPECT_THROW((SourceSubset{8, std::nan("")}).validate(), InputError);
+  EXPECT_NO_THROW((SourceSubset{1, 1.0}).validate());
+}
+
+TEST(IcpCore, SourceSubsetFindsTheWayAndAllPointsSetTheAnswer)
+{
+  const Problem problem;
+  pcl::Indices all(problem.source->size());
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all[i] = static_cast<pcl::index_t>(i);
+  Core core;
+  core.search_mode = IcpSearchMode::Exact; // the pairs of random points, not the tree's buckets
+  core.pairing.indices = &all;
+  core.source_subset = SourceSubset{8, 5.0}; // 12000 points: stride 2
+  Eigen::Matrix4f estimate;
+  const RegistrationResult r = core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
+                                          Eigen::Matrix4f::Identity(), estimate);
+  ASSERT_TRUE(r.converged) << r.stop_reason;
+  EXPECT_LT(translationError(estimate, problem.truth), 1e-4);
+  ASSERT_GT(r.subset_iterations, 0);
+  ASSERT_LT(r.subset_iterations, r.iterations) << "the full set never ran";
+  // The subset iterations come first and pair at most half the points; the rest pair them all.
+  for (int i = 0; i < r.iterations; ++i) {
+    const RegistrationIteration& it = r.per_iteration[i];
+    EXPECT_EQ(it.subset, i < r.subset_iterations) << "iteration " << i;
+    if (it.subset)
+      EXPECT_LE(it.pairs, all.size() / 2) << "iteration " << i;
+    else
+      EXPECT_GT(it.pairs, all.size() / 2) << "iteration " << i;
+  }
+  EXPECT_FALSE(r.per_iteration.back().subset);
+
+  // Without source indices (or with stride 1) every iteration pairs all points.
+  Core plain;
+  plain.source_subset = SourceSubset{8, 5.0};
+  const RegistrationResult p = plain.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
+                                           Eigen::Matrix4f::Identity(), estimate);
+  EXPECT_EQ(p.subset_iterations, 0);
+  Core invalid;
+  invalid.source_subset = SourceSubset{0, 5.0};
+  EXPECT_THROW(invalid.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
+                             Eigen::Matrix4f::Identity(), estimate),
+               InputError);
+}

@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <filesystem>
 
 using namespace pcl_semantic;
@@ -141,6 +143,8 @@ TEST(PaperPreset, GivesTheSameResultAsTheSettingsSpelledOut)
   spelled.setMaxDistanceSchedule({{0, 0.15}, {15, 0.05}});
   spelled.setAdvanceOnConvergence(false);
   spelled.setAcceleration(false);
+  spelled.setSourceSubset(SourceSubset{1, 1.0});
+  EXPECT_EQ(preset.getSourceSubset().stride, 1);
   const RegistrationResult a = align(preset, pair);
   const RegistrationResult b = align(spelled, pair);
   EXPECT_EQ(a.iterations, b.iterations);
@@ -206,6 +210,25 @@ TEST(PaperFlag, RegisterAndMapRunThePaperAndRefuseFlagsThatContradictIt)
                                        dir.path.string());
   EXPECT_NE(r.exit_code, 2) << r.err;
   EXPECT_TRUE(fs::exists(dir / "a.pcd")) << r.out << r.err;
+  EXPECT_NE(r.out.find("(0 on the source subset)"), std::string::npos) << "the paper pairs all points\n" << r.out;
+
+  // The defaults start on the source subset; --all-points does not.
+  const std::string guess = dir / "guess.txt";
+  {
+    const Eigen::Matrix4d g = (scans[0].odometry_pose.inverse() * scans[1].odometry_pose).matrix();
+    std::ofstream out(guess);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        out << g(i, j) << (j < 3 ? " " : "\n");
+  }
+  const auto d = test_support::runTool("register", {source, target, "--guess", guess, "--out", dir / "d.pcd"},
+                                       dir.path.string());
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.out.find("(0 on the source subset)"), std::string::npos) << d.out;
+  const auto all = test_support::runTool(
+      "register", {source, target, "--guess", guess, "--all-points", "--out", dir / "e.pcd"}, dir.path.string());
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  EXPECT_NE(all.out.find("(0 on the source subset)"), std::string::npos) << all.out;
   const auto m = test_support::runTool("map", {dir / "seq", "--paper", "--quiet", "--out", dir / "m"},
                                        dir.path.string());
   EXPECT_EQ(m.exit_code, 0) << m.err;

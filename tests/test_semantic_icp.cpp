@@ -317,6 +317,44 @@ TEST(SemanticIcp, BadInputGetsClearErrors)
   EXPECT_THROW(icp.setMaxDistanceSchedule({}), InputError);
   EXPECT_THROW(icp.setMaxDistanceSchedule({{0, 0.1}, {0, 0.05}}), InputError);
   EXPECT_THROW(icp.setMaxDistanceSchedule({{0, -0.1}}), InputError);
+  EXPECT_THROW(icp.setSourceSubset(SourceSubset{0, 5.0}), InputError);
+  EXPECT_THROW(icp.setSourceSubset(SourceSubset{8, 0.0}), InputError);
+  EXPECT_EQ(icp.getSourceSubset().stride, 8) << "a refused setting must leave the last good one";
+  // Until set, the subset follows the metric: none for point to point.
+  icp.setErrorMetric(ErrorMetric::PointToPoint);
+  EXPECT_EQ(icp.getSourceSubset().stride, 1);
+  icp.setSourceSubset(SourceSubset{4, 2.0});
+  icp.setErrorMetric(ErrorMetric::PointToPlane);
+  EXPECT_EQ(icp.getSourceSubset().stride, 4) << "a subset set by the user must stay";
+}
+
+TEST(SemanticIcp, SourceSubsetIsOnByDefaultAndEndsOnAllPointsAsAccurateAsWithout)
+{
+  const Pair pair = simulatePair("corridor", 5);
+  double dt[2], dr[2];
+  RegistrationResult r[2];
+  for (int off = 0; off < 2; ++off) {
+    Icp icp;
+    if (off)
+      icp.setSourceSubset(SourceSubset{1, 1.0});
+    icp.setInputSource(pair.source);
+    icp.setInputTarget(pair.target);
+    Cloud aligned;
+    icp.align(aligned, perturbedGuess(pair.truth));
+    r[off] = icp.getResult();
+    errors(icp, pair.truth, dt[off], dr[off]);
+    ASSERT_TRUE(r[off].converged) << r[off].stop_reason;
+  }
+  ASSERT_GT(r[0].subset_iterations, 0) << "the default no longer starts on a subset";
+  EXPECT_EQ(r[1].subset_iterations, 0);
+  EXPECT_FALSE(r[0].per_iteration.back().subset);
+  EXPECT_EQ(r[0].pairs, r[0].per_iteration.back().pairs);
+  EXPECT_GT(r[0].pairs, 4 * r[0].per_iteration.front().pairs) << "the subset is not an eighth";
+  // The full set decides: the error within 2 mm and 0.02° of the run without the subset (the
+  // approximate search ends within a few tenths of a millimetre per step of where it settles).
+  EXPECT_LT(std::abs(dt[0] - dt[1]), 0.002) << dt[0] << " vs " << dt[1];
+  EXPECT_LT(std::abs(dr[0] - dr[1]), 0.02) << dr[0] << " vs " << dr[1];
+  EXPECT_LT(dt[0], 0.02);
 }
 
 TEST(SemanticIcp, SemanticFitnessScoreIsTheSameLabelResidualAndDropsWithAlignment)

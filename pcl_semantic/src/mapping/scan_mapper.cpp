@@ -56,6 +56,7 @@ ScanMapper::Options::paper(bool forest)
   options.search_mode = Icp::SearchMode::Approximate;
   options.exact_refinement = false;
   options.acceleration = false;
+  options.source_subset = false;
   options.advance_on_convergence = false;
   const auto schedule = paperDistanceSchedule();
   options.schedule.assign(schedule.begin(), schedule.end());
@@ -113,6 +114,7 @@ ScanMapper::setOptions(const Options& options)
   icp_.setSearchMode(options.search_mode);
   icp_.setExactRefinement(options.exact_refinement);
   icp_.setAcceleration(options.acceleration);
+  icp_.setSourceSubset(options.source_subset ? SourceSubset() : SourceSubset{1, 1.0});
   icp_.setAdvanceOnConvergence(options.advance_on_convergence);
   icp_.setMaximumIterations(options.max_iterations);
   icp_.setErrorMetric(options.metric); // before the schedule, which it may validate

@@ -131,6 +131,9 @@ public:
     Icp::SearchMode search_mode = Icp::SearchMode::Cached; ///< approximate answers, leaf cache
     bool exact_refinement = false;              ///< exact search after approximate convergence
     bool acceleration = true;                   ///< Besl–McKay acceleration (not the paper's)
+    /// The ICP's source subset first (SemanticIterativeClosestPoint::setSourceSubset, on by
+    /// default there). Off here: the mapping benches were not re-run with it.
+    bool source_subset = false;
     /// Drop to the next d_max when a stage converges early (not the paper's, which keeps
     /// d_max 0.15 m for all of the first 15 iterations).
     bool advance_on_convergence = true;

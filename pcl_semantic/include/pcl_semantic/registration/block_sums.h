@@ -14,7 +14,7 @@
 namespace pcl_semantic
 {
 /// Items per block of blockSums.
-constexpr std::size_t kSumBlock = 4096;
+constexpr std::size_t kSumBlock = 1024;
 
 /// Σ over items [0, n) of add(sums, i), summed in fixed blocks of kSumBlock items (the blocks
 /// in parallel over `threads` OpenMP threads, 0 = OpenMP's default, 1 = no parallel region),

@@ -5,6 +5,7 @@
 
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/registration/besl_mckay_acceleration.h>
+#include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/label_pairs.h>
@@ -42,8 +43,10 @@ enum class IcpSearchMode
 /// schedule's step, and estimates the total transform from the ORIGINAL source points to
 /// their partners minimising E(R, t) = 1/N Σ ‖m_i − (R d_i + t)‖² (eq. 2), which the
 /// acceleration may extrapolate. The convergence rule then stops the loop, moves on to the
-/// next step, or goes on; after convergence with approximate search, exact_refinement goes on
-/// with exact search until it converges again. Fewer than max(3, min_pairs) pairs stop it,
+/// next step, or goes on. With source_subset the loop first pairs a subset of the source
+/// under a looser rule, and settling at the last d_max step moves on to all points, which
+/// must converge again; after convergence with
+/// approximate search, exact_refinement goes on with exact search until it converges again. Fewer than max(3, min_pairs) pairs stop it,
 /// and so does the iteration cap (not convergence).
 template <typename Scalar = float>
 class IcpCore
@@ -74,6 +77,9 @@ public:
   IcpSearchMode search_mode = IcpSearchMode::Cached;
   /// After converging with approximate search, go on with exact search until it converges.
   bool exact_refinement = false;
+  /// A subset of pairing.indices until the loop settles at the last d_max, then all of them
+  /// (SourceSubset; without pairing.indices no subset phase). Default: none (stride 1).
+  SourceSubset source_subset{1, 1.0};
   int max_iterations = 50;
   std::size_t min_pairs = 3;
   /// The fixed part of every iteration's query (indices, match_artefacts, threads); the loop
@@ -93,7 +99,10 @@ private:
     std::size_t step = 0;
     double previous_mse = ConvergenceRule::kNoMse;
     bool refining = false; ///< the exact-search refinement after approximate convergence
+    bool subset = false;   ///< pairing source_subset's subset
+    pcl::Indices subset_indices; ///< SourceSubset::subset of pairing.indices
     std::vector<KdNearestHint> nearest_hints; ///< of the cached search (IcpSearchMode::Cached)
+    std::vector<KdNearestHint> subset_hints;  ///< the same for the subset
     std::size_t cache_queries = 0, cache_hits = 0;
   };
 
@@ -105,9 +114,10 @@ private:
   tooFewPairsReason(std::size_t pairs, std::size_t needed, double max_distance, int iteration);
   std::string
   iterationCapReason(const State& state, const ConvergenceRule::Change* change) const;
-  /// The iteration's statistics; `mse` the mean squared pair distance (eq. 2 at pairing time).
+  /// The iteration's statistics (`subset`: of source_subset's subset); `mse` the mean squared
+  /// pair distance (eq. 2 at pairing time).
   static RegistrationIteration
-  statistics(const LabelPairs& pairs, const PairingQuery& query, double search_ms, double& mse);
+  statistics(const LabelPairs& pairs, const PairingQuery& query, bool subset, double search_ms, double& mse);
   static void
   summarise(RegistrationResult& result, int iterations, const State& state);
 };

@@ -26,7 +26,8 @@ paperDistanceSchedule()
 ///   cache (IcpSearchMode::Approximate: the cache returns the same pairs, only faster);
 /// - d_max 0.15 m for the first 15 iterations, then 0.05 m, without the early drop to 0.05 m
 ///   when the first stage converges (setAdvanceOnConvergence(false));
-/// - no Besl–McKay acceleration, no exact-search refinement;
+/// - no Besl–McKay acceleration, no exact-search refinement, all points in every iteration
+///   (no source subset);
 /// - the point-to-point metric with Arun, Huang and Blostein's SVD estimate
 ///   (ArunTransformationEstimation).
 template <typename PointT, typename Scalar>
@@ -39,6 +40,7 @@ setPaperPreset(SemanticIterativeClosestPoint<PointT, Scalar>& icp, bool forest =
   icp.setAdvanceOnConvergence(false);
   icp.setAcceleration(false);
   icp.setExactRefinement(false);
+  icp.setSourceSubset(SourceSubset{1, 1.0});
   icp.setErrorMetric(ErrorMetric::PointToPoint);
   icp.setTransformationEstimation(std::make_shared<ArunTransformationEstimation<PointT, PointT, Scalar>>());
 }

@@ -16,6 +16,7 @@ struct RegistrationIteration
 {
   double max_distance = 0.0;  ///< d_max used for pairing (m)
   bool exact_search = false;  ///< pairs came from exact (backtracking) search
+  bool subset = false;        ///< only a subset of the source was paired (SourceSubset)
   double search_ms = 0.0;     ///< time of this iteration's correspondence search
   std::size_t pairs = 0;      ///< point pairs within d_max
   std::array<std::size_t, kNumLabels> pairs_per_label{}; ///< by the source point's label
@@ -49,6 +50,7 @@ struct RegistrationResult
   double last_rotation_change = 0.0;
   double last_relative_mse_change = 0.0;
   int iterations = 0;
+  int subset_iterations = 0;     ///< of which on a subset of the source (SourceSubset)
   std::size_t source_points = 0; ///< source points taking part (finite, label matched)
   std::size_t target_points = 0; ///< target points in the search trees
   std::size_t pairs = 0;         ///< pairs of the last iteration

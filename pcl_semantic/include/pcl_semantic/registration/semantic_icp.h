@@ -3,6 +3,7 @@
 /// ICP that pairs points only with points of their own semantic label, searching a forest of
 /// approximate kd-trees (Nüchter et al. 2005, section 3), as a pcl::Registration.
 
+#include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/error_metric.h>
@@ -52,10 +53,13 @@ namespace pcl_semantic
 /// (setAdvanceOnConvergence(false) keeps the paper's fixed iteration counts). Reaching the
 /// iteration cap (default 50) is NOT convergence: hasConverged() is false.
 ///
-/// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default, see
-/// BeslMcKayAcceleration), and an exact-search refinement after the approximate search
-/// converged (off by default: on the simulated benchmark it costs 35-63 % more time and
-/// leaves the error against ground truth where it was, see README).
+/// Three additions to the paper, all switchable: Besl–McKay acceleration (on by default, see
+/// BeslMcKayAcceleration), a source subset first (on by default with point to plane, see
+/// SourceSubset: every 8th source point until the last d_max settles under 5× the epsilons,
+/// then all points), and an
+/// exact-search refinement after the approximate search converged (off by default: on the
+/// simulated benchmark it costs 35-63 % more time and leaves the error against ground truth
+/// where it was, see README).
 ///
 /// The target's trees are built once per setInputTarget(); repeated align() calls reuse
 /// them. Artefact points (robot, scanner mount) are never paired unless setMatchArtefacts().
@@ -146,6 +150,15 @@ public:
   /// Besl–McKay acceleration of the parameter updates (default on).
   void setAcceleration(bool accelerate) { accelerate_ = accelerate; }
   bool getAcceleration() const { return accelerate_; }
+  /// A source subset first (SourceSubset): every stride-th source point under looser epsilons
+  /// until the last d_max settles, then all points under the rule's; stride 1: all points
+  /// throughout, as setPaperPreset sets. Until it is set it follows the metric: stride 8 and
+  /// epsilons ×5 for point to plane, none for point to point (whose 5 cm cut converged on
+  /// fewer corridor pairs with it: 26 against 29 of 31). Throws InputError for a stride < 1
+  /// or a scale < 1.
+  void setSourceSubset(const SourceSubset& source_subset);
+  /// The subset align() uses: the last set, or the metric's.
+  SourceSubset getSourceSubset() const;
   /// After approximate search converged, continue with exact search until it converges
   /// again (default off; no effect in Exact mode).
   void setExactRefinement(bool refine) { exact_refinement_ = refine; }
@@ -238,6 +251,8 @@ private:
   double written_transformation_epsilon_ = 0.0, written_rotation_epsilon_ = 0.0, written_fitness_epsilon_ = 0.0;
   bool accelerate_ = true;
   bool exact_refinement_ = false;
+  SourceSubset source_subset_;
+  bool subset_follows_metric_ = true; ///< no subset set yet: the metric's default
   ErrorMetric error_metric_ = ErrorMetric::PointToPlane;
   bool schedule_follows_metric_ = true; ///< no schedule set yet: the metric's default
   bool coarse_point_to_point_ = true;

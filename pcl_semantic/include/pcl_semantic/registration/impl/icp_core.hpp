@@ -17,12 +17,15 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
                        const Callbacks& callbacks) const
 {
   convergence.validate();
+  source_subset.validate();
+  const ConvergenceRule subset_rule = source_subset.subsetRule(convergence);
   RegistrationResult result;
   State state;
   estimate = guess;
   acceleration.start(guess);
   ConvergenceRule::Change change;
   bool have_change = false;
+  state.subset = pairing.indices && source_subset.subset(*pairing.indices, state.subset_indices);
   int iteration = 0;
   for (; iteration < max_iterations; ++iteration) {
     const std::size_t step = schedule.stepAt(iteration, state.step);
@@ -37,7 +40,8 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     if (callbacks.reject)
       callbacks.reject(estimate, pairs);
     double mse = 0.0;
-    result.per_iteration.push_back(statistics(pairs, query, search_ms, mse));
+    result.per_iteration.push_back(statistics(pairs, query, state.subset, search_ms, mse));
+    result.subset_iterations += state.subset ? 1 : 0;
     result.search_ms += search_ms;
     state.cache_queries += pairs.cache_queries;
     state.cache_hits += pairs.cache_hits;
@@ -61,8 +65,19 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
 
     change = ConvergenceRule::measure(increment, mse, state.previous_mse);
     have_change = true;
-    const auto verdict = convergence.check(change, schedule.isLast(state.step));
+    // The subset's looser rule only ends the subset phase: the steps before the last advance
+    // as they would with all points.
+    const bool last_step = schedule.isLast(state.step);
+    const ConvergenceRule& rule = state.subset && last_step ? subset_rule : convergence;
+    const auto verdict = rule.check(change, last_step);
     state.previous_mse = mse;
+    if (verdict == ConvergenceRule::Verdict::Converged && state.subset) {
+      // The subset has found the way: all points set the answer.
+      state.subset = false;
+      state.previous_mse = ConvergenceRule::kNoMse;
+      acceleration.restart();
+      continue;
+    }
     if (verdict == ConvergenceRule::Verdict::Converged && exact_refinement && !state.refining &&
         search_mode != IcpSearchMode::Exact) {
       // Approximate answers are the true nearest point only ~3 times in 4: finish with exact
@@ -138,16 +153,22 @@ IcpCore<Scalar>::queryFor(State& state) const
   const bool exact = search_mode == IcpSearchMode::Exact || state.refining;
   query.mode = exact ? KdSearchMode::Exact : KdSearchMode::Approximate;
   query.leaf_hints = nullptr;
-  query.nearest_hints = search_mode == IcpSearchMode::Cached && !state.refining ? &state.nearest_hints : nullptr;
+  const bool cached = search_mode == IcpSearchMode::Cached && !state.refining;
+  query.nearest_hints = cached ? (state.subset ? &state.subset_hints : &state.nearest_hints) : nullptr;
+  if (state.subset)
+    query.indices = &state.subset_indices;
   return query;
 }
 
+
 template <typename Scalar>
 RegistrationIteration
-IcpCore<Scalar>::statistics(const LabelPairs& pairs, const PairingQuery& query, double search_ms, double& mse)
+IcpCore<Scalar>::statistics(const LabelPairs& pairs, const PairingQuery& query, bool subset, double search_ms,
+                            double& mse)
 {
   RegistrationIteration stats;
   stats.max_distance = query.max_distance;
+  stats.subset = subset;
   stats.exact_search = query.mode == KdSearchMode::Exact;
   stats.search_ms = search_ms;
   stats.pairs = pairs.pairs.size();

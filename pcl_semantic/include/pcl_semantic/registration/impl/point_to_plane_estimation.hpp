@@ -49,6 +49,20 @@ struct Sums
   }
 };
 
+/// Σ over the pairs of the back-face guard: plane pairs, and the weight the fade takes away.
+struct FaceSums
+{
+  double plane_pairs = 0.0;
+  double back_faces = 0.0;
+
+  void
+  add(const FaceSums& o)
+  {
+    plane_pairs += o.plane_pairs;
+    back_faces += o.back_faces;
+  }
+};
+
 inline Eigen::Matrix3d
 skew(const Eigen::Vector3d& v)
 {
@@ -103,13 +117,12 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
   std::vector<double> faces;
   if (options_.reject_back_faces) {
     faces.resize(n);
-    double plane_pairs = 0, back_faces = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      plane_pairs += normals[pairs[i].index_match].weight > 0;
+    const FaceSums face_sums = blockSums<FaceSums>(n, threads_, [&](FaceSums& sums, std::size_t i) {
+      sums.plane_pairs += normals[pairs[i].index_match].weight > 0;
       faces[i] = same_face(pairs[i]);
-      back_faces += 1.0 - faces[i];
-    }
-    if (back_faces > options_.max_back_face_share * plane_pairs)
+      sums.back_faces += 1.0 - faces[i];
+    });
+    if (face_sums.back_faces > options_.max_back_face_share * face_sums.plane_pairs)
       faces.clear(); // the viewpoints cannot be the sensors
   }
 

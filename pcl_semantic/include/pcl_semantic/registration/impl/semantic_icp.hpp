@@ -2,6 +2,7 @@
 
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/registration/arun_transformation_estimation.h>
+#include <pcl_semantic/common/run_both.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 
@@ -63,6 +64,24 @@ SemanticIterativeClosestPoint<PointT, Scalar>::setSemantic(bool semantic)
   if (semantic != semantic_)
     trees_outdated_ = true;
   semantic_ = semantic;
+}
+
+template <typename PointT, typename Scalar>
+void
+SemanticIterativeClosestPoint<PointT, Scalar>::setSourceSubset(const SourceSubset& source_subset)
+{
+  source_subset.validate();
+  source_subset_ = source_subset;
+  subset_follows_metric_ = false;
+}
+
+template <typename PointT, typename Scalar>
+SourceSubset
+SemanticIterativeClosestPoint<PointT, Scalar>::getSourceSubset() const
+{
+  if (!subset_follows_metric_)
+    return source_subset_;
+  return error_metric_ == ErrorMetric::PointToPlane ? SourceSubset() : SourceSubset{1, 1.0};
 }
 
 template <typename PointT, typename Scalar>
@@ -267,27 +286,33 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
   }
   if (usable->empty())
     throw InputError("SemanticIterativeClosestPoint: the target has no finite, matchable points");
-  // Only the trees this mode searches: the forest, or one tree of all points.
-  if (semantic_) {
-    single_tree_.reset();
-    forest_.setBucketSize(bucket_size_);
-    forest_.setMissingLabelPolicy(missing_label_policy_);
-    std::vector<std::uint32_t> excluded;
-    if (!match_artefacts_)
-      excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
-    forest_.setExcludedLabels(excluded);
-    forest_.setInputCloud(target_);
-  }
-  else {
-    single_tree_.reset(new Tree());
-    single_tree_->setBucketSize(bucket_size_);
-    single_tree_->setInputCloud(target_, usable);
-  }
+  // Only the trees this mode searches: the forest, or one tree of all points. The normals
+  // need no tree: both are built at once when there are two threads.
+  auto build_search = [&] {
+    if (semantic_) {
+      single_tree_.reset();
+      forest_.setBucketSize(bucket_size_);
+      forest_.setMissingLabelPolicy(missing_label_policy_);
+      std::vector<std::uint32_t> excluded;
+      if (!match_artefacts_)
+        excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
+      forest_.setExcludedLabels(excluded);
+      forest_.setInputCloud(target_);
+    }
+    else {
+      single_tree_.reset(new Tree());
+      single_tree_->setBucketSize(bucket_size_);
+      single_tree_->setInputCloud(target_, usable);
+    }
+  };
+  auto build_normals = [&] {
+    if (error_metric_ == ErrorMetric::PointToPlane)
+      target_normals_ = normals_.compute(*target_);
+    else
+      target_normals_.clear();
+  };
+  runBoth(threads_, build_search, build_normals);
   target_points_ = usable->size();
-  if (error_metric_ == ErrorMetric::PointToPlane)
-    target_normals_ = normals_.compute(*target_);
-  else
-    target_normals_.clear();
   trees_outdated_ = false;
 }
 
@@ -300,6 +325,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::makeCore() const
   core.convergence = ruleInForce();
   core.search_mode = search_mode_;
   core.exact_refinement = exact_refinement_;
+  core.source_subset = getSourceSubset();
   core.max_iterations = max_iterations_;
   core.min_pairs = min_number_correspondences_;
   core.pairing.indices = indices_.get();
