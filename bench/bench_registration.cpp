@@ -271,6 +271,22 @@ addPlaneSweep(const PointSet& set, std::vector<Method>& methods)
                                 variant({}, with(defaults.kernel_ratio, weight), true)));
   methods.push_back(ourMethod(set, "sweep: point to plane in the first step too", "sweep-plane-all", one,
                               variant({}, defaults, false)));
+  // The source subset: its stride (shrunk to keep SourceSubset::kMinPoints) and epsilon scale.
+  const SourceSubset subset_defaults;
+  auto subset = [&](int stride, double scale) {
+    return [=](Icp& icp) {
+      variant({}, defaults, true)(icp);
+      icp.setSourceSubset(SourceSubset{stride, scale});
+    };
+  };
+  for (const int stride : {1, 2, 4, 16})
+    methods.push_back(ourMethod(set,
+                                "sweep: source subset stride " + std::to_string(stride) +
+                                    (stride == 1 ? " (all points)" : stride == 16 ? " (at most points / 4096)" : ""),
+                                "sweep-subset-" + std::to_string(stride), one, subset(stride, subset_defaults.epsilon_scale)));
+  for (const double scale : {1.0, 3.0, 10.0})
+    methods.push_back(ourMethod(set, "sweep: source subset epsilons x" + fmt(scale, 0), "sweep-subset-eps-" + fmt(scale, 0),
+                                one, subset(subset_defaults.stride, scale)));
   // The two best single changes together.
   for (const double final_d : {0.15, 0.25})
     for (const double ratio : {0.08, 0.12, 0.16, 0.2, 0.27})

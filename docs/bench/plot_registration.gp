@@ -3,11 +3,13 @@
 # Run in docs/bench/:  gnuplot plot_registration.gp
 # Writes registration_time_per_pair.png (ms per pair by method) and
 # registration_error_vs_time.png (mean translation error vs ms per pair, one point per method).
-set terminal pngcairo size 1500,900 font "DejaVu Sans,11"
+set terminal pngcairo size 1400,1500 font "DejaVu Sans,11"
 set datafile separator whitespace
+# Method names are long: one panel per row, a fixed left margin for them, cut at 72 characters.
+label(s) = strlen(s) > 72 ? substr(s, 1, 70) . "…" : s
 
 set output "registration_time_per_pair.png"
-set multiplot layout 1,2 title "bench\\_registration: mean time per scan pair (ms, log scale), corridor, 31 pairs, one run"
+set multiplot layout 2,1 title "bench\\_registration: mean time per scan pair (ms, log scale), corridor, 31 pairs, one run"
 set style fill solid 0.7 border -1
 set logscale x
 set grid xtics mxtics
@@ -17,11 +19,12 @@ set yrange [*:*] reverse
 set offsets 0, 0, 0.8, 0.8
 set boxwidth 0.7
 unset key
+set lmargin at screen 0.45
 set title "all points"
-plot "registration.dat" index 0 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#3b75af", \
+plot "registration.dat" index 0 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(label(stringcolumn(8))) with boxxyerror lc rgb "#3b75af", \
      "" index 0 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
 set title "reduced points (voxel 0.1 m)"
-plot "registration.dat" index 1 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(stringcolumn(8)) with boxxyerror lc rgb "#4f9a5d", \
+plot "registration.dat" index 1 using (0):1:(0):3:($1-0.35):($1+0.35):ytic(label(stringcolumn(8))) with boxxyerror lc rgb "#4f9a5d", \
      "" index 1 using 3:1:(sprintf(" %.0f", $3)) with labels left font ",8"
 unset multiplot
 
