@@ -14,6 +14,7 @@
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
+#include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 #include <pcl_semantic/registration/semantic_icp.h>
@@ -100,6 +101,10 @@ const std::vector<MethodSpec> kMethods = {
     {"forest_reduced", "ours (defaults), reduced points (voxel 0.1 m)"},
     {"pcl_all", "pcl::IterativeClosestPoint, FLANN, d_max 0.15 -> 0.05 m, all points"}};
 
+/// Scans the self-hit region is learned from (SelfHitRegion's minimum).
+constexpr int kSelfHitLearnScans = 6;
+std::string g_command;
+
 /// Child: one resolution; prints "RESULT key=value ..." lines.
 int
 runChild(const CommandLine& cl)
@@ -117,15 +122,25 @@ runChild(const CommandLine& cl)
   scanner.setNumProfiles(width);
   scanner.setPointsPerProfile(height);
   ScanSimulator simulator(Scene::byName(cl.get("--scene", "corridor")), scanner);
-  const std::vector<SimulatedScan> scans = simulator.simulateSequence(num_pairs + 1, seed);
+  // The robot's self-hits are learned as pcl_semantic_map learns them (SelfHitRegion needs 6
+  // scans), so no method is pulled towards no motion by points fixed in the sensor frame.
+  const std::vector<SimulatedScan> scans =
+      simulator.simulateSequence(std::max(num_pairs + 1, kSelfHitLearnScans), seed);
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from;
+  for (const SimulatedScan& scan : scans)
+    learn_from.push_back(scan.cloud);
+  SelfHitRegion self_hits;
+  self_hits.learn(learn_from);
 
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier;
+  classifier.setArtefactRegion(self_hits);
   LabelPreservingReduction reduction;
   reduction.setVoxelSize(0.1);
-  std::vector<Labelled::Ptr> all(scans.size()), reduced(scans.size());
-  std::vector<Xyz::Ptr> xyz(scans.size());
+  const std::size_t used_scans = static_cast<std::size_t>(num_pairs + 1);
+  std::vector<Labelled::Ptr> all(used_scans), reduced(used_scans);
+  std::vector<Xyz::Ptr> xyz(used_scans);
   double classify_ms = 0.0;
-  for (std::size_t k = 0; k < scans.size(); ++k) {
+  for (std::size_t k = 0; k < used_scans; ++k) {
     Labelled labelled, small;
     const Stopwatch t0;
     classifier.setInputCloud(scans[k].cloud);
@@ -149,7 +164,7 @@ runChild(const CommandLine& cl)
 
   std::cout << "SCAN width=" << width << " height=" << height << " raw=" << scans[0].cloud->size()
             << " all=" << all_points / num_pairs << " reduced=" << reduced_points / num_pairs
-            << " classify_ms=" << fmt(classify_ms / scans.size(), 2) << " setup_peak_kb=" << setup_peak_kb
+            << " classify_ms=" << fmt(classify_ms / used_scans, 2) << " setup_peak_kb=" << setup_peak_kb
             << "\n";
 
   for (const auto& spec : kMethods) {
@@ -303,13 +318,14 @@ body(const CommandLine& cl)
   }
 
   std::ostringstream md;
-  md << "# bench_scaling\n\n";
+  md << "# bench_scaling\n\nCommand: `" << g_command << "`\n\n";
   md << "Machine: " << std::thread::hardware_concurrency() << " cores (nproc), " << cpuModel() << ".\n\n";
   md << "Scene `" << scene << "`, seed " << seed << ", the paper's yawing scanner at each resolution; " << num_pairs
      << " consecutive pairs (scan k source, scan k-1 target, odometry guess) per resolution. Time = median over "
      << repeat << " runs (fewer once a method's runs took " << fmt(budget_s, 0)
      << " s) of the mean time per pair, including the search-tree builds; iterations = mean per pair. "
-        "Artefact and non-finite points removed. Memory: the input = the labelled clouds the registrations read ("
+        "Artefact and non-finite points removed (the robot's self-hits learned from the first "
+     << std::max(num_pairs + 1, kSelfHitLearnScans) << " scans, as pcl_semantic_map does). Memory: the input = the labelled clouds the registrations read ("
      << sizeof(PointXYZSemantic) << " bytes per point: all points of " << num_pairs + 1
      << " scans, plus their reduced and XYZ copies); \"peak extra\" = peak RSS during the method's runs (kernel "
         "peak-RSS mark reset just before) minus the RSS before them, i.e. the registration's own working memory; "
@@ -366,6 +382,9 @@ body(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
+  g_command = "bench_scaling";
+  for (int i = 1; i < argc; ++i)
+    g_command += std::string(" ") + argv[i];
   return runTool("bench_scaling", kUsage, body, argc, argv, {"--child-pcl"},
                  {"--scene", "--pairs", "--seed", "--repeat", "--sizes", "--no-pcl-above", "--method-budget", "--md",
                   "--child-width", "--child-height"});

@@ -14,6 +14,7 @@ cd "$ROOT/docs/bench"
 "$BIN/bench_registration" --wait-quiet "$QUIET" --plane-sweep --repeat 3 --md registration_plane_sweep.md >/dev/null
 "$BIN/bench_real_pairs" --wait-quiet "$QUIET" --md real_pairs.md --json real_pairs.json >/dev/null
 "$BIN/bench_kdtree" --wait-quiet "$QUIET" --md kdtree.md >/dev/null
+"$BIN/bench_scaling" --md scaling.md >/dev/null
 { echo "Command: \`bench_classifier --scans 3\`"; echo; "$BIN/bench_classifier" --scans 3; } > classifier.md
 for robot in kurt3d wheeled compact; do # 8 scans: the self-hit region is learned from them (>= 6)
   { echo "Command: \`bench_classifier --scans 8 --robot $robot\`"; echo; "$BIN/bench_classifier" --scans 8 --robot "$robot"; } \
