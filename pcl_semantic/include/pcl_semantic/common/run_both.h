@@ -11,45 +11,42 @@
 namespace pcl_semantic
 {
 /// Runs `first` and `second`, concurrently when `threads` (0 = OpenMP's default) allows two,
-/// else one after the other. An exception of either is rethrown after both have finished
-/// (the first's if both threw): an exception must not leave an OpenMP region.
+/// else one after the other. Both always run: an exception of either is rethrown after both
+/// have finished (the first's if both threw), since an exception must not leave an OpenMP
+/// region.
 template <typename First, typename Second>
 void
 runBoth(int threads, const First& first, const Second& second)
 {
+  std::exception_ptr errors[2];
+  auto guarded = [&errors](const auto& job, int k) {
+    try {
+      job();
+    }
+    catch (...) {
+      errors[k] = std::current_exception();
+    }
+  };
 #ifdef _OPENMP
   const int team = threads > 0 ? threads : omp_get_max_threads();
   if (team >= 2) {
-    std::exception_ptr errors[2];
 #pragma omp parallel sections num_threads(2)
     {
 #pragma omp section
-      {
-        try {
-          first();
-        }
-        catch (...) {
-          errors[0] = std::current_exception();
-        }
-      }
+      guarded(first, 0);
 #pragma omp section
-      {
-        try {
-          second();
-        }
-        catch (...) {
-          errors[1] = std::current_exception();
-        }
-      }
+      guarded(second, 1);
     }
-    for (const std::exception_ptr& error : errors)
-      if (error)
-        std::rethrow_exception(error);
-    return;
   }
+  else
 #endif
-  (void)threads;
-  first();
-  second();
+  {
+    (void)threads;
+    guarded(first, 0);
+    guarded(second, 1);
+  }
+  for (const std::exception_ptr& error : errors)
+    if (error)
+      std::rethrow_exception(error);
 }
 } // namespace pcl_semantic

@@ -5,12 +5,12 @@
 
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/registration/besl_mckay_acceleration.h>
-#include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/label_pairs.h>
 #include <pcl_semantic/registration/pairing_query.h>
 #include <pcl_semantic/registration/registration_result.h>
+#include <pcl_semantic/registration/source_subset.h>
 
 #include <pcl/correspondence.h>
 
@@ -45,8 +45,8 @@ enum class IcpSearchMode
 /// acceleration may extrapolate. The convergence rule then stops the loop, moves on to the
 /// next step, or goes on. With source_subset the loop first pairs a subset of the source
 /// under a looser rule, and settling at the last d_max step moves on to all points, which
-/// must converge again; after convergence with
-/// approximate search, exact_refinement goes on with exact search until it converges again. Fewer than max(3, min_pairs) pairs stop it,
+/// must converge again; after convergence with approximate search, exact_refinement goes on
+/// with exact search until it converges again. Fewer than max(3, min_pairs) pairs stop it,
 /// and so does the iteration cap (not convergence).
 template <typename Scalar = float>
 class IcpCore

@@ -3,7 +3,6 @@
 /// ICP that pairs points only with points of their own semantic label, searching a forest of
 /// approximate kd-trees (Nüchter et al. 2005, section 3), as a pcl::Registration.
 
-#include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/error_metric.h>
@@ -12,6 +11,7 @@
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 #include <pcl_semantic/registration/lazy_kd_tree.h>
 #include <pcl_semantic/registration/registration_result.h>
+#include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 

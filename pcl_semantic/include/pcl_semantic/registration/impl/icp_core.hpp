@@ -160,7 +160,6 @@ IcpCore<Scalar>::queryFor(State& state) const
   return query;
 }
 
-
 template <typename Scalar>
 RegistrationIteration
 IcpCore<Scalar>::statistics(const LabelPairs& pairs, const PairingQuery& query, bool subset, double search_ms,
