@@ -267,18 +267,35 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
         OursVariant variant = OursVariant::Defaults)
 {
   Icp icp;
-  if (paper)
+  // Each variant: its one setting, and its name and key in the table.
+  const char* name = "defaults";
+  const char* key = "default-";
+  if (paper) {
     setPaperPreset(icp, forest);
+    name = "paper mode";
+    key = "paper-";
+  }
   else
     icp.setSemantic(forest);
-  const bool point_to_point = variant == OursVariant::PointToPoint;
-  if (point_to_point)
+  switch (variant) {
+  case OursVariant::Defaults:
+    break;
+  case OursVariant::PointToPoint:
     icp.setErrorMetric(ErrorMetric::PointToPoint);
-  if (variant == OursVariant::PlaneEveryStep)
+    name = "defaults, point-to-point metric";
+    key = "default-p2p-";
+    break;
+  case OursVariant::PlaneEveryStep:
     icp.setCoarseStepsPointToPoint(false);
-  const bool all_points = variant == OursVariant::AllPoints;
-  if (all_points)
+    name = "defaults, point to plane in every step";
+    key = "default-plane-all-";
+    break;
+  case OursVariant::AllPoints:
     icp.setSourceSubset(SourceSubset{1, 1.0});
+    name = "defaults, source subset off (all points in every iteration)";
+    key = "default-nosubset-";
+    break;
+  }
   icp.setMaxDistanceSchedule(schedule.steps());
   icp.setMaximumIterations(kMaxIterations);
   icp.setInputSource(c.source);
@@ -287,20 +304,8 @@ oursRow(const Case& c, const DistanceSchedule& schedule, bool paper, bool forest
   icp.align(aligned, c.guess);
   const RegistrationResult& r = icp.getResult();
   Row row;
-  const bool every_step = variant == OursVariant::PlaneEveryStep;
-  row.method = std::string("ours, ") +
-               (paper            ? "paper mode"
-                : point_to_point ? "defaults, point-to-point metric"
-                : every_step     ? "defaults, point to plane in every step"
-                : all_points     ? "defaults, source subset off (all points in every iteration)"
-                                 : "defaults") +
-               ", " + (forest ? "forest" : "single tree");
-  row.key = std::string(paper            ? "paper-"
-                        : point_to_point ? "default-p2p-"
-                        : every_step     ? "default-plane-all-"
-                        : all_points     ? "default-nosubset-"
-                                         : "default-") +
-            (forest ? "forest" : "tree");
+  row.method = std::string("ours, ") + name + ", " + (forest ? "forest" : "single tree");
+  row.key = std::string(key) + (forest ? "forest" : "tree");
   row.transform = icp.getFinalTransformation();
   row.iterations = r.iterations;
   row.subset_iterations = r.subset_iterations;

@@ -30,10 +30,14 @@ struct Sums
   double c_pp[6] = {}; ///< (0,0), (1,0), (2,0), (1,1), (2,1), (2,2)
   double c_p_cross_e[3] = {};
   double c_e[3] = {};
+  double plane_pairs = 0.0; ///< the back-face guard's: pairs with a plane partner,
+  double back_faces = 0.0;  ///< and the weight the fade took away
 
   void
   add(const Sums& o)
   {
+    plane_pairs += o.plane_pairs;
+    back_faces += o.back_faces;
     for (int k = 0; k < 21; ++k)
       plane_h[k] += o.plane_h[k];
     for (int k = 0; k < 6; ++k)
@@ -46,20 +50,6 @@ struct Sums
     }
     for (int k = 0; k < 6; ++k)
       c_pp[k] += o.c_pp[k];
-  }
-};
-
-/// Σ over the pairs of the back-face guard: plane pairs, and the weight the fade takes away.
-struct FaceSums
-{
-  double plane_pairs = 0.0;
-  double back_faces = 0.0;
-
-  void
-  add(const FaceSums& o)
-  {
-    plane_pairs += o.plane_pairs;
-    back_faces += o.back_faces;
   }
 };
 
@@ -113,68 +103,66 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
     const Eigen::Vector3d m = target[pair.index_match].getVector3fMap().template cast<double>();
     return sameFaceWeight<double>(m, surface.normal.template cast<double>(), target_view, source_view, tolerance);
   };
-  // Each pair's face weight, once: the guard needs their sum before the sums below use them.
-  std::vector<double> faces;
-  if (options_.reject_back_faces) {
-    faces.resize(n);
-    const FaceSums face_sums = blockSums<FaceSums>(n, threads_, [&](FaceSums& sums, std::size_t i) {
-      sums.plane_pairs += normals[pairs[i].index_match].weight > 0;
-      faces[i] = same_face(pairs[i]);
-      sums.back_faces += 1.0 - faces[i];
-    });
-    if (face_sums.back_faces > options_.max_back_face_share * face_sums.plane_pairs)
-      faces.clear(); // the viewpoints cannot be the sensors
-  }
-
   // Sums in double, in fixed blocks (blockSums): the result does not depend on the thread count.
-  const Sums total = blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
-    const auto& pair = pairs[i];
-    const double face = faces.empty() ? 1.0 : faces[i];
-    if (face == 0)
-      return;
-    const Eigen::Vector3d p =
-        rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
-    const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
-    const SurfaceNormal& surface = normals[pair.index_match];
-    const Eigen::Vector3d normal = surface.normal.template cast<double>();
-    const double w = surface.weight;
-    const double along_normal = normal.dot(e);
-    const double isotropic = 1.0 - w + epsilon;
-    const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
-    const double q = 1.0 + r_sq * inv_kappa_sq;
-    const double g = face / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²); back faces fade out
-    if (w > 0) {
-      const Eigen::Vector3d p_cross_n = p.cross(normal);
-      const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), normal.x(), normal.y(), normal.z()};
-      const double gw = g * w;
-      const double gw_e = gw * along_normal;
-      double gw_a[6];
-      for (int k = 0; k < 6; ++k)
-        gw_a[k] = gw * a[k];
-      double* h_col = sums.plane_h;
-      for (int j = 0; j < 6; ++j)
-        for (int k = j; k < 6; ++k)
-          *h_col++ += gw_a[k] * a[j]; // ((g w) a_k) a_j, as in (g w) a aᵀ
-      for (int k = 0; k < 6; ++k)
-        sums.plane_b[k] += gw_e * a[k];
-    }
-    const double c = g * isotropic;
-    sums.c += c;
-    const double c_p[3] = {c * p.x(), c * p.y(), c * p.z()};
-    for (int k = 0; k < 3; ++k)
-      sums.c_p[k] += c_p[k];
-    sums.c_pp[0] += c_p[0] * p.x();
-    sums.c_pp[1] += c_p[1] * p.x();
-    sums.c_pp[2] += c_p[2] * p.x();
-    sums.c_pp[3] += c_p[1] * p.y();
-    sums.c_pp[4] += c_p[2] * p.y();
-    sums.c_pp[5] += c_p[2] * p.z();
-    const Eigen::Vector3d p_cross_e = p.cross(e);
-    for (int k = 0; k < 3; ++k) {
-      sums.c_p_cross_e[k] += c * p_cross_e[k];
-      sums.c_e[k] += c * e[k];
-    }
-  });
+  // With `faces`, back faces fade out and the guard's counts are summed on the way.
+  auto sum_pairs = [&](bool faces) {
+    return blockSums<Sums>(n, threads_, [&](Sums& sums, std::size_t i) {
+      const auto& pair = pairs[i];
+      double face = 1.0;
+      if (faces) {
+        sums.plane_pairs += normals[pair.index_match].weight > 0;
+        face = same_face(pair);
+        sums.back_faces += 1.0 - face;
+        if (face == 0)
+          return;
+      }
+      const Eigen::Vector3d p =
+          rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
+      const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
+      const SurfaceNormal& surface = normals[pair.index_match];
+      const Eigen::Vector3d normal = surface.normal.template cast<double>();
+      const double w = surface.weight;
+      const double along_normal = normal.dot(e);
+      const double isotropic = 1.0 - w + epsilon;
+      const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
+      const double q = 1.0 + r_sq * inv_kappa_sq;
+      const double g = face / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²); back faces fade out
+      if (w > 0) {
+        const Eigen::Vector3d p_cross_n = p.cross(normal);
+        const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), normal.x(), normal.y(), normal.z()};
+        const double gw = g * w;
+        const double gw_e = gw * along_normal;
+        double gw_a[6];
+        for (int k = 0; k < 6; ++k)
+          gw_a[k] = gw * a[k];
+        double* h_col = sums.plane_h;
+        for (int j = 0; j < 6; ++j)
+          for (int k = j; k < 6; ++k)
+            *h_col++ += gw_a[k] * a[j]; // ((g w) a_k) a_j, as in (g w) a aᵀ
+        for (int k = 0; k < 6; ++k)
+          sums.plane_b[k] += gw_e * a[k];
+      }
+      const double c = g * isotropic;
+      sums.c += c;
+      const double c_p[3] = {c * p.x(), c * p.y(), c * p.z()};
+      for (int k = 0; k < 3; ++k)
+        sums.c_p[k] += c_p[k];
+      sums.c_pp[0] += c_p[0] * p.x();
+      sums.c_pp[1] += c_p[1] * p.x();
+      sums.c_pp[2] += c_p[2] * p.x();
+      sums.c_pp[3] += c_p[1] * p.y();
+      sums.c_pp[4] += c_p[2] * p.y();
+      sums.c_pp[5] += c_p[2] * p.z();
+      const Eigen::Vector3d p_cross_e = p.cross(e);
+      for (int k = 0; k < 3; ++k) {
+        sums.c_p_cross_e[k] += c * p_cross_e[k];
+        sums.c_e[k] += c * e[k];
+      }
+    });
+  };
+  Sums total = sum_pairs(options_.reject_back_faces);
+  if (options_.reject_back_faces && total.back_faces > options_.max_back_face_share * total.plane_pairs)
+    total = sum_pairs(false); // the viewpoints cannot be the sensors: every pair counts
 
   // H = Σ g w a aᵀ + Σ c JᵀJ, JᵀJ = [[|p|² I − p pᵀ, [p]×], [−[p]×, I]]; b likewise. The
   // upper triangles are mirrored from the lower ones.
