@@ -1071,3 +1071,20 @@ TEST(ApproximateKdTree, HintedOnOneLeafTree)
   std::vector<int> hints;
   expectHintedEqualsCached(tree, queries, 0.01f, 4, 102, hinted, hints);
 }
+
+TEST(ApproximateKdTree, KeepsAboutTwentySixBytesPerPointAndNoBuildScratch)
+{
+  // The coordinates (12 B a point, padded to groups of 4), an index (4 B), nodes and leaves;
+  // the 16-byte build scratch is freed after the build (it would make about 42 B).
+  for (const std::size_t n : {std::size_t(2000), std::size_t(40000)}) {
+    const Cloud::Ptr cloud = randomCloud(n, 151);
+    pcl_semantic::ApproximateKdTree<pcl::PointXYZ> tree;
+    EXPECT_EQ(tree.getMemoryBytes(), 0u);
+    tree.setInputCloud(cloud);
+    const double per_point = static_cast<double>(tree.getMemoryBytes()) / n;
+    EXPECT_GT(per_point, 16.0) << n << " points";
+    EXPECT_LT(per_point, 32.0) << n << " points";
+    tree.setBucketSize(4); // a rebuild keeps no scratch either
+    EXPECT_LT(static_cast<double>(tree.getMemoryBytes()) / n, 40.0) << n << " points, bucket 4";
+  }
+}

@@ -441,3 +441,29 @@ TEST(KdTreeForest, OneConstForestServesThreadsWithDifferentParams)
     EXPECT_GT(found, n / 10) << "thread " << t; // the max distance leaves answers to compare
   }
 }
+
+TEST(KdTreeForest, MemoryIsTheTreesAndTheirExactIndexLists)
+{
+  const std::size_t n = 30000;
+  const std::vector<std::uint32_t> labels{1, 2, 3};
+  const auto cloud = labelledCloud<PointXYZSemantic>(n, 5, labels);
+  KdTreeForest<PointXYZSemantic> forest;
+  EXPECT_EQ(forest.getMemoryBytes(), 0u);
+  forest.setInputCloud(cloud);
+  std::size_t trees = 0, listed = 0;
+  for (const std::uint32_t label : labels) {
+    const auto* tree = forest.getLabelTree(label);
+    ASSERT_NE(tree, nullptr);
+    trees += tree->getMemoryBytes();
+    // Counted, then filled: no growth slack.
+    EXPECT_EQ(tree->getIndices()->capacity(), tree->getIndices()->size());
+    listed += tree->getIndices()->size();
+  }
+  EXPECT_EQ(listed, n);
+  EXPECT_EQ(forest.getMemoryBytes(), trees + listed * sizeof(pcl::index_t));
+  EXPECT_LT(static_cast<double>(forest.getMemoryBytes()) / n, 36.0);
+  // The all-points tree is made (with its own list) on first need only.
+  forest.buildAllPointsTree();
+  EXPECT_GT(forest.getMemoryBytes(), trees + listed * sizeof(pcl::index_t));
+  EXPECT_EQ(forest.getAllPointsTree()->size(), n);
+}

@@ -661,3 +661,32 @@ TEST(SemanticIcpAsPclRegistration, FitnessScoreThroughTheBaseIsPclsOnALazyExactT
   registration.setInputSource(nan_cloud);
   EXPECT_EQ(registration.getFitnessScore(), std::numeric_limits<double>::max());
 }
+
+TEST(SemanticIcp, KeepsOnlyTheTargetsTreesAndNormals)
+{
+  // Trees (about 26 B a point), their index lists (4 B) and the normals (16 B): the build
+  // scratch is not kept, nor the previous target's trees or normals.
+  const Pair pair = simulatePair("corridor", 3);
+  Icp icp;
+  EXPECT_EQ(icp.getTargetMemoryBytes(), 0u);
+  icp.setInputSource(pair.source);
+  icp.setInputTarget(pair.target);
+  Cloud aligned;
+  icp.align(aligned, perturbedGuess(pair.truth));
+  ASSERT_TRUE(icp.hasConverged());
+  // Per point in the trees (finite, not on the robot); the normals cover every target point.
+  std::size_t in_trees = 0;
+  for (const auto& p : *pair.target)
+    in_trees += pcl::isFinite(p) && p.label != static_cast<std::uint32_t>(pcl_semantic::SemanticLabel::Artefact);
+  ASSERT_GT(in_trees, 10000u);
+  const double normal_bytes = static_cast<double>(pair.target->size() * sizeof(pcl_semantic::SurfaceNormal));
+  EXPECT_EQ(icp.getTargetNormals().capacity(), pair.target->size());
+  const double per_point = (static_cast<double>(icp.getTargetMemoryBytes()) - normal_bytes) / in_trees;
+  EXPECT_GT(per_point, 20.0);
+  EXPECT_LT(per_point, 36.0);
+  // A new target replaces what was kept.
+  icp.setInputTarget(pair.source);
+  icp.setInputSource(pair.target);
+  icp.align(aligned, perturbedGuess(pair.truth.inverse()));
+  EXPECT_LT(static_cast<double>(icp.getTargetMemoryBytes()) / pair.source->size(), 16.0 + 36.0);
+}

@@ -195,6 +195,12 @@ public:
   /// Statistics of the last align().
   const RegistrationResult& getResult() const { return result_; }
 
+  /// Bytes kept for the target between align() calls: its search trees with their index lists,
+  /// and its normals (not the clouds).  0 before the first align().  What one align() adds on
+  /// top, for as long as it runs, is per source point: a search hint (28 B), a pair (12 B) and
+  /// an index (4 B).
+  std::size_t getTargetMemoryBytes() const;
+
 protected:
   using Base::converged_;
   using Base::corr_dist_threshold_;

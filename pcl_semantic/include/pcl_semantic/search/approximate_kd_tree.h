@@ -231,11 +231,11 @@ public:
       const float dx = q[0] - hint.center[0], dy = q[1] - hint.center[1], dz = q[2] - hint.center[2];
       if (dx * dx + dy * dy + dz * dz < hint.radius_sq) {
         cache_hit = true;
-        const float d = squaredDistance(hint.point, q);
+        const float d = slotDistance(hint.slot, q);
         if (!(d <= max_sq))
           return -1;
         sq_dist = d;
-        return hint.index;
+        return point_index_[hint.slot];
       }
     }
     std::uint32_t leaf;
@@ -349,6 +349,17 @@ public:
   /// Levels from the root to the deepest leaf (a single leaf tree has depth 1, empty 0).
   int
   getDepth() const { return depth_; }
+
+  /// Bytes the tree keeps for its points (nodes, leaves, coordinates, indices; capacity, not
+  /// size), not counting the cloud or the index list given to setInputCloud.  About 26 bytes
+  /// per point with the default bucket and split rule.
+  std::size_t
+  getMemoryBytes() const
+  {
+    return nodes_.capacity() * sizeof(Node) + leaves_.capacity() * sizeof(Leaf) +
+           coords_.capacity() * sizeof(float) + point_index_.capacity() * sizeof(int) +
+           build_.capacity() * sizeof(BuildPoint);
+  }
 
   /// The leaf the query descends to (its bucket), or -1 for an empty tree / non-finite query.
   int
@@ -492,19 +503,21 @@ private:
       *second = next;
 #endif
   }
-  /// The squared distance of point `c` to `q`, the same float expression as nearestInLeaf's.
-  static float
-  squaredDistance(const float c[3], const float q[3])
+  /// The squared distance of the point in `slot` to `q`, the same float expression as
+  /// nearestInLeaf's.
+  float
+  slotDistance(std::uint32_t slot, const float q[3]) const
   {
+    const float* const c = coords_.data() + 3 * static_cast<std::size_t>(slot - slot % kLanes) + slot % kLanes;
 #ifdef __SSE2__
     const __m128 dx = _mm_sub_ps(_mm_set_ss(c[0]), _mm_set_ss(q[0]));
-    const __m128 dy = _mm_sub_ps(_mm_set_ss(c[1]), _mm_set_ss(q[1]));
-    const __m128 dz = _mm_sub_ps(_mm_set_ss(c[2]), _mm_set_ss(q[2]));
+    const __m128 dy = _mm_sub_ps(_mm_set_ss(c[kLanes]), _mm_set_ss(q[1]));
+    const __m128 dz = _mm_sub_ps(_mm_set_ss(c[2 * kLanes]), _mm_set_ss(q[2]));
     return _mm_cvtss_f32(_mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz)));
 #else
     const float dx = c[0] - q[0];
-    const float dy = c[1] - q[1];
-    const float dz = c[2] - q[2];
+    const float dy = c[kLanes] - q[1];
+    const float dz = c[2 * kLanes] - q[2];
     return dx * dx + dy * dy + dz * dz;
 #endif
   }
@@ -546,7 +559,7 @@ private:
   std::vector<float> coords_;
   std::vector<int> point_index_;   ///< index into the input cloud, per slot
   std::size_t num_points_ = 0;
-  std::vector<BuildPoint> build_;  ///< scratch for building, kept to avoid reallocation
+  std::vector<BuildPoint> build_;  ///< scratch of rebuild(), empty between builds
   int depth_ = 0;
   std::uint32_t tree_id_ = 0;      ///< unique per build (KdNearestHint::tree), 0 before any
 };
@@ -577,12 +590,9 @@ ApproximateKdTree<PointT>::setBall(KdNearestHint& hint, const Box& cell, const f
   // Squared and shrunk, so that the float test |q' − center|² < radius_sq (which errs by less
   // than 4e-7) only passes for q' closer than `radius`.
   hint.radius_sq = static_cast<float>(radius * radius * (1.0 - 1e-5));
-  const float* const group = coords_.data() + 3 * static_cast<std::size_t>(slot - slot % kLanes) + slot % kLanes;
-  for (int a = 0; a < 3; ++a) {
+  for (int a = 0; a < 3; ++a)
     hint.center[a] = q[a];
-    hint.point[a] = group[a * kLanes];
-  }
-  hint.index = point_index_[slot];
+  hint.slot = slot;
 }
 
 } // namespace pcl_semantic

@@ -36,12 +36,14 @@ struct KdSearchParams
 /// the point where its last bucket scan ran, inside which the query lies in the same leaf and
 /// has the same closest point of the bucket, so that the scan need not run again. Start with a
 /// default-constructed hint; a hint of another tree is a miss.
+///
+/// 28 bytes: the ICP keeps one per source point, so the closest point is kept as its slot in
+/// the tree (its coordinates and index are read from there) rather than as a copy.
 struct KdNearestHint
 {
   float center[3] = {0.f, 0.f, 0.f}; ///< where the ball's scan ran
   float radius_sq = -1.f;            ///< squared radius of the ball; <= 0: no ball
-  float point[3] = {0.f, 0.f, 0.f};  ///< the closest point of the bucket
-  int index = -1;                    ///< its index into the tree's cloud
+  std::uint32_t slot = 0;            ///< the closest point of the bucket, as a slot of the tree
   int leaf = -1;                     ///< the leaf of the last descent, -1: none
   std::uint32_t tree = 0;            ///< the tree that made the hint (0: none)
 };

@@ -109,6 +109,11 @@ public:
   void
   buildAllPointsTree() const { getAllPointsTree(); }
 
+  /// Bytes the forest keeps (its trees, ApproximateKdTree::getMemoryBytes, and their index
+  /// lists; the all-points tree once built), not counting the cloud.
+  std::size_t
+  getMemoryBytes() const;
+
   /// Points in the tree of a label (0 if none).
   std::size_t
   getNumPoints(std::uint32_t label) const;
@@ -166,6 +171,11 @@ public:
 private:
   void
   rebuild();
+  /// Calls visit(index, label) for every finite, non-excluded point of the input (label
+  /// kNumLabels for a label that is no SemanticLabel value), in index order.
+  template <typename Visit>
+  void
+  forEachPoint(const Visit& visit) const;
   void
   configure(typename Tree::Ptr& tree) const;
 
@@ -179,7 +189,6 @@ private:
   std::array<typename Tree::Ptr, kNumLabels> label_trees_;
   std::array<bool, kNumLabels> label_present_{};
   std::size_t num_invalid_label_points_ = 0;
-  pcl::IndicesPtr all_indices_; ///< finite, non-excluded points, for the all-points tree
 
   mutable std::mutex all_tree_mutex_;
   mutable std::atomic<bool> all_tree_built_{false};

@@ -74,6 +74,7 @@ IcpCore<Scalar>::align(const Pairer& pair, const Estimator& estimate_transform,
     if (verdict == ConvergenceRule::Verdict::Converged && state.subset) {
       // The subset has found the way: all points set the answer.
       state.subset = false;
+      std::vector<KdNearestHint>().swap(state.subset_hints); // freed before all points' hints
       state.previous_mse = ConvergenceRule::kNoMse;
       acceleration.restart();
       continue;

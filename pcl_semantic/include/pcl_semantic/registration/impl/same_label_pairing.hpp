@@ -42,22 +42,11 @@ constexpr int kMinPointsPerThread = 1024;
 /// What one thread's range of a pass found, besides its pairs.
 struct Counts
 {
+  std::size_t pairs = 0; ///< written from the start of the range
   std::size_t queries = 0, hits = 0;
   std::array<std::size_t, kNumLabels> per_label{};
 };
 
-/// The pairs of range `t` > 0 of a pass, kept by the thread that pairs it between passes (no
-/// allocation per pass). One per range, in case a thread is given several ranges.
-inline pcl::Correspondences&
-threadBuffer(int t)
-{
-  static thread_local std::vector<std::unique_ptr<pcl::Correspondences>> buffers;
-  if (buffers.size() <= static_cast<std::size_t>(t))
-    buffers.resize(t + 1);
-  if (!buffers[t])
-    buffers[t].reset(new pcl::Correspondences);
-  return *buffers[t];
-}
 } // namespace pairing_detail
 
 template <typename PointT>
@@ -79,28 +68,20 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
   const KdSearchParams params = query.searchParams();
   const float max_sq_dist = query.maxSquaredDistance();
 
-  // Each thread pairs one contiguous range of the points, in order: the first thread straight
-  // into the result, the others into buffers of their own (kept between passes) appended after
-  // the loop, so the pairs are in source order whatever the thread count.
+  // Each thread pairs one contiguous range of the points, in order, into the same range of
+  // the result; the ranges are then moved together, so the pairs are in source order whatever
+  // the thread count, with no buffer beside the result.
   int threads = pairing_detail::threadsFor(query);
   threads = std::max(1, std::min(threads, n / pairing_detail::kMinPointsPerThread));
   LabelPairs result;
-  result.pairs.reserve(n);
-  std::vector<pcl::Correspondences*> buffers(threads, nullptr);
+  result.pairs.resize(n);
   std::vector<pairing_detail::Counts> counts(threads);
 
   auto pass = [&](int t) {
     const int begin = static_cast<int>(static_cast<long long>(n) * t / threads);
     const int end = static_cast<int>(static_cast<long long>(n) * (t + 1) / threads);
-    pcl::Correspondences* out = &result.pairs;
-    if (t > 0) {
-      out = &pairing_detail::threadBuffer(t);
-      buffers[t] = out;
-    }
-    // Room for every point of the range, written through a pointer (no emplace_back call per
-    // pair), cut to the pairs found after the loop.
-    out->resize(end - begin);
-    pcl::Correspondence* const first_pair = out->data();
+    // Written through a pointer (no emplace_back call per pair).
+    pcl::Correspondence* const first_pair = result.pairs.data() + begin;
     pcl::Correspondence* next_pair = first_pair;
     pairing_detail::Counts c;
     // The tree of each SemanticLabel value, looked up once per pass.
@@ -151,7 +132,7 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
       if (label < kNumLabels)
         ++c.per_label[label];
     }
-    out->resize(static_cast<std::size_t>(next_pair - first_pair));
+    c.pairs = static_cast<std::size_t>(next_pair - first_pair);
     counts[t] = c;
   };
   if (threads == 1)
@@ -162,8 +143,15 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
       pass(t);
   }
 
-  for (int t = 1; t < threads; ++t)
-    result.pairs.insert(result.pairs.end(), buffers[t]->begin(), buffers[t]->end());
+  std::size_t kept = counts[0].pairs;
+  for (int t = 1; t < threads; ++t) {
+    const auto begin = static_cast<std::ptrdiff_t>(static_cast<long long>(n) * t / threads);
+    const auto first = result.pairs.begin() + begin;
+    // kept <= begin: a move down, in order.
+    std::move(first, first + static_cast<std::ptrdiff_t>(counts[t].pairs), result.pairs.begin() + kept);
+    kept += counts[t].pairs;
+  }
+  result.pairs.resize(kept);
   for (const pairing_detail::Counts& c : counts) {
     result.cache_queries += c.queries;
     result.cache_hits += c.hits;

@@ -272,6 +272,20 @@ SemanticIterativeClosestPoint<PointT, Scalar>::getSemanticFitnessScore(double ma
 }
 
 template <typename PointT, typename Scalar>
+std::size_t
+SemanticIterativeClosestPoint<PointT, Scalar>::getTargetMemoryBytes() const
+{
+  std::size_t bytes = target_normals_.capacity() * sizeof(SurfaceNormal);
+  if (single_tree_) {
+    const pcl::IndicesConstPtr& indices = single_tree_->getIndices();
+    bytes += single_tree_->getMemoryBytes() + (indices ? indices->capacity() * sizeof(pcl::index_t) : 0);
+  }
+  else
+    bytes += forest_.getMemoryBytes();
+  return bytes;
+}
+
+template <typename PointT, typename Scalar>
 void
 SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
 {
@@ -306,6 +320,7 @@ SemanticIterativeClosestPoint<PointT, Scalar>::buildTrees()
     }
   };
   auto build_normals = [&] {
+    std::vector<SurfaceNormal>().swap(target_normals_); // not kept beside the new ones
     if (error_metric_ == ErrorMetric::PointToPlane)
       target_normals_ = normals_.compute(*target_);
     else

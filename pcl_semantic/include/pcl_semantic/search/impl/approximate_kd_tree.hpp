@@ -241,8 +241,10 @@ ApproximateKdTree<PointT>::rebuild()
   depth_ = 0;
   num_points_ = build_.size();
   const auto n = static_cast<std::uint32_t>(build_.size());
-  if (n == 0)
+  if (n == 0) {
+    std::vector<BuildPoint>().swap(build_);
     return;
+  }
 
   nodes_.reserve(4 * (n / static_cast<std::uint32_t>(bucket_size_)) + 16);
   leaves_.reserve(2 * (n / static_cast<std::uint32_t>(bucket_size_)) + 8);
@@ -258,7 +260,13 @@ ApproximateKdTree<PointT>::rebuild()
       bbox.max[a] = std::max(bbox.max[a], b.p[a]);
     }
   buildNode(0, n, bbox, cell, 1);
+  // The reservations above are upper bounds (box-centre splits make uneven buckets).
+  nodes_.shrink_to_fit();
+  leaves_.shrink_to_fit();
   layOut();
+  // The scratch is as large as the points' copy in coords_: freed, not kept for a rebuild
+  // (the ICP rebuilds once per target; its memory counts for as long as the tree lives).
+  std::vector<BuildPoint>().swap(build_);
 }
 
 template <typename PointT>

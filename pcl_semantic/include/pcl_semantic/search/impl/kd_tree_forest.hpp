@@ -92,46 +92,52 @@ KdTreeForest<PointT>::setInputCloud(const PointCloudConstPtr& cloud,
 }
 
 template <typename PointT>
+template <typename Visit>
 void
-KdTreeForest<PointT>::rebuild()
+KdTreeForest<PointT>::forEachPoint(const Visit& visit) const
 {
+  // Finite, not excluded: the forest's points; an invalid label goes as kNumLabels.
   const PointCloud& cloud = *input_;
+  const bool other_labels_excluded =
+      !excluded_labels_.empty() && excluded_labels_.back() >= kNumLabels;
   std::array<bool, kNumLabels> excluded{};
   for (std::uint32_t l = 0; l < kNumLabels; ++l)
     excluded[l] = isExcluded(l);
-  const bool other_labels_excluded =
-      !excluded_labels_.empty() && excluded_labels_.back() >= kNumLabels;
-
-  // One pass over the cloud sorts the point indices by label.
-  std::array<pcl::IndicesPtr, kNumLabels> label_indices;
-  for (auto& li : label_indices)
-    li.reset(new pcl::Indices);
-  all_indices_.reset(new pcl::Indices);
-  all_indices_->reserve(indices_ ? indices_->size() : cloud.size());
-  num_invalid_label_points_ = 0;
-  auto sort_point = [&](pcl::index_t i) {
+  auto offer = [&](pcl::index_t i) {
     const PointT& p = cloud[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       return;
     const std::uint32_t label = p.label;
-    if (label < kNumLabels) {
-      if (excluded[label])
-        return;
-      label_indices[label]->push_back(i);
-    }
-    else {
-      if (other_labels_excluded && isExcluded(label))
-        return;
-      ++num_invalid_label_points_;
-    }
-    all_indices_->push_back(i);
+    if (label < kNumLabels ? excluded[label] : other_labels_excluded && isExcluded(label))
+      return;
+    visit(i, std::min<std::uint32_t>(label, kNumLabels));
   };
   if (indices_)
     for (const pcl::index_t i : *indices_)
-      sort_point(i);
+      offer(i);
   else
     for (pcl::index_t i = 0; i < static_cast<pcl::index_t>(cloud.size()); ++i)
-      sort_point(i);
+      offer(i);
+}
+
+template <typename PointT>
+void
+KdTreeForest<PointT>::rebuild()
+{
+  // Two passes: count, then fill index lists of exactly that size (no growth slack kept by
+  // the trees for as long as they live).
+  std::array<std::size_t, kNumLabels + 1> counts{};
+  forEachPoint([&](pcl::index_t, std::uint32_t label) { ++counts[label]; });
+  num_invalid_label_points_ = counts[kNumLabels];
+  std::array<pcl::IndicesPtr, kNumLabels> label_indices;
+  for (std::size_t l = 0; l < kNumLabels; ++l) {
+    label_indices[l].reset(new pcl::Indices);
+    label_indices[l]->reserve(counts[l]);
+  }
+  forEachPoint([&](pcl::index_t i, std::uint32_t label) {
+    if (label < kNumLabels)
+      label_indices[label]->push_back(i);
+  });
 
   for (std::size_t l = 0; l < kNumLabels; ++l) {
     label_present_[l] = !label_indices[l]->empty();
@@ -142,6 +148,8 @@ KdTreeForest<PointT>::rebuild()
   }
   std::lock_guard<std::mutex> lock(all_tree_mutex_);
   all_tree_built_.store(false, std::memory_order_release);
+  if (all_tree_)
+    all_tree_.reset(); // the old cloud's tree: not kept alive beside the new trees
 }
 
 template <typename PointT>
@@ -162,8 +170,15 @@ KdTreeForest<PointT>::getAllPointsTree() const
   if (!all_tree_built_.load(std::memory_order_acquire)) {
     std::lock_guard<std::mutex> lock(all_tree_mutex_);
     if (!all_tree_built_.load(std::memory_order_relaxed)) {
+      // Its index list is made here, when a missing label first needs it.
+      pcl::IndicesPtr all_indices(new pcl::Indices);
+      std::size_t count = num_invalid_label_points_;
+      for (std::size_t l = 0; l < kNumLabels; ++l)
+        count += label_present_[l] ? label_trees_[l]->size() : 0;
+      all_indices->reserve(count);
+      forEachPoint([&](pcl::index_t i, std::uint32_t) { all_indices->push_back(i); });
       configure(all_tree_);
-      all_tree_->setInputCloud(input_, all_indices_);
+      all_tree_->setInputCloud(input_, all_indices);
       all_tree_built_.store(true, std::memory_order_release);
     }
   }
@@ -178,6 +193,25 @@ KdTreeForest<PointT>::getTree(std::uint32_t label) const
   if (tree || policy_ == MissingLabelPolicy::Skip)
     return tree;
   return getAllPointsTree();
+}
+
+template <typename PointT>
+std::size_t
+KdTreeForest<PointT>::getMemoryBytes() const
+{
+  auto bytes = [](const Tree* tree) -> std::size_t {
+    if (!tree)
+      return 0;
+    const pcl::IndicesConstPtr& indices = tree->getIndices();
+    return tree->getMemoryBytes() + (indices ? indices->capacity() * sizeof(pcl::index_t) : 0);
+  };
+  std::size_t total = 0;
+  for (std::size_t l = 0; l < kNumLabels; ++l)
+    total += label_present_[l] ? bytes(label_trees_[l].get()) : 0;
+  std::lock_guard<std::mutex> lock(all_tree_mutex_);
+  if (all_tree_built_.load(std::memory_order_acquire))
+    total += bytes(all_tree_.get());
+  return total;
 }
 
 template <typename PointT>
