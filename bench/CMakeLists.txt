@@ -40,3 +40,5 @@ foreach(src ${BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE PCL_SEMANTIC_DATA_DIR="${PCL_SEMANTIC_DATA_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endforeach()
+# Only bench_scaling counts its heap: heap_meter.cpp replaces malloc in the program that links it.
+target_sources(bench_scaling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/heap_meter.cpp)

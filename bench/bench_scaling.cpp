@@ -11,6 +11,7 @@
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/io/atomic_file.h>
 #include "bench_support.h"
+#include "heap_meter.h"
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
@@ -209,6 +210,8 @@ runChild(const CommandLine& cl)
     }
     const long rss_before_kb = procStatusKb("VmRSS");
     const bool reset = resetPeakRss();
+    const std::size_t heap_before = heap_meter::liveBytes();
+    heap_meter::resetPeak();
     std::vector<double> per_pair_ms; // median over runs of the mean per pair
     int iterations = 0;
     const Stopwatch method_start;
@@ -223,9 +226,17 @@ runChild(const CommandLine& cl)
       iterations = its;
     }
     const long peak_kb = procStatusKb("VmHWM");
+    const std::size_t heap_peak_extra = heap_meter::peakBytes() - heap_before;
+    // What the ICP keeps for its last target, per point of that target's trees.
+    const double kept_per_point =
+        id == "pcl_all" ? -1.0
+                        : double(icp.getTargetMemoryBytes()) /
+                              double((id == "forest_reduced" ? reduced : all)[num_pairs - 1]->size());
     std::cout << "RESULT id=" << id << " ms=" << fmt(median(per_pair_ms), 3)
               << " runs=" << per_pair_ms.size() << " iterations=" << fmt(double(iterations) / num_pairs, 1) << " rss_before_kb=" << rss_before_kb
-              << " peak_kb=" << peak_kb << " peak_reset=" << (reset ? 1 : 0) << "\n";
+              << " peak_kb=" << peak_kb << " peak_reset=" << (reset ? 1 : 0)
+              << " heap_meter=" << (heap_meter::available() ? 1 : 0) << " heap_peak_extra=" << heap_peak_extra
+              << " kept_per_point=" << fmt(kept_per_point, 1) << "\n";
     std::cout.flush();
   }
   return 0;
@@ -327,13 +338,20 @@ body(const CommandLine& cl)
         "Artefact and non-finite points removed (the robot's self-hits learned from the first "
      << std::max(num_pairs + 1, kSelfHitLearnScans) << " scans, as pcl_semantic_map does). Memory: the input = the labelled clouds the registrations read ("
      << sizeof(PointXYZSemantic) << " bytes per point: all points of " << num_pairs + 1
-     << " scans, plus their reduced and XYZ copies); \"peak extra\" = peak RSS during the method's runs (kernel "
-        "peak-RSS mark reset just before) minus the RSS before them, i.e. the registration's own working memory; "
-        "\"process peak\" = VmHWM of the child process after setting up the scans.\n\n";
+     << " scans, plus their reduced and XYZ copies). \"Heap peak\" = the most bytes allocated and not yet freed "
+        "(every malloc of the process, counted by bench/heap_meter.cpp) during the method's runs, less those before "
+        "them: the registration's working memory, with the aligned output cloud each align() writes ("
+     << sizeof(PointXYZSemantic)
+     << " bytes per source point, 0.5× of a pair's input) and whatever the ICP keeps for its target. \"RSS peak\" = "
+        "the kernel's peak-RSS mark during the runs (reset just before) less the RSS before: it also counts pages "
+        "the allocator keeps after a free, and is negative when the runs reuse pages freed before them. \"Kept per "
+        "target point\" = SemanticIterativeClosestPoint::getTargetMemoryBytes() after the last pair, over its "
+        "target's points: trees, index lists and normals. \"Process peak\" = VmHWM of the child process after "
+        "setting up the scans.\n\n";
   md << "| scan (profiles x points) | points per scan | used points per source scan | method | ms per pair | runs | "
-        "µs per point | iterations per pair | µs per point and iteration | peak extra (MB) | peak extra / one "
-        "source+target pair's input |\n";
-  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n";
+        "µs per point | iterations per pair | µs per point and iteration | heap peak (MB) | heap peak / one "
+        "source+target pair's input | RSS peak / pair's input | kept per target point (bytes) |\n";
+  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& row : rows) {
     const auto& s = row.scan;
     const double all_pts = std::stod(s.at("all")), reduced_pts = std::stod(s.at("reduced"));
@@ -345,7 +363,10 @@ body(const CommandLine& cl)
       const double used = std::string(spec.id) == "forest_reduced" ? reduced_pts : all_pts;
       const double ms = std::stod(f.at("ms"));
       const double its = std::stod(f.at("iterations"));
-      const double extra_mb = (std::stod(f.at("peak_kb")) - std::stod(f.at("rss_before_kb"))) / 1024.0;
+      const double rss_extra_mb = (std::stod(f.at("peak_kb")) - std::stod(f.at("rss_before_kb"))) / 1024.0;
+      const double heap_mb = std::stod(f.at("heap_peak_extra")) / (1024.0 * 1024.0);
+      const bool heap_counted = f.at("heap_meter") == "1";
+      const double kept = std::stod(f.at("kept_per_point"));
       // One pair's input to this method: source + target points.
       const double bytes_per_point =
           std::string(spec.id) == "pcl_all" ? double(sizeof(pcl::PointXYZ)) : double(sizeof(PointXYZSemantic));
@@ -354,9 +375,10 @@ body(const CommandLine& cl)
          << (std::string(spec.id) == "forest_reduced" ? " (reduced " + s.at("reduced") + ")" : std::string())
          << " | " << spec.name << " | " << fmt(ms, 1) << " | " << f.at("runs") << " | " << fmt(1000.0 * ms / used, 3) << " | " << fmt(its, 1)
          << " | " << fmt(1000.0 * ms / used / std::max(1.0, its), 4) << " | "
-         << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb), 1) : std::string("n/a")) << " | "
-         << (f.at("peak_reset") == "1" ? fmt(std::max(0.0, extra_mb) / pair_input_mb, 2) + "×" : std::string("n/a"))
-         << " |\n";
+         << (heap_counted ? fmt(heap_mb, 1) : std::string("n/a")) << " | "
+         << (heap_counted ? fmt(heap_mb / pair_input_mb, 2) + "×" : std::string("n/a")) << " | "
+         << (f.at("peak_reset") == "1" ? fmt(rss_extra_mb / pair_input_mb, 2) + "×" : std::string("n/a")) << " | "
+         << (kept >= 0.0 ? fmt(kept, 1) : std::string("–")) << " |\n";
     }
   }
   md << "\nProcess peak (VmHWM) after simulating, classifying and preparing the scans: ";
