@@ -175,6 +175,15 @@ runChild(const CommandLine& cl)
     std::function<int(int)> run; // registers pair (k source, k-1 target); returns iterations
     Icp icp;
     CountingIcp pcl_icp;
+    // The aligned output clouds are sized before the heap count starts, as a caller that reuses
+    // them has them: the table adds their bytes separately.
+    std::size_t largest_source = 0;
+    for (int k = 1; k <= num_pairs; ++k)
+      largest_source = std::max(largest_source, all[k]->size());
+    Xyz aligned_xyz;
+    aligned_xyz.reserve(largest_source);
+    Labelled aligned;
+    aligned.reserve(largest_source);
     if (id == "pcl_all") {
       pcl_icp.setTransformationEpsilon(1e-8);
       pcl_icp.setTransformationRotationEpsilon(std::cos(1e-3));
@@ -182,16 +191,15 @@ runChild(const CommandLine& cl)
       run = [&](int k) {
         const Eigen::Matrix4f guess =
             (scans[k - 1].odometry_pose.inverse() * scans[k].odometry_pose).matrix().cast<float>();
-        Xyz aligned;
         pcl_icp.setInputSource(xyz[k]);
         pcl_icp.setInputTarget(xyz[k - 1]);
         pcl_icp.setMaxCorrespondenceDistance(0.15);
         pcl_icp.setMaximumIterations(15);
-        pcl_icp.align(aligned, guess);
+        pcl_icp.align(aligned_xyz, guess);
         const int first = pcl_icp.iterations();
         pcl_icp.setMaxCorrespondenceDistance(0.05);
         pcl_icp.setMaximumIterations(50 - first);
-        pcl_icp.align(aligned, pcl_icp.getFinalTransformation());
+        pcl_icp.align(aligned_xyz, pcl_icp.getFinalTransformation());
         return first + pcl_icp.iterations();
       };
     }
@@ -203,7 +211,6 @@ runChild(const CommandLine& cl)
             (scans[k - 1].odometry_pose.inverse() * scans[k].odometry_pose).matrix().cast<float>();
         icp.setInputTarget(use_all ? all[k - 1] : reduced[k - 1]);
         icp.setInputSource(use_all ? all[k] : reduced[k]);
-        Labelled aligned;
         icp.align(aligned, guess);
         return icp.getResult().iterations;
       };
@@ -340,9 +347,9 @@ body(const CommandLine& cl)
      << sizeof(PointXYZSemantic) << " bytes per point: all points of " << num_pairs + 1
      << " scans, plus their reduced and XYZ copies). \"Heap peak\" = the most bytes allocated and not yet freed "
         "(every malloc of the process, counted by bench/heap_meter.cpp) during the method's runs, less those before "
-        "them: the registration's working memory, with the aligned output cloud each align() writes ("
-     << sizeof(PointXYZSemantic)
-     << " bytes per source point, 0.5× of a pair's input) and whatever the ICP keeps for its target. \"RSS peak\" = "
+        "them: the registration's working memory, with what the ICP keeps for its target. The aligned output clouds "
+        "are sized before the count starts (as by a caller that reuses them); \"with the output\" adds one source "
+        "cloud (0.5× of a pair's input) for a caller that does not. \"RSS peak\" = "
         "the kernel's peak-RSS mark during the runs (reset just before) less the RSS before: it also counts pages "
         "the allocator keeps after a free, and is negative when the runs reuse pages freed before them. \"Kept per "
         "target point\" = SemanticIterativeClosestPoint::getTargetMemoryBytes() after the last pair, over its "
@@ -350,8 +357,8 @@ body(const CommandLine& cl)
         "setting up the scans.\n\n";
   md << "| scan (profiles x points) | points per scan | used points per source scan | method | ms per pair | runs | "
         "µs per point | iterations per pair | µs per point and iteration | heap peak (MB) | heap peak / one "
-        "source+target pair's input | RSS peak / pair's input | kept per target point (bytes) |\n";
-  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "source+target pair's input | with the output / pair's input | RSS peak / pair's input | kept per target point (bytes) |\n";
+  md << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& row : rows) {
     const auto& s = row.scan;
     const double all_pts = std::stod(s.at("all")), reduced_pts = std::stod(s.at("reduced"));
@@ -377,6 +384,7 @@ body(const CommandLine& cl)
          << " | " << fmt(1000.0 * ms / used / std::max(1.0, its), 4) << " | "
          << (heap_counted ? fmt(heap_mb, 1) : std::string("n/a")) << " | "
          << (heap_counted ? fmt(heap_mb / pair_input_mb, 2) + "×" : std::string("n/a")) << " | "
+         << (heap_counted ? fmt(heap_mb / pair_input_mb + 0.5, 2) + "×" : std::string("n/a")) << " | "
          << (f.at("peak_reset") == "1" ? fmt(rss_extra_mb / pair_input_mb, 2) + "×" : std::string("n/a")) << " | "
          << (kept >= 0.0 ? fmt(kept, 1) : std::string("–")) << " |\n";
     }

@@ -153,9 +153,8 @@ public:
   /// A source subset first (SourceSubset): every stride-th source point under looser epsilons
   /// until the last d_max settles, then all points under the rule's; stride 1: all points
   /// throughout, as setPaperPreset sets. Until it is set it follows the metric: stride 8 and
-  /// epsilons ×5 for point to plane, none for point to point (whose 5 cm cut converged on
-  /// fewer corridor pairs with it: 26 against 29 of 31). Throws InputError for a stride < 1
-  /// or a scale < 1.
+  /// epsilons ×5 for point to plane, none for point to point (the stride and scale were
+  /// measured for point to plane only). Throws InputError for a stride < 1 or a scale < 1.
   void setSourceSubset(const SourceSubset& source_subset);
   /// The subset align() uses: the last set, or the metric's.
   SourceSubset getSourceSubset() const;
