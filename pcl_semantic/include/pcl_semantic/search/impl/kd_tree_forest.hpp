@@ -141,8 +141,10 @@ KdTreeForest<PointT>::rebuild()
 
   for (std::size_t l = 0; l < kNumLabels; ++l) {
     label_present_[l] = !label_indices[l]->empty();
-    if (!label_present_[l])
+    if (!label_present_[l]) {
+      label_trees_[l].reset(); // a label the new cloud lacks: its old tree is not kept
       continue;
+    }
     configure(label_trees_[l]);
     label_trees_[l]->setInputCloud(input_, label_indices[l]);
   }
