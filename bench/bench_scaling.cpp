@@ -168,6 +168,10 @@ runChild(const CommandLine& cl)
             << " classify_ms=" << fmt(classify_ms / used_scans, 2) << " setup_peak_kb=" << setup_peak_kb
             << "\n";
 
+  std::size_t largest_source = 0;
+  for (int k = 1; k <= num_pairs; ++k)
+    largest_source = std::max(largest_source, all[k]->size());
+
   for (const auto& spec : kMethods) {
     const std::string id = spec.id;
     if (id == "pcl_all" && !run_pcl)
@@ -177,9 +181,6 @@ runChild(const CommandLine& cl)
     CountingIcp pcl_icp;
     // The aligned output clouds are sized before the heap count starts, as a caller that reuses
     // them has them: the table adds their bytes separately.
-    std::size_t largest_source = 0;
-    for (int k = 1; k <= num_pairs; ++k)
-      largest_source = std::max(largest_source, all[k]->size());
     Xyz aligned_xyz;
     aligned_xyz.reserve(largest_source);
     Labelled aligned;

@@ -77,9 +77,11 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
   result.pairs.resize(n);
   std::vector<pairing_detail::Counts> counts(threads);
 
+  // Range t of the points (and of the result) starts here.
+  auto range_begin = [&](int t) { return static_cast<int>(static_cast<long long>(n) * t / threads); };
   auto pass = [&](int t) {
-    const int begin = static_cast<int>(static_cast<long long>(n) * t / threads);
-    const int end = static_cast<int>(static_cast<long long>(n) * (t + 1) / threads);
+    const int begin = range_begin(t);
+    const int end = range_begin(t + 1);
     // Written through a pointer (no emplace_back call per pair).
     pcl::Correspondence* const first_pair = result.pairs.data() + begin;
     pcl::Correspondence* next_pair = first_pair;
@@ -145,8 +147,7 @@ SameLabelPairing<PointT>::pair(const TreeFor& tree_for, const Cloud& source, con
 
   std::size_t kept = counts[0].pairs;
   for (int t = 1; t < threads; ++t) {
-    const auto begin = static_cast<std::ptrdiff_t>(static_cast<long long>(n) * t / threads);
-    const auto first = result.pairs.begin() + begin;
+    const auto first = result.pairs.begin() + range_begin(t);
     // kept <= begin: a move down, in order.
     std::move(first, first + static_cast<std::ptrdiff_t>(counts[t].pairs), result.pairs.begin() + kept);
     kept += counts[t].pairs;

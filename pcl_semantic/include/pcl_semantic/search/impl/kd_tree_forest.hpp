@@ -150,8 +150,7 @@ KdTreeForest<PointT>::rebuild()
   }
   std::lock_guard<std::mutex> lock(all_tree_mutex_);
   all_tree_built_.store(false, std::memory_order_release);
-  if (all_tree_)
-    all_tree_.reset(); // the old cloud's tree: not kept alive beside the new trees
+  all_tree_.reset(); // the old cloud's tree: not kept alive beside the new trees
 }
 
 template <typename PointT>
