@@ -108,8 +108,7 @@ TEST(ConvertApp, ThreeDtkSamplesBecomeASequence)
 {
   REQUIRE_APP();
   const std::string input = kData + "/3dtk_dat";
-  if (!fs::exists(input + "/scan000.3d"))
-    GTEST_SKIP() << "3DTK samples not found in " << input;
+  REQUIRE_SAMPLE_DATA(input + "/scan000.3d");
   TempDir tmp;
   const std::string out = tmp / "seq";
   const RunResult run = runApp("--format 3dtk '" + input + "' '" + out + "'");
@@ -144,8 +143,7 @@ TEST(ConvertApp, RoomScansBecomeASequenceWithoutOdometryOrWithGivenPoses)
 {
   REQUIRE_APP();
   const std::string input = kData + "/pcl_room_scans";
-  if (!fs::exists(input + "/room_scan1.pcd"))
-    GTEST_SKIP() << "room scans not found in " << input;
+  REQUIRE_SAMPLE_DATA(input + "/room_scan1.pcd");
   TempDir tmp;
   const RunResult run = runApp("--format profiles '" + input + "' '" + (tmp / "seq") + "'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -248,8 +246,7 @@ TEST(ConvertApp, KittiSequenceFolderGivesVelodyneGroundTruthAndNoOdometry)
 {
   REQUIRE_APP();
   const std::string input = kData + "/kitti00_frames_94_95";
-  if (!fs::exists(input + "/velodyne/000094.bin"))
-    GTEST_SKIP() << "KITTI frames not found in " << input;
+  REQUIRE_SAMPLE_DATA(input + "/velodyne/000094.bin");
   TempDir tmp;
   const RunResult run = runApp("--format kitti '" + input + "' '" + (tmp / "seq") + "'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -298,8 +295,7 @@ TEST(ConvertApp, ConvertedKittiSequenceIsMappedAgainstItsGroundTruth)
 {
   REQUIRE_APP();
   const std::string input = kData + "/kitti00_frames_94_95";
-  if (!fs::exists(input + "/velodyne/000094.bin"))
-    GTEST_SKIP() << "KITTI frames not found in " << input;
+  REQUIRE_SAMPLE_DATA(input + "/velodyne/000094.bin");
   if (!fs::exists(std::string(PCL_SEMANTIC_BIN_DIR) + "/pcl_semantic_map"))
     GTEST_SKIP() << "pcl_semantic_map not built";
   TempDir tmp;
@@ -430,8 +426,7 @@ TEST(ConvertApp, CloudFilesAreTakenAsTheyAre)
   // The ETH apartment views: unorganized float PCDs, converted point for point (the .vtk
   // originals beside them are not clouds this format reads).
   const std::string eth = kData + "/eth_apartment";
-  if (!fs::exists(eth + "/cloud_0.pcd"))
-    GTEST_SKIP() << "ETH apartment clouds not found in " << eth;
+  REQUIRE_SAMPLE_DATA(eth + "/cloud_0.pcd");
   const RunResult eth_run = runApp("--format cloud '" + eth + "' '" + (tmp / "eth") + "'");
   ASSERT_EQ(eth_run.exit_code, 0) << eth_run.err;
   EXPECT_NE(eth_run.out.find("cloud_0.pcd: 36674 x 1, 36674 valid points (unorganized, as read)"), std::string::npos)

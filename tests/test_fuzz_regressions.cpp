@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -182,9 +184,9 @@ TEST(FuzzRegressions, PcdHeadersThatWouldMisleadPclAreRefusedWithTheReason)
 
 TEST(FuzzRegressions, TheHeaderCheckAcceptsWhatPclReads)
 {
-  // Every encoding PCL writes, the real room scan (binary_compressed), and the older or looser
-  // headers PCL's reader takes: no COUNT, no HEIGHT, neither WIDTH nor HEIGHT, COLUMNS,
-  // lower-case types, indented comments, CRLF line ends.
+  // Every encoding PCL writes and the older or looser headers PCL's reader takes: no COUNT,
+  // no HEIGHT, neither WIDTH nor HEIGHT, COLUMNS, lower-case types, indented comments, CRLF
+  // line ends.
   TempDir dir;
   pcl::PointCloud<pcl::PointXYZ> cloud;
   for (int i = 0; i < 100; ++i)
@@ -198,10 +200,6 @@ TEST(FuzzRegressions, TheHeaderCheckAcceptsWhatPclReads)
     EXPECT_EQ(headerProblem(path), "") << path;
     EXPECT_EQ(loadScan(path)->size(), 100u) << path;
   }
-  const std::string room = std::string(PCL_SEMANTIC_DATA_DIR) + "/pcl_room_scans/room_scan1.pcd";
-  ASSERT_TRUE(fs::exists(room)) << room;
-  EXPECT_EQ(headerProblem(room), "");
-  EXPECT_EQ(loadScan(room)->size(), 112586u);
 
   const std::vector<std::string> loose = {
       "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n",
@@ -216,6 +214,15 @@ TEST(FuzzRegressions, TheHeaderCheckAcceptsWhatPclReads)
     EXPECT_EQ(headerProblem(path), "") << "loose header " << i;
     EXPECT_EQ(loadScan(path)->size(), 2u) << "loose header " << i;
   }
+}
+
+TEST(FuzzRegressions, TheHeaderCheckAcceptsTheRealRoomScan)
+{
+  // A real binary_compressed scan, written by another tool than ours.
+  const std::string room = std::string(PCL_SEMANTIC_DATA_DIR) + "/pcl_room_scans/room_scan1.pcd";
+  REQUIRE_SAMPLE_DATA(room);
+  EXPECT_EQ(headerProblem(room), "");
+  EXPECT_EQ(loadScan(room)->size(), 112586u);
 }
 
 TEST(FuzzRegressions, PoseFilesThatAreDirectoriesAreErrors)

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -316,8 +318,7 @@ TEST(KittiReader, CameraPosesBecomeVelodynePosesWithForwardAlongX)
 TEST(KittiReader, SharedFrames94And95MoveTheCar47CentimetresForward)
 {
   const std::string folder = std::string(PCL_SEMANTIC_DATA_DIR) + "/kitti00_frames_94_95";
-  if (!fs::exists(folder + "/poses.txt"))
-    GTEST_SKIP() << "KITTI frames not found in " << folder;
+  REQUIRE_SAMPLE_DATA(folder + "/poses.txt");
   const PoseList velodyne =
       cameraPosesToVelodyne(readKittiPoses(folder + "/poses.txt"), readKittiVelodyneToCamera(folder + "/calib.txt"));
   ASSERT_EQ(velodyne.size(), 2u);

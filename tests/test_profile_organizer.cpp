@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -42,8 +44,7 @@ appendProfile(pcl::PointCloud<pcl::PointXYZ>& cloud, double azimuth_deg, int fir
 TEST(ProfileOrganizer, RoomScan1Is636ProfilesOf181Beams)
 {
   const std::string path = kRoomDir + "/room_scan1.pcd";
-  if (!fs::exists(path))
-    GTEST_SKIP() << "room scans not found in " << kRoomDir;
+  REQUIRE_SAMPLE_DATA(path);
   const auto raw = loadScan(path);
   ASSERT_EQ(raw->size(), 112586u);
   const OrganizedProfiles result = organizeProfiles(*raw, ProfileOrganizerOptions(), path);
@@ -89,8 +90,7 @@ TEST(ProfileOrganizer, RoomScan1Is636ProfilesOf181Beams)
 TEST(ProfileOrganizer, RoomScan2HasTheSameLayout)
 {
   const std::string path = kRoomDir + "/room_scan2.pcd";
-  if (!fs::exists(path))
-    GTEST_SKIP() << "room scans not found in " << kRoomDir;
+  REQUIRE_SAMPLE_DATA(path);
   const auto raw = loadScan(path);
   const OrganizedProfiles result = organizeProfiles(*raw, ProfileOrganizerOptions(), path);
   EXPECT_EQ(result.cloud->width, 636u);

@@ -103,6 +103,7 @@ ethReference()
 
 TEST(RegistrationWithoutGuess, TheKittiPairFromTheIdentityLandsOnGroundTruth)
 {
+  REQUIRE_SAMPLE_DATA(kKitti + "/velodyne/000095.bin");
   const auto source = classify(organizedSweep(kKitti + "/velodyne/000095.bin"));
   const auto target = classify(organizedSweep(kKitti + "/velodyne/000094.bin"));
   SemanticIterativeClosestPoint<PointXYZSemantic> icp;
@@ -140,6 +141,7 @@ TEST(RegistrationWithoutGuess, TheKittiPairFromTheIdentityLandsOnGroundTruth)
 
 TEST(RegistrationWithoutGuess, TheRegisterToolDefaultsConvergeOnKittiAndSayWhyWhenCapped)
 {
+  REQUIRE_SAMPLE_DATA(kKitti + "/velodyne/000094.bin");
   test_support::TempDir dir("pcl_semantic_kitti_register");
   saveScan(dir / "94.pcd", *organizedSweep(kKitti + "/velodyne/000094.bin"));
   saveScan(dir / "95.pcd", *organizedSweep(kKitti + "/velodyne/000095.bin"));
@@ -175,6 +177,7 @@ TEST(RegistrationWithoutGuess, TheRegisterToolDefaultsConvergeOnKittiAndSayWhyWh
 
 TEST(RegistrationWithoutGuess, TheEthPairFromTheIdentityMeetsTheReference)
 {
+  REQUIRE_SAMPLE_DATA(kEth + "/cloud_1.pcd");
   const auto source = classify(loadScan(kEth + "/cloud_1.pcd")); // unorganized, sub-sampled
   const auto target = classify(loadScan(kEth + "/cloud_0.pcd"));
   SemanticIterativeClosestPoint<PointXYZSemantic> icp;

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -59,8 +61,7 @@ measure(const std::string& name, const Clouds& scans)
 
 TEST(SelfHitsOnRealScans, CountsOnTheSharedScans)
 {
-  if (!fs::exists(kData / "pcl_room_scans"))
-    GTEST_SKIP() << kData << " not present";
+  REQUIRE_SAMPLE_DATA((kData / "pcl_room_scans").string());
   std::printf("| data | scan | self-hit handling | finite points | marked artefact | of them within 1 m |\n");
   std::printf("|---|---|---|---|---|---|\n");
   measure("pcl_room_scans", {loadScan((kData / "pcl_room_scans" / "room_scan1.pcd").string()),

@@ -93,3 +93,29 @@ runTool(const std::string& tool, const std::vector<std::string>& args, const std
   return run;
 }
 } // namespace test_support
+
+namespace test_support
+{
+/// Whether the sample data must be present (CI sets PCL_SEMANTIC_REQUIRE_DATA=1): then a test
+/// whose data is missing fails instead of skipping, so CI never skips the data tests silently.
+inline bool
+sampleDataRequired()
+{
+  const char* value = std::getenv("PCL_SEMANTIC_REQUIRE_DATA");
+  return value && *value && std::string(value) != "0";
+}
+} // namespace test_support
+
+/// In a test body: skips the test, naming the missing file or folder, when the shared sample
+/// data (`../shared/data` beside the clone, PCL_SEMANTIC_DATA_DIR) is absent, as in a user's
+/// clone; fails instead where PCL_SEMANTIC_REQUIRE_DATA is set.
+#define REQUIRE_SAMPLE_DATA(path)                                                                    \
+  do {                                                                                               \
+    const std::string sample_data_path_ = (path);                                                    \
+    if (!std::filesystem::exists(sample_data_path_)) {                                               \
+      if (test_support::sampleDataRequired())                                                        \
+        FAIL() << "sample data missing: " << sample_data_path_ << " (PCL_SEMANTIC_REQUIRE_DATA is set)"; \
+      GTEST_SKIP() << "sample data not found: " << sample_data_path_                                 \
+                   << " (the shared data folder beside the clone; set PCL_SEMANTIC_DATA_DIR at configure time)"; \
+    }                                                                                                \
+  } while (0)

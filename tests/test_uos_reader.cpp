@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -24,9 +26,7 @@ samplePath(const std::string& name)
   return kSampleDir + "/" + name;
 }
 
-#define REQUIRE_SAMPLES()                                                                  \
-  if (!fs::exists(samplePath("scan000.3d")))                                               \
-  GTEST_SKIP() << "3DTK samples not found in " << kSampleDir
+#define REQUIRE_SAMPLES() REQUIRE_SAMPLE_DATA(samplePath("scan000.3d"))
 
 /// A fresh temporary directory, removed at the end of the test.
 struct TempDir
