@@ -83,18 +83,41 @@ const char* const kWrappedGrid3d =
     "3000 0 1.094640e-05\n0 0 3000\n3000 0 2.189280e-06\n";
 } // namespace
 
-TEST(FuzzRegressions, UosScanWithTinyFanStepIsRejectedNotAllocated)
+/// Exit codes of the child: 0 = read as an unorganized cloud of all `points` (no grid of the
+/// corrupt step's size allocated: that would have thrown bad_alloc or overrun the cloud), 1 = a
+/// cloud of another shape, 2 = any exception.
+[[noreturn]] void
+exitUnorganizedWith(const std::string& path, std::size_t points)
+{
+  try {
+    const UosScan scan = readUosScan(path);
+    const bool ok = !scan.organized && scan.cloud->height == 1 && scan.cloud->size() == points &&
+                    scan.layout_note.find("no scan grid fits") != std::string::npos;
+    if (!ok)
+      std::fprintf(stderr, "unexpected cloud %u x %u, note '%s'\n", scan.cloud->width, scan.cloud->height,
+                   scan.layout_note.c_str());
+    std::exit(ok ? 0 : 1);
+  }
+  catch (const std::exception& e) {
+    std::fprintf(stderr, "exception: %s\n", e.what());
+    std::exit(2);
+  }
+}
+
+// Since issue 23 a scan whose layout cannot be recovered is read unorganized (uos_reader.h), so
+// these corrupt fan steps give their 7 points as they are, still without the giant grid.
+TEST(FuzzRegressions, UosScanWithTinyFanStepIsReadUnorganizedNotAllocated)
 {
   TempDir dir;
   const std::string path = dir.write("huge_grid.3d", kHugeGrid3d);
-  EXPECT_DOCUMENTED_ERROR(readUosScan(path));
+  EXPECT_EXIT(exitUnorganizedWith(path, 7), ::testing::ExitedWithCode(0), "");
 }
 
-TEST(FuzzRegressions, UosScanWhoseGridOverflows32BitsIsRejected)
+TEST(FuzzRegressions, UosScanWhoseGridOverflows32BitsIsReadUnorganized)
 {
   TempDir dir;
   const std::string path = dir.write("wrapped_grid.3d", kWrappedGrid3d);
-  EXPECT_DOCUMENTED_ERROR(readUosScan(path));
+  EXPECT_EXIT(exitUnorganizedWith(path, 7), ::testing::ExitedWithCode(0), "");
 }
 
 TEST(FuzzRegressions, PcdWithoutHeaderIsAnIoError)

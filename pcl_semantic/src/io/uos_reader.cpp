@@ -81,14 +81,221 @@ parseXyz(const char* begin, const char* end, double xyz[3])
   return p == end;
 }
 
+/// The angles the layout recovery works with (3DTK frame, degrees).
+struct FanAngles
+{
+  std::vector<double> fan_deg;    ///< angle from 3DTK +x in the fan plane (NaN at the origin)
+  std::vector<double> pitch_deg;  ///< pitch of the fan plane about 3DTK x (NaN near that axis)
+  double step = 0.0;              ///< angular step between fan indices
+};
+
+FanAngles
+fanAngles(const std::vector<Eigen::Vector3d>& raw)
+{
+  const std::size_t n = raw.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  FanAngles angles;
+  angles.fan_deg.assign(n, nan);
+  angles.pitch_deg.assign(n, nan);
+  std::vector<double> increments;
+  increments.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d& p = raw[k];
+    const double off_axis = std::hypot(p.y(), p.z());
+    const double range = p.norm();
+    if (range <= 0.0)
+      continue;  // (0,0,0): no direction, cannot be placed
+    angles.fan_deg[k] = std::atan2(off_axis, p.x()) * kRadToDeg;
+    if (off_axis > 0.2 * range)  // pitch is ill-defined close to the pitch axis
+      angles.pitch_deg[k] = std::atan2(p.y(), p.z()) * kRadToDeg;
+    if (k > 0 && angles.fan_deg[k] > angles.fan_deg[k - 1])
+      increments.push_back(angles.fan_deg[k] - angles.fan_deg[k - 1]);
+  }
+  if (increments.empty())
+    return angles;  // step 0: no fan to recover a layout from
+  // Within a line the fan angle advances by one step; line breaks fall back and are not counted.
+  const double coarse_step = median(increments);
+  std::vector<double> step_estimates;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double index = std::round(angles.fan_deg[k] / coarse_step);
+    if (index >= 10)  // far from 0 so the rounding error of the angle does not matter
+      step_estimates.push_back(angles.fan_deg[k] / index);
+  }
+  angles.step = step_estimates.empty() ? coarse_step : median(step_estimates);
+  return angles;
+}
+
+/// The raw lines and fan indices recovered from the point order (DESIGN.md's layout).
+struct RecoveredLayout
+{
+  std::vector<std::size_t> line_of;  ///< raw line of each point
+  std::vector<long> index_of;        ///< fan index of each point (-1: not placeable)
+  std::vector<std::size_t> line_lengths;
+  std::size_t lines = 0, width = 0;
+  bool top_down = false;
+};
+
+/// Splits the points into raw lines (the fan angle falls back or the pitch jumps) and assigns
+/// each its fan index round(fan angle / step).
+RecoveredLayout
+recoverLayout(const FanAngles& angles, const UosReadOptions& options)
+{
+  const std::size_t n = angles.fan_deg.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  RecoveredLayout layout;
+  layout.line_of.assign(n, 0);
+  layout.index_of.assign(n, -1);
+  std::size_t line = 0, line_start = 0;
+  long max_index = -1;
+  double last_fan = nan, last_pitch = nan;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double fan = angles.fan_deg[k], pitch = angles.pitch_deg[k];
+    if (std::isnan(fan)) {
+      layout.line_of[k] = line;
+      continue;
+    }
+    const bool fan_fell_back = !std::isnan(last_fan) && fan <= last_fan - 0.5 * angles.step;
+    const bool pitch_jumped = !std::isnan(last_pitch) && !std::isnan(pitch) &&
+                              std::abs(pitch - last_pitch) > options.pitch_break_deg;
+    if (fan_fell_back || pitch_jumped) {
+      layout.line_lengths.push_back(k - line_start);
+      line_start = k;
+      ++line;
+      last_pitch = nan;
+    }
+    layout.line_of[k] = line;
+    layout.index_of[k] = std::lround(fan / angles.step);
+    max_index = std::max(max_index, layout.index_of[k]);
+    last_fan = fan;
+    if (!std::isnan(pitch))
+      last_pitch = pitch;
+  }
+  layout.line_lengths.push_back(n - line_start);
+  layout.lines = line + 1;
+  layout.width = options.points_per_line > 0 ? static_cast<std::size_t>(options.points_per_line)
+                                             : static_cast<std::size_t>(max_index + 1);
+  // Row 0 must be the lowest beam: if the scanner nodded from high to low, the last raw line
+  // is the lowest and the rows run in reverse line order.
+  std::vector<std::vector<double>> pitch_of_line(2);
+  for (std::size_t k = 0; k < n; ++k)
+    if (!std::isnan(angles.pitch_deg[k]) && (layout.line_of[k] == 0 || layout.line_of[k] == layout.lines - 1))
+      pitch_of_line[layout.line_of[k] == 0 ? 0 : 1].push_back(angles.pitch_deg[k]);
+  layout.top_down = layout.lines > 1 && !pitch_of_line[0].empty() && !pitch_of_line[1].empty() &&
+                    median(pitch_of_line[0]) > median(pitch_of_line[1]);
+  return layout;
+}
+
+/// Points that land on a cell of their own (the others collide or fall outside the grid).
+std::size_t
+countPlaceable(const RecoveredLayout& layout)
+{
+  std::vector<bool> occupied(layout.lines * layout.width, false);
+  std::size_t placed = 0;
+  for (std::size_t k = 0; k < layout.index_of.size(); ++k) {
+    const long index = layout.index_of[k];
+    if (index < 0 || static_cast<std::size_t>(index) >= layout.width)
+      continue;
+    const std::size_t cell = layout.line_of[k] * layout.width + static_cast<std::size_t>(index);
+    if (!occupied[cell]) {
+      occupied[cell] = true;
+      ++placed;
+    }
+  }
+  return placed;
+}
+
+/// Why the recovered grid cannot be the scan's layout (one line for the user), or "" if it can.
+std::string
+layoutProblem(const RecoveredLayout& layout, std::size_t n, double step, const UosReadOptions& options)
+{
+  const std::size_t cells = layout.width * layout.lines;
+  const std::string grid = std::to_string(layout.lines) + " lines x " + std::to_string(layout.width) +
+                           " points per line for " + std::to_string(n) + " points, fan step " +
+                           std::to_string(step) + " deg";
+  // A grid far larger than the points means the fan step came out wrong (corrupt or unusual
+  // file); decided before allocating anything of its size (PCL counts width·height in 32 bits).
+  if (cells > 64 * n + 4096 || cells > std::numeric_limits<std::uint32_t>::max())
+    return "no scan grid fits (" + grid + ")";
+  const std::size_t placed = countPlaceable(layout);
+  const double fill = static_cast<double>(placed) / static_cast<double>(cells);
+  const double lost = 1.0 - static_cast<double>(placed) / static_cast<double>(n);
+  if (fill < options.min_fill_ratio || lost > options.max_unplaced_ratio)
+    return "no scan grid fits (" + grid + ": " + std::to_string(static_cast<int>(std::lround(100 * fill))) +
+           " % of the cells filled, " + std::to_string(static_cast<int>(std::lround(100 * lost))) +
+           " % of the points collide)";
+  return "";
+}
+
+pcl::PointXYZ
+toPclPoint(const Eigen::Vector3d& point_cm)
+{
+  const Eigen::Vector3d q = uosPointToProjectFrame(point_cm);
+  return pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
+}
+
+/// The organized cloud: column = fan index, row = raw line (lowest pitch first); NaN where
+/// nothing landed or the point is a no-return.
+void
+fillOrganized(const std::vector<Eigen::Vector3d>& raw, const RecoveredLayout& layout,
+              const UosReadOptions& options, UosScan& result)
+{
+  const std::size_t width = layout.width, height = layout.lines;
+  pcl::PointXYZ nan_point;
+  nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(width, height, nan_point);
+  std::vector<bool> occupied(width * height, false);
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    const bool max_range = raw[k].norm() >= options.max_range_cm;
+    if (max_range)
+      ++result.max_range_points;
+    const long index = layout.index_of[k];
+    if (index < 0 || static_cast<std::size_t>(index) >= width) {
+      ++result.unplaced_points;
+      continue;
+    }
+    const std::size_t row = layout.top_down ? height - 1 - layout.line_of[k] : layout.line_of[k];
+    const std::size_t cell = row * width + static_cast<std::size_t>(index);
+    if (occupied[cell]) {
+      ++result.unplaced_points;
+      continue;
+    }
+    occupied[cell] = true;
+    if (!max_range)  // no return: the cell stays NaN
+      cloud->points[cell] = toPclPoint(raw[k]);
+  }
+  cloud->is_dense = std::all_of(cloud->points.begin(), cloud->points.end(),
+                                [](const pcl::PointXYZ& p) { return std::isfinite(p.x); });
+  result.cloud = cloud;
+}
+
+/// The unorganized cloud: every point with a return, in file order. No-returns are dropped
+/// (counted in max_range_points), and so are points at (0,0,0), which have no direction.
+void
+fillUnorganized(const std::vector<Eigen::Vector3d>& raw, const UosReadOptions& options, UosScan& result)
+{
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  cloud->points.reserve(raw.size());
+  for (const Eigen::Vector3d& p : raw) {
+    const double range = p.norm();
+    if (range >= options.max_range_cm)
+      ++result.max_range_points;
+    else if (range <= 0.0)
+      ++result.unplaced_points;
+    else
+      cloud->points.push_back(toPclPoint(p));
+  }
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  cloud->is_dense = true;
+  result.cloud = cloud;
+}
+
 } // namespace
 
-UosScan
-readUosScan(const std::string& path, const UosReadOptions& options)
+std::vector<Eigen::Vector3d>
+readUosPoints(const std::string& path)
 {
   const std::string text = readWholeFile(path);
-
-  // 1. Parse all points (3DTK units and frame).
   std::vector<Eigen::Vector3d> raw;
   raw.reserve(text.size() / 24);
   std::size_t line_no = 0;
@@ -110,124 +317,33 @@ readUosScan(const std::string& path, const UosReadOptions& options)
   }
   if (raw.empty())
     throw InputError(path + ": holds no points (empty .3d file)");
+  return raw;
+}
 
-  // 2. Fan angle (from 3DTK +x, in the fan plane) and pitch of the fan plane (about 3DTK x).
-  const std::size_t n = raw.size();
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> fan_deg(n, nan), pitch_deg(n, nan);
-  std::vector<double> increments;
-  increments.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3d& p = raw[k];
-    const double off_axis = std::hypot(p.y(), p.z());
-    const double range = p.norm();
-    if (range <= 0.0)
-      continue;  // (0,0,0): no direction, cannot be placed
-    fan_deg[k] = std::atan2(off_axis, p.x()) * kRadToDeg;
-    if (off_axis > 0.2 * range)  // pitch is ill-defined close to the pitch axis
-      pitch_deg[k] = std::atan2(p.y(), p.z()) * kRadToDeg;
-    if (k > 0 && fan_deg[k] > fan_deg[k - 1])
-      increments.push_back(fan_deg[k] - fan_deg[k - 1]);
-  }
-  if (increments.empty())
-    throw InputError(path + ": no two consecutive points along a fan, cannot recover the scan lines");
-  // Within a line the fan angle advances by one step; line breaks fall back and are not counted.
-  const double coarse_step = median(increments);
-  std::vector<double> step_estimates;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double index = std::round(fan_deg[k] / coarse_step);
-    if (index >= 10)  // far from 0 so the rounding error of the angle does not matter
-      step_estimates.push_back(fan_deg[k] / index);
-  }
-  const double step = step_estimates.empty() ? coarse_step : median(step_estimates);
-
-  // 3. Split into raw lines and assign fan indices.
-  std::vector<std::size_t> line_of(n);
-  std::vector<long> index_of(n, -1);
-  std::size_t line = 0;
-  std::size_t line_start = 0;
-  long max_index = -1;
+UosScan
+readUosScan(const std::string& path, const UosReadOptions& options)
+{
+  const std::vector<Eigen::Vector3d> raw = readUosPoints(path);
+  const FanAngles angles = fanAngles(raw);
   UosScan result;
-  double last_fan = nan, last_pitch = nan;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (std::isnan(fan_deg[k])) {
-      line_of[k] = line;
-      continue;
-    }
-    const bool fan_fell_back = !std::isnan(last_fan) && fan_deg[k] <= last_fan - 0.5 * step;
-    const bool pitch_jumped = !std::isnan(last_pitch) && !std::isnan(pitch_deg[k]) &&
-                              std::abs(pitch_deg[k] - last_pitch) > options.pitch_break_deg;
-    if (fan_fell_back || pitch_jumped) {
-      result.line_lengths.push_back(k - line_start);
-      line_start = k;
-      ++line;
-      last_pitch = nan;
-    }
-    line_of[k] = line;
-    index_of[k] = std::lround(fan_deg[k] / step);
-    max_index = std::max(max_index, index_of[k]);
-    last_fan = fan_deg[k];
-    if (!std::isnan(pitch_deg[k]))
-      last_pitch = pitch_deg[k];
+  result.raw_points = raw.size();
+  result.fan_step_deg = angles.step;
+  RecoveredLayout layout;
+  if (angles.step > 0.0) {
+    layout = recoverLayout(angles, options);
+    result.layout_note = layoutProblem(layout, raw.size(), angles.step, options);
+  } else {
+    result.layout_note = "no two consecutive points along a fan, so no scan lines";
   }
-  result.line_lengths.push_back(n - line_start);
-  const std::size_t lines = line + 1;
-  const std::size_t points_per_line =
-      options.points_per_line > 0 ? static_cast<std::size_t>(options.points_per_line)
-                                  : static_cast<std::size_t>(max_index + 1);
-  // DESIGN.md's layout: one column per vertical profile (fan index), one row per raw line.
-  const std::size_t width = points_per_line;
-  const std::size_t height = lines;
-
-  // Row 0 must be the lowest beam: if the scanner nodded from high to low, the last raw line
-  // is the lowest and the rows run in reverse line order.
-  std::vector<std::vector<double>> pitch_of_line(2);
-  for (std::size_t k = 0; k < n; ++k)
-    if (!std::isnan(pitch_deg[k]) && (line_of[k] == 0 || line_of[k] == lines - 1))
-      pitch_of_line[line_of[k] == 0 ? 0 : 1].push_back(pitch_deg[k]);
-  result.lines_top_down = lines > 1 && !pitch_of_line[0].empty() && !pitch_of_line[1].empty() &&
-                          median(pitch_of_line[0]) > median(pitch_of_line[1]);
-
-  // A grid far larger than the points it holds means the fan step came out wrong (corrupt or
-  // unusual file); refuse it before allocating (PCL also counts width·height in 32 bits).
-  if (width * height > 64 * n + 4096 || width * height > std::numeric_limits<std::uint32_t>::max())
-    throw InputError(path + ": cannot recover the scan layout (" + std::to_string(lines) + " lines x " +
-                     std::to_string(points_per_line) + " points per line for " + std::to_string(n) +
-                     " points; fan step " + std::to_string(step) + " deg)");
-
-  // 4. Fill the organized cloud: column = fan index, row = raw line (lowest pitch first); NaN
-  //    where nothing landed.
-  pcl::PointXYZ nan_point;
-  nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
-  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(width, height, nan_point);
-  std::vector<bool> occupied(width * height, false);
-  for (std::size_t k = 0; k < n; ++k) {
-    const bool max_range = raw[k].norm() >= options.max_range_cm;
-    if (max_range)
-      ++result.max_range_points;
-    if (index_of[k] < 0 || static_cast<std::size_t>(index_of[k]) >= width) {
-      ++result.unplaced_points;
-      continue;
-    }
-    const std::size_t row = result.lines_top_down ? lines - 1 - line_of[k] : line_of[k];
-    const std::size_t cell = row * width + static_cast<std::size_t>(index_of[k]);
-    if (occupied[cell]) {
-      ++result.unplaced_points;
-      continue;
-    }
-    occupied[cell] = true;
-    if (max_range)
-      continue;  // no return: the cell stays NaN
-    const Eigen::Vector3d q = uosPointToProjectFrame(raw[k]);
-    cloud->points[cell].x = static_cast<float>(q.x());
-    cloud->points[cell].y = static_cast<float>(q.y());
-    cloud->points[cell].z = static_cast<float>(q.z());
+  result.organized = result.layout_note.empty();
+  if (result.organized) {
+    result.line_lengths = std::move(layout.line_lengths);
+    result.lines_top_down = layout.top_down;
+    fillOrganized(raw, layout, options, result);
+  } else {
+    result.layout_note += "; written unorganized";
+    fillUnorganized(raw, options, result);
   }
-  cloud->is_dense = std::all_of(cloud->points.begin(), cloud->points.end(),
-                                [](const pcl::PointXYZ& p) { return std::isfinite(p.x); });
-  result.cloud = cloud;
-  result.raw_points = n;
-  result.fan_step_deg = step;
   return result;
 }
 

@@ -35,6 +35,11 @@
 /// (left/right) and degenerate to almost a single point. Points on the robot itself (ranges of
 /// about 10 cm) are kept as points, not removed.
 ///
+/// Scans without a recoverable layout (Hannover1: a yawing scanner whose files drop the
+/// missing returns, so no grid fits the point order) are read unorganized instead: height 1,
+/// every return in file order (UosScan::organized, UosScan::layout_note). Such sets may give
+/// their points in a frame whose origin is not the scanner; uos_sensor.h finds where it sits.
+///
 /// (Version 0.2.0 and earlier made the raw lines the columns, so the classifier needed
 /// --profile-axis rows for 3DTK scans.)
 
@@ -61,25 +66,50 @@ struct UosReadOptions
   /// also starts a new raw line (catches a line that ends early followed by one that starts
   /// late). Successive lines of the samples differ by about 0.52°, points of one line by <1e-3°.
   double pitch_break_deg = 0.1;
+  /// The recovered grid is the scan's layout only if at least this share of its cells holds a
+  /// point of its own (returns and no-returns alike) and at most max_unplaced_ratio of the
+  /// points collide or fall outside it; otherwise the scan is read unorganized. From the data:
+  /// the 3DTK samples fill 100 % of their 360 x 226 grid with no collision; Hannover1, which
+  /// drops its missing returns and turns vertical fans about the vertical axis, recovers grids
+  /// of 4-18 million cells for 14-22 thousand points (< 0.2 % filled). A quarter still keeps a
+  /// scan of many short lines organized (half-empty grids are real: lines cut short), while a
+  /// grid that loses over 5 % of the points to collisions would drop them silently, where the
+  /// unorganized cloud keeps every return.
+  double min_fill_ratio = 0.25;
+  double max_unplaced_ratio = 0.05;
 };
 
-/// One 3DTK scan read and organized.
+/// One 3DTK scan read, organized where its layout is recoverable.
 struct UosScan
 {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;  ///< organized, project frame, metres, NaN = no return
+  /// Project frame, metres. Organized: NaN = no return. Unorganized (organized = false):
+  /// height 1, every point with a return in file order, no-returns dropped.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
+  bool organized = true;                      ///< false: no scan grid fits the points
+  std::string layout_note;                    ///< why unorganized, one line for the user ("" if organized)
   std::size_t raw_points = 0;                 ///< points in the .3d file
   std::size_t max_range_points = 0;           ///< no-return points (now NaN in the cloud)
-  std::size_t unplaced_points = 0;            ///< points that fell on an occupied or out-of-range cell
-  std::vector<std::size_t> line_lengths;      ///< raw points of each detected raw line, file order
+  std::size_t unplaced_points = 0;            ///< organized: fell on an occupied or out-of-range cell;
+                                              ///< unorganized: at (0,0,0), without direction
+  std::vector<std::size_t> line_lengths;      ///< raw points of each detected raw line, file order (organized)
   bool lines_top_down = false;                ///< raw lines ran from high to low pitch: row 0 = last line
-  double fan_step_deg = 0.0;                  ///< angular step between fan indices, from the data
+  double fan_step_deg = 0.0;                  ///< angular step between fan indices, from the data (0: none)
 };
+
+/// The points of a .3d file as written: 3DTK frame and units (cm), file order. Throws IoError
+/// (missing file, a directory, unreadable) or InputError (non-numeric or truncated line, naming
+/// file and line; empty file).
+std::vector<Eigen::Vector3d>
+readUosPoints(const std::string& path);
 
 /// Reads a 3DTK .3d file and recovers the organized layout from the point order: a raw line
 /// ends where the fan angle (angle from 3DTK's +x axis, 0..180°) falls back or the pitch of
 /// the fan plane jumps; each point goes to column round(fan angle / fan step) of its line's row;
-/// short lines are padded with NaN. Throws IoError (missing file, a directory, unreadable) or InputError
-/// (non-numeric or truncated line, naming file and line; empty file; no usable points).
+/// short lines are padded with NaN. Where no grid fits (UosReadOptions: too large for the
+/// points, too empty, or too many collisions, e.g. a scan that drops its missing returns, or a
+/// yawing scanner whose fans are not 3DTK's), the scan is returned unorganized instead, with
+/// organized = false and the reason in layout_note; no scan is refused for its point count.
+/// Throws as readUosPoints().
 UosScan
 readUosScan(const std::string& path, const UosReadOptions& options = UosReadOptions());
 
