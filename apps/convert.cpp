@@ -1,6 +1,6 @@
 /// pcl_semantic_convert: turns raw scans into a sequence directory (see sequence_io.h).
 ///
-///   pcl_semantic_convert --format {3dtk,profiles,kitti,cloud} IN OUT [--poses FILE]
+///   pcl_semantic_convert --format {3dtk,profiles,kitti,cloud} IN OUT [--poses FILE] [--sensor X,Y,Z|origin]
 ///
 /// IN:  3dtk     a directory of scanNNN.3d files, each with its scanNNN.pose
 ///      profiles a .pcd file or a directory of .pcd files, unorganized in raw profile order
@@ -21,6 +21,11 @@
 ///      poses/NN.txt beside sequences/NN) holds the left camera's poses P_k; line k belongs to
 ///      the k-th .bin in sorted order. They are written in the Velodyne frame,
 ///      T_velo_k = Tr^-1 P_k Tr with Tr (Velodyne -> cam0) from calib.txt.
+/// Sensor (3dtk): where the scanner sits in the points' frame becomes every scan's VIEWPOINT
+///      (sensor_origin_). Estimated once per folder (uos_sensor.h: the median over up to 16
+///      evenly spaced scans of the height from which consecutive beams are one fixed step
+///      apart), or --sensor X,Y,Z (metres, project frame), or --sensor origin (0,0,0: the
+///      points' origin). Points and poses are not moved, only the viewpoint is set.
 /// Nothing is left behind on error: every file is written atomically and the files of a failed
 /// run are removed again.
 
@@ -31,6 +36,7 @@
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/io/uos_reader.h>
+#include <pcl_semantic/io/uos_sensor.h>
 #include <tool_support/natural_order.h>
 
 #include <algorithm>
@@ -56,8 +62,10 @@ namespace
 {
 const char* const kUsage =
     "usage: pcl_semantic_convert --format {3dtk,profiles,kitti,cloud} IN OUT [--poses FILE]\n"
-    "  IN   3dtk: directory of scanNNN.3d + scanNNN.pose (a pitching scanner; written as DESIGN.md's\n"
-    "       layout, one column per vertical profile)\n"
+    "                            [--sensor X,Y,Z|origin]\n"
+    "  IN   3dtk: directory of scanNNN.3d + scanNNN.pose (a pitching scanner: written as DESIGN.md's\n"
+    "       layout, one column per vertical profile; where no scan grid fits the points, e.g. the\n"
+    "       scan drops its missing returns: unorganized, every return, and the reason is printed)\n"
     "       profiles: .pcd file or directory of raw profile-ordered .pcd scans\n"
     "       kitti: KITTI sequence folder (velodyne/*.bin, calib.txt, poses.txt or the dataset's\n"
     "       poses/NN.txt: camera-frame ground truth, line k = k-th .bin), or .bin file(s)\n"
@@ -68,6 +76,11 @@ const char* const kUsage =
     "  --poses FILE  odometry: TUM ('index tx ty tz qx qy qz qw', or 'timestamp ...': line k = scan k)\n"
     "       or KITTI (12 numbers, 3x4 [R|t], line k = scan k) poses of the sensor frame in the map\n"
     "       frame; default: 3dtk .pose files, else none (no odometry.txt).\n"
+    "  --sensor X,Y,Z|origin  3dtk: the scanner's position in the points' frame (metres, project\n"
+    "       frame: x forward, y left, z up), written as every scan's VIEWPOINT; origin: (0,0,0).\n"
+    "       Default: estimated per folder (the height above the points' origin from which\n"
+    "       consecutive beams are one fixed angular step apart, median over up to 16 scans);\n"
+    "       (0,0,0) where the evidence is weak. Points and odometry are not moved.\n"
     "  Inputs are taken in natural order (scan2 < scan10).\n";
 
 /// Bad command line: main prints the message and the usage, exits 2.
@@ -80,7 +93,23 @@ struct Options
 {
   std::string format, input, output;
   std::optional<std::string> poses;
+  std::optional<std::string> sensor;  ///< --sensor as given: "origin" or X,Y,Z
+  std::optional<Eigen::Vector3f> sensor_position;  ///< --sensor X,Y,Z parsed
 };
+
+/// --sensor's X,Y,Z: three comma-separated finite numbers; UsageError naming the flag otherwise.
+Eigen::Vector3f
+parseSensorPosition(const std::string& text)
+{
+  std::stringstream in(text);
+  Eigen::Vector3f v;
+  char comma1 = 0, comma2 = 0;
+  std::string rest;
+  if (!(in >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' || (in >> rest) ||
+      !v.allFinite())
+    throw UsageError("--sensor expects X,Y,Z (metres) or origin, got '" + text + "'");
+  return v;
+}
 
 Options
 parseArguments(int argc, char** argv)
@@ -98,6 +127,8 @@ parseArguments(int argc, char** argv)
       options.format = value();
     else if (arg == "--poses")
       options.poses = value();
+    else if (arg == "--sensor")
+      options.sensor = value();
     else if (arg.size() > 1 && arg[0] == '-')
       throw UsageError("unknown option " + arg);
     else
@@ -112,6 +143,10 @@ parseArguments(int argc, char** argv)
     throw UsageError("expected IN and OUT, got " + std::to_string(positional.size()) + " arguments");
   options.input = positional[0];
   options.output = positional[1];
+  if (options.sensor && options.format != "3dtk")
+    throw UsageError("--sensor applies to --format 3dtk only (the other formats keep their sensor frame)");
+  if (options.sensor && *options.sensor != "origin")
+    options.sensor_position = parseSensorPosition(*options.sensor);
   return options;
 }
 
@@ -288,8 +323,12 @@ convertScan(const std::string& format, const std::string& file)
   if (format == "3dtk") {
     const UosScan scan = readUosScan(file);
     out.cloud = scan.cloud;
-    out.note = std::to_string(scan.line_lengths.size()) + " raw lines, " + std::to_string(scan.max_range_points) +
-               " max-range, " + std::to_string(scan.unplaced_points) + " unplaced";
+    if (scan.organized)
+      out.note = std::to_string(scan.line_lengths.size()) + " raw lines, " + std::to_string(scan.max_range_points) +
+                 " max-range, " + std::to_string(scan.unplaced_points) + " unplaced";
+    else
+      out.note = "unorganized: " + scan.layout_note + "; " + std::to_string(scan.max_range_points) +
+                 " max-range dropped";
   } else if (format == "profiles") {
     const auto raw = loadScan(file);
     const OrganizedProfiles organized = organizeProfiles(*raw, ProfileOrganizerOptions(), file);
@@ -316,6 +355,39 @@ countValid(const pcl::PointCloud<pcl::PointXYZ>& cloud)
   return static_cast<std::size_t>(std::count_if(cloud.points.begin(), cloud.points.end(), [](const auto& p) {
     return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
   }));
+}
+
+/// The 3dtk folder's scanner position (project frame, m) per --sensor, else estimated from up
+/// to 16 evenly spaced scans (uos_sensor.h); prints which was used.
+Eigen::Vector3f
+uosSensorPosition(const Options& options, const std::vector<std::string>& inputs)
+{
+  std::cout << "sensor: ";
+  if (options.sensor_position) {
+    const Eigen::Vector3f& p = *options.sensor_position;
+    std::cout << "given (--sensor) " << p.x() << "," << p.y() << "," << p.z() << " m" << std::endl;
+    return p;
+  }
+  if (options.sensor) {
+    std::cout << "origin (--sensor origin): 0,0,0" << std::endl;
+    return Eigen::Vector3f::Zero();
+  }
+  const std::size_t count = std::min<std::size_t>(16, inputs.size());
+  std::vector<UosSensorEstimate> estimates;
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t k = count == 1 ? 0 : (i * (inputs.size() - 1) + (count - 1) / 2) / (count - 1);
+    estimates.push_back(estimateUosSensorHeight(readUosPoints(inputs[k])));
+  }
+  const UosFolderSensor folder = combineUosSensorEstimates(estimates);
+  if (!folder.found) {
+    std::cout << "origin 0,0,0, not estimated: " << folder.reason << " (give --sensor X,Y,Z)" << std::endl;
+    return Eigen::Vector3f::Zero();
+  }
+  const Eigen::Vector3f p = folder.position.cast<float>();
+  std::printf("estimated %.3f,%.3f,%.3f m (median of %zu of %zu scans, %zu profiles; heights within %.1f cm)\n",
+              p.x(), p.y(), p.z(), folder.scans_found, folder.scans_examined, folder.profiles, folder.spread_cm);
+  std::fflush(stdout);
+  return p;
 }
 
 /// Removes the files of a failed run (and OUT itself if this run created it).
@@ -373,8 +445,13 @@ run(const Options& options)
     guard.created_directory = true;
   }
 
+  // Only the viewpoint is set: the points and odometry.txt stay in the frame they are given in.
+  const std::optional<Eigen::Vector3f> sensor =
+      options.format == "3dtk" ? std::optional<Eigen::Vector3f>(uosSensorPosition(options, inputs)) : std::nullopt;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const Converted scan = convertScan(options.format, inputs[i]);
+    if (sensor)
+      scan.cloud->sensor_origin_ = Eigen::Vector4f(sensor->x(), sensor->y(), sensor->z(), 0.0f);
     const fs::path target = guard.directory / scanFileName(static_cast<int>(i));
     saveScan(target.string(), *scan.cloud);
     guard.written.push_back(target);

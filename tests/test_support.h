@@ -2,7 +2,10 @@
 /// \file test_support.h
 /// Small helpers shared by the tests: running the tools, a deterministic generator.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -119,3 +122,37 @@ sampleDataRequired()
                    << " (the shared data folder beside the clone; set PCL_SEMANTIC_DATA_DIR at configure time)"; \
     }                                                                                                \
   } while (0)
+
+namespace test_support
+{
+/// Writes a synthetic 3DTK .3d scan as a yawing 2D laser at height_cm above the points' origin
+/// would record it (3DTK frame, cm, 0.1 cm as Hannover1): vertical fans every 2° of azimuth,
+/// beams from -40° to +50° in 1° steps, in a 12 m x 8 m yard (ground y = 0, walls 3 m high).
+/// Missing returns are dropped, not written: beams over the walls (sky) and every 7th beam.
+/// Returns the number of points written.
+inline std::size_t
+writeYawingUosScan(const std::string& path, double height_cm)
+{
+  std::ofstream out(path);
+  std::size_t written = 0, beam_count = 0;
+  const double deg = M_PI / 180.0;
+  for (int profile = 0; profile < 180; ++profile) {
+    const double azimuth = profile * 2.0 * deg;
+    for (int beam = 0; beam <= 90; ++beam) {
+      const double elevation = (-40.0 + beam) * deg;
+      const double dx = std::cos(elevation) * std::sin(azimuth), dy = std::sin(elevation),
+                   dz = std::cos(elevation) * std::cos(azimuth);
+      const double t_wall = std::min(dx != 0.0 ? 600.0 / std::abs(dx) : 1e9, dz != 0.0 ? 400.0 / std::abs(dz) : 1e9);
+      const double t = dy < 0.0 ? std::min(t_wall, height_cm / -dy) : t_wall;
+      const double y = height_cm + t * dy;
+      if (y > 300.0 || ++beam_count % 7 == 0)
+        continue;  // no return: dropped
+      char line[96];
+      std::snprintf(line, sizeof line, "%.1f %.1f %.1f\n", t * dx, y, t * dz);
+      out << line;
+      ++written;
+    }
+  }
+  return written;
+}
+} // namespace test_support

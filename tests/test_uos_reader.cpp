@@ -1,5 +1,6 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/uos_reader.h>
+#include <pcl_semantic/io/uos_sensor.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/common/point_types.h>
 
@@ -363,4 +364,115 @@ TEST(UosReader, CorruptPoseFiles)
   // 3DTK x, i.e. our forward (x) goes to our right (-y).
   EXPECT_LT((pose.linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
   EXPECT_LT((pose.translation() - Eigen::Vector3d(3.0, -1.0, 2.0)).norm(), 1e-12);
+}
+
+TEST(UosReader, ScanThatDropsItsMissingReturnsIsReadUnorganizedWithEveryReturn)
+{
+  TempDir dir;
+  // A yawing scanner 87.3 cm above the points' origin, missing returns dropped (as Hannover1):
+  // no grid fits the point order, so every written point comes back, in file order.
+  const std::string path = dir.path.string() + "/scan000.3d";
+  const std::size_t written = test_support::writeYawingUosScan(path, 87.3);
+  ASSERT_GT(written, 5000u);
+  const UosScan scan = readUosScan(path);
+  EXPECT_FALSE(scan.organized);
+  EXPECT_NE(scan.layout_note.find("no scan grid fits"), std::string::npos) << scan.layout_note;
+  EXPECT_EQ(scan.layout_note.find('\n'), std::string::npos);
+  EXPECT_EQ(scan.raw_points, written);
+  ASSERT_EQ(scan.cloud->height, 1u);
+  ASSERT_EQ(scan.cloud->size(), written);
+  EXPECT_TRUE(scan.cloud->is_dense);
+  EXPECT_EQ(countNaN(*scan.cloud), 0u);
+  const std::vector<Eigen::Vector3d> raw = readUosPoints(path);
+  ASSERT_EQ(raw.size(), written);
+  for (std::size_t k = 0; k < raw.size(); k += 97) {
+    const Eigen::Vector3d q = uosPointToProjectFrame(raw[k]);
+    EXPECT_NEAR(scan.cloud->points[k].x, q.x(), 1e-5);
+    EXPECT_NEAR(scan.cloud->points[k].y, q.y(), 1e-5);
+    EXPECT_NEAR(scan.cloud->points[k].z, q.z(), 1e-5);
+  }
+  // The ground lies at z = 0 in the project frame (3DTK y = 0), below the scanner.
+  const auto lowest = std::min_element(scan.cloud->points.begin(), scan.cloud->points.end(),
+                                       [](const auto& a, const auto& b) { return a.z < b.z; });
+  EXPECT_NEAR(lowest->z, 0.0, 1e-3);
+}
+
+TEST(UosReader, NoReturnsAndOriginPointsAreDroppedFromAnUnorganizedScan)
+{
+  TempDir dir;
+  std::string text = "0 0 0\n";  // no direction
+  for (int k = 0; k < 50; ++k)
+    text += std::to_string(100 + 37 * k % 400) + " " + std::to_string(-50 + 13 * k % 90) + " " +
+            std::to_string(200 - 7 * k) + "\n";
+  text += "0 2000 2600\n";  // 32.8 m: the no-return value
+  const UosScan scan = readUosScan(dir.write("scan000.3d", text));
+  ASSERT_FALSE(scan.organized) << scan.layout_note;
+  EXPECT_EQ(scan.raw_points, 52u);
+  EXPECT_EQ(scan.max_range_points, 1u);
+  EXPECT_EQ(scan.unplaced_points, 1u);
+  EXPECT_EQ(scan.cloud->size(), 50u);
+  EXPECT_EQ(scan.cloud->height, 1u);
+}
+
+TEST(UosReader, SensorHeightOfAYawingScannerWithDroppedReturns)
+{
+  TempDir dir;
+  for (const double height : {87.3, 142.0}) {
+    SCOPED_TRACE(height);
+    const std::string path = dir.path.string() + "/scan.3d";
+    test_support::writeYawingUosScan(path, height);
+    const UosSensorEstimate estimate = estimateUosSensorHeight(readUosPoints(path));
+    ASSERT_TRUE(estimate.found) << estimate.reason;
+    EXPECT_NEAR(estimate.height_cm, height, 2.0);
+    EXPECT_NEAR(estimate.step_deg, 1.0, 0.01);
+    EXPECT_LT(estimate.relative_spread, 0.05);
+    EXPECT_GT(estimate.profiles, 150u);  // 180 fans, the sky and every 7th beam missing
+  }
+}
+
+TEST(UosReader, SensorEstimateOfTheOrganizedSamplesIsTheOrigin)
+{
+  REQUIRE_SAMPLES();
+  // Their pitching scanner sits at the points' origin: the fans converge there.
+  for (const std::string name : {"scan000.3d", "scan001.3d", "scan002.3d"}) {
+    SCOPED_TRACE(name);
+    const UosSensorEstimate estimate = estimateUosSensorHeight(readUosPoints(samplePath(name)));
+    ASSERT_TRUE(estimate.found) << estimate.reason;
+    EXPECT_NEAR(estimate.height_cm, 0.0, 1.0);
+    EXPECT_NEAR(estimate.step_deg, 0.5, 1e-3);
+  }
+}
+
+TEST(UosReader, SensorEstimateRefusesToGuessWithoutFans)
+{
+  // Points in no beam order: no height makes consecutive points one step apart.
+  std::vector<Eigen::Vector3d> scattered;
+  test_support::Lcg rng{42};
+  for (int k = 0; k < 3000; ++k)
+    scattered.emplace_back(100.0 * rng.dyadic(8), 50.0 * rng.dyadic(4), 100.0 * rng.dyadic(8));
+  const UosSensorEstimate estimate = estimateUosSensorHeight(scattered);
+  EXPECT_FALSE(estimate.found);
+  EXPECT_FALSE(estimate.reason.empty());
+  // Too few points: no estimate either.
+  const UosSensorEstimate few = estimateUosSensorHeight({Eigen::Vector3d(100, 0, 100), Eigen::Vector3d(100, 1, 100)});
+  EXPECT_FALSE(few.found);
+
+  // A folder: the median of the scans that found one, only if most did and they agree.
+  UosSensorEstimate at = [] { UosSensorEstimate e; e.found = true; e.profiles = 10; return e; }();
+  std::vector<UosSensorEstimate> scans(5, at);
+  for (std::size_t k = 0; k < scans.size(); ++k)
+    scans[k].height_cm = 108.0 + k;
+  UosFolderSensor folder = combineUosSensorEstimates(scans);
+  ASSERT_TRUE(folder.found) << folder.reason;
+  EXPECT_NEAR(folder.position.z(), 1.10, 1e-12);
+  EXPECT_EQ(folder.position.head<2>(), Eigen::Vector2d::Zero());
+  EXPECT_EQ(folder.profiles, 50u);
+  scans[0].height_cm = scans[1].height_cm = 20.0;
+  scans[2].height_cm = 300.0;
+  EXPECT_FALSE(combineUosSensorEstimates(scans).found);  // they disagree
+  std::vector<UosSensorEstimate> mostly_none(3);
+  mostly_none[0] = at;
+  folder = combineUosSensorEstimates(mostly_none);
+  EXPECT_FALSE(folder.found);
+  EXPECT_NE(folder.reason.find("1 of 3"), std::string::npos) << folder.reason;
 }

@@ -341,7 +341,6 @@ readUosScan(const std::string& path, const UosReadOptions& options)
     result.lines_top_down = layout.top_down;
     fillOrganized(raw, layout, options, result);
   } else {
-    result.layout_note += "; written unorganized";
     fillUnorganized(raw, options, result);
   }
   return result;
