@@ -125,6 +125,9 @@ TEST(ConvertApp, ThreeDtkSamplesBecomeASequence)
   EXPECT_EQ(scan0->height, 226u);
   EXPECT_EQ(countValid(*scan0), 81360u - 1481u);  // all but the max-range points
   EXPECT_NEAR(scan0->at(90, 100).x, 0.944822, 1e-6);  // the hand-converted point of test_uos_reader
+  // Their scanner sits at the points' origin, and the estimate finds it there.
+  EXPECT_NE(run.out.find("sensor: estimated 0.000,0.000,0.000 m (median of 3 of 3 scans"), std::string::npos) << run.out;
+  EXPECT_LT(scan0->sensor_origin_.head<3>().norm(), 0.01f);
   // Odometry = the converted .pose files.
   ASSERT_EQ(seq.odometry.size(), 3u);
   EXPECT_TRUE(seq.odometry[0].isApprox(Eigen::Isometry3d::Identity(), 1e-9));
@@ -628,4 +631,108 @@ TEST(ConvertApp, TumPosesWithTimestampsAreMatchedByOrderAndSaySo)
   EXPECT_EQ(countLines(extra.err, "\n"), 1u) << extra.err;
   EXPECT_NE(extra.err.find(stamped + ": 3 poses without scan indices"), std::string::npos) << extra.err;
   EXPECT_FALSE(fs::exists(tmp / "seq_extra"));
+}
+
+namespace
+{
+/// A 3dtk folder of `count` synthetic yawing scans (test_support::writeYawingUosScan) at
+/// height_cm, with identity poses; returns the points of each.
+std::vector<std::size_t>
+writeYawingFolder(const std::string& folder, int count, double height_cm)
+{
+  fs::create_directories(folder);
+  std::vector<std::size_t> points;
+  for (int i = 0; i < count; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/scan%03d", i);
+    points.push_back(test_support::writeYawingUosScan(folder + name + ".3d", height_cm));
+    std::ofstream(folder + name + ".pose") << "0 0 " << 100 * i << "\n0 0 0\n";
+  }
+  return points;
+}
+} // namespace
+
+TEST(ConvertApp, ThreeDtkScansWithDroppedReturnsBecomeUnorganizedWithTheEstimatedViewpoint)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  const std::vector<std::size_t> points = writeYawingFolder(tmp / "in", 3, 123.4);
+  const RunResult run = runApp("--format 3dtk '" + (tmp / "in") + "' '" + (tmp / "out") + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("sensor: estimated 0.000,0.000,1.2"), std::string::npos) << run.out;
+  EXPECT_EQ(countLines(run.out, "unorganized: no scan grid fits"), 3u) << run.out;
+  const ScanSequence seq = readSequenceDirectory(tmp / "out");
+  ASSERT_EQ(seq.scan_files.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto scan = loadScan(seq.scan_files[i]);
+    EXPECT_EQ(scan->height, 1u);
+    EXPECT_EQ(scan->size(), points[i]);  // every return
+    EXPECT_EQ(countValid(*scan), points[i]);
+    EXPECT_NEAR(scan->sensor_origin_.z(), 1.234, 0.03);
+    EXPECT_EQ(scan->sensor_origin_.x(), 0.0f);
+    EXPECT_EQ(scan->sensor_origin_.y(), 0.0f);
+  }
+  // Only the viewpoint is set: odometry stays the .pose files' (scan k 1 m further along 3DTK z).
+  ASSERT_EQ(seq.odometry.size(), 3u);
+  EXPECT_LT((seq.odometry[2].translation() - Eigen::Vector3d(2.0, 0.0, 0.0)).norm(), 1e-9);
+
+  // --sensor overrides the estimate; origin keeps (0,0,0).
+  const RunResult given = runApp("--format 3dtk '" + (tmp / "in") + "' '" + (tmp / "given") + "' --sensor 0.1,-0.2,1.5");
+  ASSERT_EQ(given.exit_code, 0) << given.err;
+  EXPECT_NE(given.out.find("sensor: given (--sensor) 0.1,-0.2,1.5 m"), std::string::npos) << given.out;
+  const auto given_scan = loadScan(tmp / "given/scan001.pcd");
+  EXPECT_LT((given_scan->sensor_origin_.head<3>() - Eigen::Vector3f(0.1f, -0.2f, 1.5f)).norm(), 1e-6f);
+  const RunResult origin = runApp("--format 3dtk '" + (tmp / "in") + "' '" + (tmp / "origin") + "' --sensor origin");
+  ASSERT_EQ(origin.exit_code, 0) << origin.err;
+  EXPECT_NE(origin.out.find("sensor: origin (--sensor origin)"), std::string::npos) << origin.out;
+  EXPECT_EQ(loadScan(tmp / "origin/scan002.pcd")->sensor_origin_.head<3>().norm(), 0.0f);
+}
+
+TEST(ConvertApp, MalformedSensorExitsWithUsageNamingTheFlag)
+{
+  REQUIRE_APP();
+  TempDir tmp;
+  writeYawingFolder(tmp / "in", 1, 100.0);
+  for (const std::string value : {"1,2", "1,2,3,4", "a,b,c", "1;2;3", "nan,0,0", "", "Origin"}) {
+    const RunResult run = runApp("--format 3dtk '" + (tmp / "in") + "' '" + (tmp / "out") + "' --sensor '" + value + "'");
+    EXPECT_EQ(run.exit_code, 2) << value;
+    EXPECT_NE(run.err.find("--sensor expects X,Y,Z (metres) or origin, got '" + value + "'"), std::string::npos)
+        << run.err;
+    EXPECT_FALSE(fs::exists(tmp / "out"));
+  }
+  const RunResult missing = runApp("--format 3dtk '" + (tmp / "in") + "' '" + (tmp / "out") + "' --sensor");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("--sensor needs a value"), std::string::npos) << missing.err;
+  const RunResult other = runApp("--format cloud '" + (tmp / "in") + "' '" + (tmp / "out") + "' --sensor 0,0,1");
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_NE(other.err.find("--sensor applies to --format 3dtk only"), std::string::npos) << other.err;
+}
+
+TEST(ConvertApp, Hannover1ConvertsUnorganizedWithTheScannerAboveTheGround)
+{
+  REQUIRE_APP();
+  const std::string input = kData + "/hannover1_001_065/scans";
+  REQUIRE_SAMPLE_DATA(input + "/scan001.3d");
+  TempDir tmp;
+  const RunResult run = runApp("--format 3dtk '" + input + "' '" + (tmp / "h1") + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(countLines(run.out, "unorganized: no scan grid fits"), 65u);
+  EXPECT_NE(run.out.find("sensor: estimated 0.000,0.000,1.0"), std::string::npos) << run.out;
+  const ScanSequence seq = readSequenceDirectory(tmp / "h1");
+  ASSERT_EQ(seq.scan_files.size(), 65u);
+  ASSERT_EQ(seq.odometry.size(), 65u);
+  EXPECT_LT((seq.odometry[10].matrix() - readUosPose(input + "/scan011.pose").matrix()).cwiseAbs().maxCoeff(), 1e-6);
+  for (const std::size_t i : {0, 32, 64}) {
+    SCOPED_TRACE(i);
+    const auto scan = loadScan(seq.scan_files[i]);
+    EXPECT_EQ(scan->height, 1u);
+    EXPECT_EQ(countValid(*scan), scan->size());
+    // The scanner, found from the beams' convergence (1.095 m when written), stands about 1.1 m
+    // above the ground, which lies near z = 0 in this frame.
+    EXPECT_GT(scan->sensor_origin_.z(), 1.03f);
+    EXPECT_LT(scan->sensor_origin_.z(), 1.15f);
+    EXPECT_EQ(scan->sensor_origin_.head<2>().norm(), 0.0f);
+  }
+  // Every point of scan001.3d is a return (Hannover1 drops its missing ones): all 13725 kept.
+  EXPECT_EQ(loadScan(seq.scan_files[0])->size(), 13725u);
 }
