@@ -42,3 +42,8 @@ foreach(src ${BENCH_SOURCES})
 endforeach()
 # Only bench_scaling counts its heap: heap_meter.cpp replaces malloc in the program that links it.
 target_sources(bench_scaling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/heap_meter.cpp)
+
+# Not a bench (no timing): the sequence evaluator docs/bench/run_sequences.sh calls per row.
+add_executable(evaluate_sequence ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_sequence.cpp)
+target_link_libraries(evaluate_sequence PRIVATE pcl_semantic_bench_support pcl_semantic_tool_support)
+set_target_properties(evaluate_sequence PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

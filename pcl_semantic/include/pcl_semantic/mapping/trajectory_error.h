@@ -2,6 +2,8 @@
 /// \file trajectory_error.h
 /// Error of an estimated trajectory against ground truth, both in one map frame.
 
+#include <pcl_semantic/mapping/sequence_error.h>
+
 #include <Eigen/Geometry>
 #include <vector>
 
@@ -21,6 +23,15 @@ struct TrajectoryError
 TrajectoryError
 compareTrajectories(const std::vector<Eigen::Isometry3d>& estimated,
                     const std::vector<Eigen::Isometry3d>& groundtruth);
+
+/// Evaluates a scan sequence's estimated poses against a reference, matched by order: the
+/// ATE (as compareTrajectories), the loop end, the error of each consecutive relative pose,
+/// the reference's path length and the drift (see SequenceError). `step_threshold_m` is the
+/// step error steps_over_threshold counts above. Throws InputError if the lists differ in
+/// length or hold fewer than two poses.
+SequenceError
+evaluateSequence(const std::vector<Eigen::Isometry3d>& estimated,
+                 const std::vector<Eigen::Isometry3d>& reference, double step_threshold_m = 0.10);
 
 /// Rotation angle of a rotation matrix, degrees.
 double
