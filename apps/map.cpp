@@ -127,6 +127,21 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
       .member("tree_build_ms", r.registration.build_ms)
       .member("classify_ms", r.classify_ms)
       .member("reduce_ms", r.reduce_ms);
+  json.member("sensor_origin", std::to_string(r.sensor_origin.x()) + "," + std::to_string(r.sensor_origin.y()) + "," +
+                                   std::to_string(r.sensor_origin.z()))
+      .member("median_range_m", r.median_range);
+  json.key("attempts").beginArray(true);
+  for (const auto& a : r.attempts) {
+    json.beginObject(true).member("start", a.start).member("first_max_distance_m", a.first_max_distance)
+        .member("max_iterations", a.max_iterations).member("iterations", a.registration.iterations)
+        .member("converged", a.registration.converged).member("close_share", a.close_share)
+        .member("kept", a.kept);
+    json.key("doubts").beginArray(true);
+    for (const auto& d : a.doubts)
+      json.value(d);
+    json.endArray().endObject();
+  }
+  json.endArray();
   json.key("warnings").beginArray(true);
   for (const auto& w : r.warnings)
     json.value(w);

@@ -244,9 +244,11 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
   const ScanMapper::ScanRecord second = mapper.addScan(scans[1].cloud); // no velocity known yet: from scan 0's pose
   EXPECT_EQ(second.prediction, ScanMapper::Prediction::PreviousPose);
   EXPECT_TRUE(isNear(second.initial_pose, pose0));
-  // d_max started at 3 sigma of the prior (no prediction error seen yet).
+  // d_max started at 3 sigma of the prior (no prediction error seen yet), at most half the
+  // scan's median range.
   ASSERT_FALSE(second.registration.per_iteration.empty());
-  EXPECT_DOUBLE_EQ(second.registration.per_iteration.front().max_distance, 3 * second.predicted_sigma);
+  EXPECT_DOUBLE_EQ(second.registration.per_iteration.front().max_distance,
+                   std::min(3 * second.predicted_sigma, 0.5 * second.median_range));
   EXPECT_DOUBLE_EQ(second.predicted_sigma, ScanMapper::Options().adaptive.initial_sigma);
   EXPECT_DOUBLE_EQ(second.registration.per_iteration.back().max_distance,
                    ScanMapper::Options().adaptive.final_max_distance);
@@ -325,11 +327,14 @@ TEST(MapApp, AScanAtTheIterationCapSaysWhyInTheReport)
   const auto run =
       test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--max-iterations", "3", "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.err.find("scan001.pcd: registration did not converge (iteration cap (3 iterations) before the last "
-                         "d_max"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("scan001.pcd: registration did not converge (iteration cap ("), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("scan001.pcd: doubtful from its prediction; retried"), std::string::npos) << run.err;
+  // The first attempt's reason, and the retries (3 times the cap), are in the report.
   const std::string report = test_support::slurp(dir / "map/report.json");
-  EXPECT_NE(report.find("\"stop_reason\": \"iteration cap (3 iterations) before the last d_max: at step 1"),
+  EXPECT_NE(report.find("scan001.pcd: registration did not converge (iteration cap (3 iterations) before the last d_max: "
+                        "at step 1"),
             std::string::npos) << report;
+  EXPECT_NE(report.find("\"max_iterations\": 9"), std::string::npos) << report;
 }
 
 namespace
@@ -676,4 +681,120 @@ TEST(ScanMapper, WithAllPointsTheMetascanHoldsMedianFilteredRanges)
   EXPECT_EQ(secondTarget(0.1, true), secondTarget(0.1, false));
   EXPECT_FALSE(ScanMapper::Options::paper().local_map.median);
   EXPECT_FALSE(ScanMapper::Options::paper().visibility.cull_back_faces);
+}
+
+namespace
+{
+/// Yaw `degrees` about the sensor's up axis.
+Eigen::Isometry3d
+yawed(const Eigen::Isometry3d& pose, double degrees)
+{
+  return pose * Eigen::AngleAxisd(degrees * M_PI / 180, Eigen::Vector3d::UnitZ());
+}
+
+/// `n` stops from `start`, `step` metres apart along its x axis, turned by `turn` degrees
+/// to alternating sides: short steps, so the arena's 1 m beams cannot alias them.
+std::vector<Eigen::Isometry3d>
+zigzag(const Eigen::Isometry3d& start, int n, double step, double turn)
+{
+  std::vector<Eigen::Isometry3d> stops;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Isometry3d pose = start;
+    pose.translation() += start.rotation() * Eigen::Vector3d(step * i, 0.0, 0.0);
+    stops.push_back(yawed(pose, i % 2 ? turn : -turn));
+  }
+  return stops;
+}
+
+/// The largest translation (m) and rotation (degrees) error of a consecutive relative pose.
+std::pair<double, double>
+worstStep(const std::vector<Eigen::Isometry3d>& poses, const std::vector<Eigen::Isometry3d>& truth)
+{
+  double t = 0.0, r = 0.0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Eigen::Isometry3d e = (truth[i - 1].inverse() * truth[i]).inverse() * (poses[i - 1].inverse() * poses[i]);
+    t = std::max(t, e.translation().norm());
+    r = std::max(r, rotationAngleDeg(e.rotation()));
+  }
+  return {t, r};
+}
+} // namespace
+
+TEST(ScanMapper, ADoubtfulStepIsRetriedFromTheOtherStartsAndTheMostConsistentKept)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  sim.setRobot(RobotModel::none()); // no self-hits to pull the steps towards no motion
+  const auto truth = zigzag(sim.groundTruthPath(1, 3)[0], 2, 0.2, 3.0);
+  const auto first = sim.simulate(truth[0], 1).cloud, second = sim.simulate(truth[1], 2).cloud;
+  // Odometry 1.5 m and 35° off: far beyond the 0.3 m its schedule assumes; the previous
+  // pose is 0.2 m and 6° off.
+  Eigen::Isometry3d wrong = yawed(truth[1], 35);
+  wrong.translation() += Eigen::Vector3d(1.0, -1.1, 0.0);
+  const std::vector<Eigen::Isometry3d> odometry{truth[0], wrong};
+  ScanMapper::Options no_retry;
+  no_retry.retry.enabled = false;
+  ScanMapper once;
+  once.setOptions(no_retry);
+  once.addScan(first, odometry[0]);
+  const ScanMapper::ScanRecord lost = once.addScan(second, odometry[1], "second.pcd");
+  EXPECT_EQ(lost.attempts.size(), 1u);
+  ASSERT_FALSE(lost.warnings.empty()) << "the first registration alone is doubtful";
+  EXPECT_GT(worstStep(once.getPoses(), truth).first, 0.1);
+
+  ScanMapper mapper;
+  mapper.addScan(first, odometry[0]);
+  const ScanMapper::ScanRecord& record = mapper.addScan(second, odometry[1], "second.pcd");
+  ASSERT_GT(record.attempts.size(), 1u);
+  EXPECT_FALSE(record.attempts.front().kept);
+  EXPECT_FALSE(record.attempts.front().doubts.empty());
+  int kept = 0;
+  for (const auto& a : record.attempts)
+    kept += a.kept ? 1 : 0;
+  EXPECT_EQ(kept, 1);
+  EXPECT_LT(worstStep(mapper.getPoses(), truth).first, 0.02);
+  ASSERT_FALSE(record.warnings.empty());
+  EXPECT_NE(record.warnings.back().find("retried"), std::string::npos) << record.warnings.back();
+}
+
+TEST(ScanMapper, ASensorThatTurnsFastIsFollowedWithoutOdometry)
+{
+  // A carried sensor turning back and forth by ±12° between scans: constant velocity predicts
+  // the opposite turn (48° off from the second step on), and its errors grow σ.
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  sim.setRobot(RobotModel::none()); // no self-hits to pull the steps towards no motion
+  const auto truth = zigzag(sim.groundTruthPath(1, 5)[0], 7, 0.25, 12.0);
+  ScanMapper mapper;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    mapper.addScan(sim.simulate(truth[i], 10 + i).cloud, "scan" + std::to_string(i));
+  const auto [t, r] = worstStep(mapper.getPoses(), truth);
+  EXPECT_LT(t, 0.03);
+  EXPECT_LT(r, 0.5);
+  std::size_t retried = 0;
+  for (const auto& record : mapper.getRecords())
+    retried += record.attempts.size() > 1 ? 1 : 0;
+  EXPECT_GT(retried, 0u) << "constant velocity is far off here: some step needed a retry";
+}
+
+TEST(ScanMapper, OdometryThatIsWorseThanItsScheduleWidensDmaxAndTheScansViewpointIsTheSensor)
+{
+  ScanSimulator sim(Scene::byName("arena"), ScannerModel());
+  sim.setRobot(RobotModel::none()); // no self-hits to pull the steps towards no motion
+  const auto truth = zigzag(sim.groundTruthPath(1, 2)[0], 6, 0.3, 0.0);
+  ScanMapper mapper;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    // Each odometry increment 0.4 m off sideways: beyond the 0.3 m the schedule assumes.
+    Eigen::Isometry3d odometry = truth[i];
+    odometry.translation() += truth[0].rotation() * Eigen::Vector3d(0.0, 0.4 * double(i), 0.0);
+    auto scan = sim.simulate(truth[i], 20 + i).cloud;
+    scan->sensor_origin_ = Eigen::Vector4f(0.1f, -0.2f, 0.3f, 0.f); // the viewpoint the reader wrote
+    mapper.addScan(scan, odometry);
+  }
+  const auto& records = mapper.getRecords();
+  EXPECT_TRUE(records[1].sensor_origin.isApprox(Eigen::Vector3f(0.1f, -0.2f, 0.3f)));
+  EXPECT_GT(records[1].median_range, 0.5);
+  // Learnt: the later scans start wider than the schedule's 0.3 m.
+  EXPECT_EQ(records[1].predicted_sigma, 0.0);
+  EXPECT_GT(records.back().predicted_sigma, 0.12);
+  EXPECT_GT(records.back().attempts.front().first_max_distance, ScanMapper::Options().schedule.front().max_distance);
+  EXPECT_LT(worstStep(mapper.getPoses(), truth).first, 0.03);
 }

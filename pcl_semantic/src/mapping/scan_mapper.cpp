@@ -25,13 +25,13 @@ namespace
 
 /// Median distance of the finite points from the sensor (m): the lever of a rotation error.
 double
-medianRange(const pcl::PointCloud<PointXYZSemantic>& cloud)
+medianRange(const pcl::PointCloud<PointXYZSemantic>& cloud, const Eigen::Vector3f& sensor)
 {
   std::vector<double> ranges;
   ranges.reserve(cloud.size());
   for (const auto& p : cloud)
     if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
-      ranges.push_back(p.getVector3fMap().norm());
+      ranges.push_back((p.getVector3fMap() - sensor).norm());
   return median(std::move(ranges)); // 0 for no points
 }
 
@@ -107,8 +107,16 @@ ScanMapper::setOptions(const Options& options)
     DistanceSchedule::coarseToFine(3 * options.adaptive.initial_sigma, options.adaptive.final_max_distance,
                                    options.adaptive.iterations_per_step);
   }
-  // New options start the learnt prediction error afresh from its prior.
+  if (!(options.adaptive.max_share_of_range >= 0) || !std::isfinite(options.adaptive.max_share_of_range))
+    throw InputError("ScanMapper: the adaptive d_max's share of the range must be >= 0 (0: unbounded)");
+  if (options.retry.iteration_factor < 1 || !(options.retry.jump_factor > 0))
+    throw InputError("ScanMapper: the retry iteration factor must be >= 1 and the jump factor > 0");
+  if (options.schedule.empty())
+    throw InputError("ScanMapper: the d_max schedule is empty");
+  // New options start the learnt prediction errors afresh from their priors; odometry's prior
+  // is what its schedule's first d_max assumes (3σ).
   threshold_ = AdaptiveThreshold(options.adaptive.initial_sigma, options.adaptive.min_motion);
+  odometry_threshold_ = AdaptiveThreshold(options.schedule.front().max_distance / 3, options.adaptive.min_motion);
   options_ = options;
   icp_.setSemantic(options.semantic);
   icp_.setSearchMode(options.search_mode);
@@ -153,15 +161,36 @@ ScanMapper::predictPose(const Eigen::Isometry3d* odometry_pose, Prediction& pred
   return previous.pose * (before.pose.inverse() * previous.pose);
 }
 
+std::vector<DistanceStep>
+ScanMapper::adaptiveSchedule(double sigma, double median_range) const
+{
+  const AdaptiveDistance& adaptive = options_.adaptive;
+  double first = 3 * sigma;
+  if (adaptive.max_share_of_range > 0 && median_range > 0)
+    first = std::min(first, adaptive.max_share_of_range * median_range); // what the scan supports
+  return DistanceSchedule::coarseToFine(first, adaptive.final_max_distance, adaptive.iterations_per_step).steps();
+}
+
 std::vector<ScanMapper::Icp::DistanceStep>
-ScanMapper::scheduleFor(Prediction prediction, double& sigma) const
+ScanMapper::scheduleFor(Prediction prediction, double median_range, double& sigma) const
 {
   sigma = 0.0;
-  if (prediction == Prediction::Odometry || !options_.adaptive.enabled)
+  if (!options_.adaptive.enabled)
     return options_.schedule;
+  if (prediction == Prediction::Odometry) {
+    const double odometry_sigma = odometry_threshold_.sigma();
+    if (!options_.adaptive.odometry || 3 * odometry_sigma <= options_.schedule.front().max_distance * (1 + 1e-9))
+      return options_.schedule; // odometry as good as its schedule assumes
+    sigma = odometry_sigma;
+    // Down to the schedule's own last d_max (the metric's), not the adaptive one's.
+    const double first = std::min(3 * sigma, options_.adaptive.max_share_of_range > 0
+                                                 ? options_.adaptive.max_share_of_range * median_range
+                                                 : 3 * sigma);
+    return DistanceSchedule::coarseToFine(first, options_.schedule.back().max_distance,
+                                          options_.adaptive.iterations_per_step).steps();
+  }
   sigma = threshold_.sigma();
-  const AdaptiveDistance& adaptive = options_.adaptive;
-  return DistanceSchedule::coarseToFine(3 * sigma, adaptive.final_max_distance, adaptive.iterations_per_step).steps();
+  return adaptiveSchedule(sigma, median_range);
 }
 
 const ScanMapper::ScanRecord&
@@ -190,17 +219,20 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   record.initial_pose = predictPose(odometry_pose, record.prediction);
   if (!scan || scan->empty())
     throw InputError(record.name + ": the scan is empty");
+  record.sensor_origin = scan->sensor_origin_.head<3>();
+  if (!record.sensor_origin.allFinite())
+    throw InputError(record.name + ": the scan's sensor origin (VIEWPOINT) is not finite");
 
   LabelledCloud labelled;
   const LabelledCloud::Ptr reduced = classifyAndReduce(scan, labelled, record);
+  record.median_range = medianRange(*reduced, record.sensor_origin);
   if (records_.empty())
     record.pose = record.initial_pose; // scan 0 anchors the map frame
-  else {
+  else
     registerScan(reduced, record);
-    checkMatch(record);
-  }
   // Pairwise mode: the next scan's target and the surfaces it can see.
-  std::vector<Eigen::Vector3f> normals = options_.metascan ? std::vector<Eigen::Vector3f>() : orientedNormals(*reduced);
+  std::vector<Eigen::Vector3f> normals =
+      options_.metascan ? std::vector<Eigen::Vector3f>() : orientedNormals(*reduced, record.sensor_origin);
   if (options_.metascan) {
     LabelledCloud::ConstPtr into = reduced;
     if (options_.local_map.median && !reduction_.getMedianFilter()) { // raw points matched: a filtered map
@@ -211,7 +243,7 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
     LabelledCloud in_map;
     pcl::transformPointCloud(*into, in_map, record.pose.matrix().cast<float>());
     const Eigen::Matrix3f rotation = record.pose.rotation().cast<float>();
-    std::vector<Eigen::Vector3f> normals_in_map = orientedNormals(*into);
+    std::vector<Eigen::Vector3f> normals_in_map = orientedNormals(*into, record.sensor_origin);
     for (auto& n : normals_in_map)
       n = rotation * n;
     addToMetascan(in_map, normals_in_map);
@@ -250,29 +282,34 @@ ScanMapper::classifyAndReduce(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& sc
   return reduced;
 }
 
-void
-ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
+ScanMapper::Attempt
+ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
+                         const std::vector<DistanceStep>& schedule, int max_iterations, double sigma,
+                         const std::string& name)
 {
   const ScanRecord& previous = records_.back();
-  const Eigen::Isometry3d& guess_pose = record.initial_pose;
-  icp_.setMaxDistanceSchedule(scheduleFor(record.prediction, record.predicted_sigma));
+  Attempt attempt;
+  attempt.start = name;
+  attempt.first_max_distance = schedule.front().max_distance;
+  attempt.max_iterations = max_iterations;
+  icp_.setMaxDistanceSchedule(schedule);
+  icp_.setMaximumIterations(max_iterations);
   icp_.setInputSource(reduced);
   Eigen::Matrix4f guess;
   if (options_.metascan) {
-    const auto schedule = icp_.getMaxDistanceSchedule();
-    const LabelledCloud::Ptr target = metascanTarget(*reduced, guess_pose, schedule.front().max_distance);
-    record.target_points = target->size();
+    const LabelledCloud::Ptr target = metascanTarget(*reduced, start, attempt.first_max_distance);
     if (target->empty())
       throw InputError(record.name + ": nothing of the metascan lies within the scan's reach at its predicted pose");
+    attempt.target_points = target->size();
     icp_.setInputTarget(target);
-    guess = guess_pose.matrix().cast<float>();
+    guess = start.matrix().cast<float>();
   }
   else {
-    const Eigen::Isometry3d relative = previous.pose.inverse() * guess_pose;
+    const Eigen::Isometry3d relative = previous.pose.inverse() * start;
     LabelledCloud::Ptr target = reduced_.back();
     const std::vector<Eigen::Vector3f>& normals = normals_.back();
     if (!normals.empty()) { // the previous scan's surfaces the new sensor can see
-      const Eigen::Vector3f sensor = relative.translation().cast<float>();
+      const Eigen::Vector3f sensor = relative.cast<float>() * record.sensor_origin;
       target.reset(new LabelledCloud);
       target->reserve(reduced_.back()->size());
       for (std::size_t i = 0; i < reduced_.back()->size(); ++i) {
@@ -284,7 +321,7 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
       target->height = 1;
       target->is_dense = reduced_.back()->is_dense;
     }
-    record.target_points = target->size();
+    attempt.target_points = target->size();
     icp_.setInputTarget(target);
     guess = relative.matrix().cast<float>();
   }
@@ -295,14 +332,82 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   catch (const InputError& e) {
     throw InputError(record.name + ": " + e.what());
   }
-  record.registration = icp_.getResult();
+  icp_.setMaximumIterations(options_.max_iterations);
+  attempt.registration = icp_.getResult();
   Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
   // Re-orthonormalise: float round-off must not accumulate along the sequence.
   result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
-  record.pose = options_.metascan ? result : previous.pose * result;
-  // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range.
-  if (record.prediction != Prediction::Odometry)
-    threshold_.addDeviation(record.initial_pose.inverse() * record.pose, medianRange(*reduced));
+  attempt.pose = options_.metascan ? result : previous.pose * result;
+  const RegistrationResult& r = attempt.registration;
+  attempt.close_share = r.source_points ? double(r.close_pairs) / r.source_points : 0.0;
+  // The pose change is judged from this attempt's own start.
+  attempt.doubts = checkMatch(attempt, record);
+  // A pose jump: the ICP moved the scan further than twice what its start was expected to be
+  // off (3σ, or the schedule's first d_max where no σ applies). Not the first d_max itself:
+  // a turn moves the far points beyond it while the near ones pair.
+  const double plausible = std::max(attempt.first_max_distance, 3 * sigma);
+  const double moved = AdaptiveThreshold::modelError(start.inverse() * attempt.pose, record.median_range);
+  if (moved > options_.retry.jump_factor * plausible)
+    attempt.doubts.push_back(record.name + ": pose jump: the registration moved the scan " + fixed(moved, 2) +
+                             " m (at its median range) from its start, over " + fixed(options_.retry.jump_factor, 0) +
+                             "x the " + fixed(plausible, 2) + " m its start was expected to be off");
+  return attempt;
+}
+
+std::vector<ScanMapper::Start>
+ScanMapper::retryStarts(const ScanRecord& record) const
+{
+  std::vector<Start> starts{{std::string(predictionName(record.prediction)) + ", wide", record.initial_pose}};
+  const ScanRecord& previous = records_.back();
+  if (record.prediction != Prediction::PreviousPose)
+    starts.push_back({predictionName(Prediction::PreviousPose), previous.pose});
+  if (records_.size() >= 2 && record.prediction != Prediction::ConstantVelocity) {
+    const ScanRecord& before = records_[records_.size() - 2];
+    starts.push_back({predictionName(Prediction::ConstantVelocity), previous.pose * (before.pose.inverse() * previous.pose)});
+  }
+  return starts;
+}
+
+void
+ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
+{
+  const std::vector<DistanceStep> schedule = scheduleFor(record.prediction, record.median_range, record.predicted_sigma);
+  record.attempts.push_back(registerFrom(reduced, record, record.initial_pose, schedule, options_.max_iterations,
+                                         record.predicted_sigma, predictionName(record.prediction)));
+  if (options_.retry.enabled && !record.attempts.front().doubts.empty()) {
+    // Wide: d_max from at least withoutGuess's first (1 m), bounded by the scan's range.
+    const double sigma = std::max(record.predicted_sigma, DistanceSchedule::kWithoutGuessFirst / 3);
+    const std::vector<DistanceStep> wide = adaptiveSchedule(sigma, record.median_range);
+    const int cap = options_.max_iterations * options_.retry.iteration_factor;
+    for (const Start& start : retryStarts(record)) {
+      // Every start, not the first trusted one: a wide d_max can also converge trusted to a wrong
+      // turn (a carried lidar's step 7: 36° off from constant velocity, right from the previous pose).
+      record.attempts.push_back(registerFrom(reduced, record, start.pose, wide, cap, sigma, start.name));
+    }
+  }
+  // Keep the most consistent: trusted before doubtful, then the larger share within 5 cm.
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < record.attempts.size(); ++i) {
+    const Attempt& a = record.attempts[i];
+    const Attempt& b = record.attempts[best];
+    if (a.doubts.empty() != b.doubts.empty() ? a.doubts.empty() : a.close_share > b.close_share)
+      best = i;
+  }
+  Attempt& kept = record.attempts[best];
+  kept.kept = true;
+  record.pose = kept.pose;
+  record.registration = kept.registration;
+  record.target_points = kept.target_points;
+  record.warnings = kept.doubts;
+  if (record.attempts.size() > 1)
+    record.warnings.push_back(record.name + ": doubtful from its prediction; retried " +
+                              std::to_string(record.attempts.size() - 1) + " time(s), kept '" + kept.start + "'");
+  // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range;
+  // a result still in doubt teaches nothing (a wrong match would inflate σ for good).
+  if (kept.doubts.empty()) {
+    AdaptiveThreshold& threshold = record.prediction == Prediction::Odometry ? odometry_threshold_ : threshold_;
+    threshold.addDeviation(record.initial_pose.inverse() * record.pose, record.median_range);
+  }
 }
 
 namespace
@@ -325,7 +430,7 @@ packKey(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_t label = 0)
 } // namespace
 
 std::vector<Eigen::Vector3f>
-ScanMapper::orientedNormals(const LabelledCloud& reduced) const
+ScanMapper::orientedNormals(const LabelledCloud& reduced, const Eigen::Vector3f& sensor) const
 {
   std::vector<Eigen::Vector3f> oriented;
   if (!options_.visibility.cull_back_faces)
@@ -337,8 +442,9 @@ ScanMapper::orientedNormals(const LabelledCloud& reduced) const
     const Eigen::Vector3f p = reduced[i].getVector3fMap();
     if (!(normals[i].weight > 0) || !p.allFinite())
       continue;
-    // The sensor is at the origin of the scan's frame: the side it saw faces it.
-    const Eigen::Vector3f n = normals[i].normal.dot(p) > 0 ? Eigen::Vector3f(-normals[i].normal) : normals[i].normal;
+    // The side the sensor saw faces it.
+    const Eigen::Vector3f n =
+        normals[i].normal.dot(p - sensor) > 0 ? Eigen::Vector3f(-normals[i].normal) : normals[i].normal;
     oriented[i] = normals[i].weight * n;
   }
   return oriented;
@@ -464,23 +570,23 @@ ScanMapper::metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d
   return target;
 }
 
-void
-ScanMapper::checkMatch(ScanRecord& record) const
+std::vector<std::string>
+ScanMapper::checkMatch(const Attempt& attempt, const ScanRecord& record) const
 {
-  const RegistrationResult& r = record.registration;
+  std::vector<std::string> doubts;
+  const RegistrationResult& r = attempt.registration;
   const double overlap = r.source_points ? double(r.pairs) / r.source_points : 0.0;
   if (!r.converged)
-    record.warnings.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
+    doubts.push_back(record.name + ": registration did not converge (" + r.stop_reason + ")");
   if (r.pairs < options_.min_pairs)
-    record.warnings.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
+    doubts.push_back(record.name + ": only " + std::to_string(r.pairs) + " point pairs");
   // The pairs within 5 cm: comparable whatever the final d_max (0.25 m for the plane metric
   // takes in pairs up to 25 cm apart, whose RMS is larger for a good match).
   if (r.close_rms > options_.max_rms)
-    record.warnings.push_back(record.name + ": large residual, RMS " + fixed(r.close_rms * 100, 1) +
-                              " cm (pairs within 5 cm)");
+    doubts.push_back(record.name + ": large residual, RMS " + fixed(r.close_rms * 100, 1) + " cm (pairs within 5 cm)");
   if (overlap < options_.min_overlap)
-    record.warnings.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) +
-                              " % of the points paired)");
+    doubts.push_back(record.name + ": overlap too small (" + fixed(overlap * 100, 0) + " % of the points paired)");
+  return doubts;
 }
 
 double

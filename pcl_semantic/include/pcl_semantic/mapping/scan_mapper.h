@@ -52,6 +52,43 @@ public:
     double final_max_distance = DistanceSchedule::kPlaneFinal;
     /// Before halving d_max (earlier when a step converges).
     int iterations_per_step = DistanceSchedule::kWithoutGuessIterationsPerStep;
+    /// What the scans support: the first d_max is at most this share of the scan's median
+    /// range. A partner further off than half the typical range is as likely another surface
+    /// as the same one, so a larger d_max adds wrong pairs, not reach (a swaying sensor's 3σ
+    /// grew to 5.2 m and its scan ended 1.79 m off).
+    double max_share_of_range = 0.5;
+    /// Odometry's own σ (m), learnt from its prediction errors the same way: while 3σ stays
+    /// below the first d_max of Options::schedule that schedule is used; beyond it d_max starts
+    /// at 3σ (bounded as above). Poor wheel odometry (Hannover1: steps up to 1 m off) is
+    /// otherwise out of the ICP's reach at every step.
+    bool odometry = true;
+  };
+
+  /// A doubtful step (checkMatch) is registered again from the other predictions, and the
+  /// most consistent result is kept.
+  struct Retry
+  {
+    bool enabled = true;
+    /// Retries may take this many times Options::max_iterations: a doubtful step is often
+    /// one that had not finished turning (a carried lidar turns up to 40° in 0.5 s).
+    int iteration_factor = 3;
+    /// A pose change over this many times the start's expected error (3σ, or the first d_max
+    /// of a fixed schedule), at the scan's median range, is a pose jump: doubtful.
+    double jump_factor = 2.0;
+  };
+
+  /// One registration of a scan from one start: what checkMatch thought of it.
+  struct Attempt
+  {
+    std::string start;                  ///< predictionName of the start, or "wide" variants
+    double first_max_distance = 0.0;    ///< m
+    int max_iterations = 0;
+    std::size_t target_points = 0;      ///< registered against (metascan: the cropped map)
+    RegistrationResult registration;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity(); ///< map frame
+    std::vector<std::string> doubts;    ///< checkMatch's findings (empty: trusted)
+    double close_share = 0.0;           ///< pairs within 5 cm per source point: the consistency kept by
+    bool kept = false;
   };
 
   /// Metascan mode: what of the metascan a new scan is registered against.
@@ -159,6 +196,7 @@ public:
     std::size_t min_pairs = 200;
     double max_rms = 0.04;                      ///< m, of the pairs within 5 cm (RegistrationResult::close_rms)
     double min_overlap = 0.25;                  ///< pairs / source points taking part
+    Retry retry;
 
     /// The paper's method exactly (as setPaperPreset for the ICP): approximate forest
     /// (`forest`) or single tree by plain descent, 0.15 m for 15 iterations then 0.05 m, no
@@ -188,6 +226,12 @@ public:
     Prediction prediction = Prediction::Odometry;                    ///< how initial_pose came about
     /// σ of AdaptiveThreshold (m) the first d_max came from; 0 where Options::schedule was used.
     double predicted_sigma = 0.0;
+    /// The scanner's position in the scan's frame (the input's sensor_origin_, PCD VIEWPOINT).
+    Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero();
+    double median_range = 0.0;       ///< m, from the scanner: the lever of a rotation error
+    /// Every registration tried, the first from the prediction; one is kept (a doubtful
+    /// first one is retried, see Options::retry).
+    std::vector<Attempt> attempts;
     std::size_t target_points = 0;   ///< points registered against (metascan: the cropped map)
     std::size_t points = 0;          ///< valid points of the scan
     std::size_t reduced_points = 0;  ///< points used for matching
@@ -245,13 +289,28 @@ private:
   const ScanRecord& addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan,
                             const Eigen::Isometry3d* odometry_pose, const std::string& name);
   /// The d_max schedule for a scan predicted by `prediction`, and the σ it came from (0: none).
-  std::vector<Icp::DistanceStep> scheduleFor(Prediction prediction, double& sigma) const;
+  std::vector<Icp::DistanceStep> scheduleFor(Prediction prediction, double median_range, double& sigma) const;
   /// Labels `scan` into `labelled` and reduces it; fills the record's counts and times.
   LabelledCloud::Ptr classifyAndReduce(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, LabelledCloud& labelled,
                                        ScanRecord& record);
   /// Registers the reduced scan against its predecessor or the metascan from the record's
-  /// initial pose; sets the record's pose and registration result.
+  /// initial pose, and again from the other starts if that is doubtful; sets the record's
+  /// pose, registration result, warnings and attempts.
   void registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record);
+  /// One registration from `start` (map frame) with `schedule` and `max_iterations`.
+  Attempt registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
+                       const std::vector<DistanceStep>& schedule, int max_iterations, double sigma,
+                       const std::string& name);
+  /// Where a doubtful step is registered again from (map frame).
+  struct Start
+  {
+    std::string name;
+    Eigen::Isometry3d pose;
+  };
+  /// The prediction again with a wide d_max, then the other predictions.
+  std::vector<Start> retryStarts(const ScanRecord& record) const;
+  /// d_max for a start of `sigma` (m) on a scan of `median_range`: 3σ bounded by the range.
+  std::vector<DistanceStep> adaptiveSchedule(double sigma, double median_range) const;
   /// Metascan mode: the target for a scan (the cropped map, or all of it).
   LabelledCloud::Ptr metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
                                     double first_max_distance) const;
@@ -260,15 +319,18 @@ private:
   void addToMetascan(const LabelledCloud& in_map, const std::vector<Eigen::Vector3f>& normals);
   /// The matching points' surface normals (sensor frame), turned towards the sensor and
   /// scaled by their weight (zero: no surface); empty without Visibility::cull_back_faces.
-  std::vector<Eigen::Vector3f> orientedNormals(const LabelledCloud& reduced) const;
+  std::vector<Eigen::Vector3f> orientedNormals(const LabelledCloud& reduced, const Eigen::Vector3f& sensor) const;
   /// Whether a sensor at `sensor` can see the surface through `point` with the oriented
   /// normal `normal` (zero: unknown, seen).
   bool visible(const Eigen::Vector3f& point, const Eigen::Vector3f& normal, const Eigen::Vector3f& sensor) const;
-  /// The doubtful-match warnings of a registered scan (the paper's RoboCup 2004 problem).
-  void checkMatch(ScanRecord& record) const;
+  /// The doubts about one registration (the paper's RoboCup 2004 problem): not converged,
+  /// too few pairs, a large residual, too little overlap, or a pose change beyond the first
+  /// d_max (what the prediction's error was thought to be at most).
+  std::vector<std::string> checkMatch(const Attempt& attempt, const ScanRecord& record) const;
 
   Options options_;
-  AdaptiveThreshold threshold_;
+  AdaptiveThreshold threshold_;          ///< of constant-velocity and previous-pose predictions
+  AdaptiveThreshold odometry_threshold_; ///< of odometry predictions
   GradientClassifier<pcl::PointXYZ, PointXYZSemantic> classifier_;
   LabelPreservingReduction reduction_;
   LabelPreservingReduction map_reduction_; ///< LocalMap::median: all points, median-filtered
