@@ -159,6 +159,8 @@ TEST(PaperPreset, ScanMapperOptionsReachTheIcp)
   EXPECT_FALSE(paper.acceleration);
   EXPECT_FALSE(paper.advance_on_convergence);
   EXPECT_FALSE(paper.exact_refinement);
+  EXPECT_FALSE(paper.retry.enabled) << "one registration per scan, as the paper's";
+  EXPECT_FALSE(paper.adaptive.enabled);
   ASSERT_EQ(paper.schedule.size(), 2u);
   EXPECT_EQ(paper.schedule[1].first_iteration, 15);
   EXPECT_FALSE(ScanMapper::Options::paper(false).semantic);
@@ -173,6 +175,7 @@ TEST(PaperPreset, ScanMapperOptionsReachTheIcp)
   mapper.setOptions(paper);
   mapper.addScan(scans[0].cloud, scans[0].odometry_pose);
   const auto& record = mapper.addScan(scans[1].cloud, scans[1].odometry_pose);
+  EXPECT_EQ(record.attempts.size(), 1u);
   const auto& iterations = record.registration.per_iteration;
   ASSERT_FALSE(iterations.empty());
   for (int i = 0; i < std::min<int>(15, static_cast<int>(iterations.size()) - 1); ++i)

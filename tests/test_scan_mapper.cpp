@@ -782,9 +782,9 @@ TEST(ScanMapper, OdometryThatIsWorseThanItsScheduleWidensDmaxAndTheScansViewpoin
   const auto truth = zigzag(sim.groundTruthPath(1, 2)[0], 6, 0.3, 0.0);
   ScanMapper mapper;
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    // Each odometry increment 0.4 m off sideways: beyond the 0.3 m the schedule assumes.
+    // Each odometry increment 0.7 m off sideways: beyond twice the 0.3 m the schedule assumes.
     Eigen::Isometry3d odometry = truth[i];
-    odometry.translation() += truth[0].rotation() * Eigen::Vector3d(0.0, 0.4 * double(i), 0.0);
+    odometry.translation() += truth[0].rotation() * Eigen::Vector3d(0.0, 0.7 * double(i), 0.0);
     auto scan = sim.simulate(truth[i], 20 + i).cloud;
     scan->sensor_origin_ = Eigen::Vector4f(0.1f, -0.2f, 0.3f, 0.f); // the viewpoint the reader wrote
     mapper.addScan(scan, odometry);
@@ -794,7 +794,7 @@ TEST(ScanMapper, OdometryThatIsWorseThanItsScheduleWidensDmaxAndTheScansViewpoin
   EXPECT_GT(records[1].median_range, 0.5);
   // Learnt: the later scans start wider than the schedule's 0.3 m.
   EXPECT_EQ(records[1].predicted_sigma, 0.0);
-  EXPECT_GT(records.back().predicted_sigma, 0.12);
+  EXPECT_GT(records.back().predicted_sigma, 0.2);
   EXPECT_GT(records.back().attempts.front().first_max_distance, ScanMapper::Options().schedule.front().max_distance);
   EXPECT_LT(worstStep(mapper.getPoses(), truth).first, 0.03);
 }

@@ -62,6 +62,7 @@ ScanMapper::Options::paper(bool forest)
   options.schedule.assign(schedule.begin(), schedule.end());
   options.metric = ErrorMetric::PointToPoint;
   options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
+  options.retry.enabled = false;    // one registration per scan, as the paper's
   options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
@@ -179,8 +180,10 @@ ScanMapper::scheduleFor(Prediction prediction, double median_range, double& sigm
     return options_.schedule;
   if (prediction == Prediction::Odometry) {
     const double odometry_sigma = odometry_threshold_.sigma();
-    if (!options_.adaptive.odometry || 3 * odometry_sigma <= options_.schedule.front().max_distance * (1 + 1e-9))
-      return options_.schedule; // odometry as good as its schedule assumes
+    // Odometry within twice what its schedule assumes keeps it: a wider d_max let the
+    // simulated corridor, which repeats along its axis, slide by 13 cm at 0.38 m.
+    if (!options_.adaptive.odometry || 3 * odometry_sigma <= 2 * options_.schedule.front().max_distance)
+      return options_.schedule;
     sigma = odometry_sigma;
     // Down to the schedule's own last d_max (the metric's), not the adaptive one's.
     const double first = std::min(3 * sigma, options_.adaptive.max_share_of_range > 0

@@ -58,8 +58,8 @@ public:
     /// grew to 5.2 m and its scan ended 1.79 m off).
     double max_share_of_range = 0.5;
     /// Odometry's own σ (m), learnt from its prediction errors the same way: while 3σ stays
-    /// below the first d_max of Options::schedule that schedule is used; beyond it d_max starts
-    /// at 3σ (bounded as above). Poor wheel odometry (Hannover1: steps up to 1 m off) is
+    /// within twice the first d_max of Options::schedule that schedule is used; beyond it d_max
+    /// starts at 3σ (bounded as above) and ends at the schedule's last d_max. Poor wheel odometry (Hannover1: steps up to 1 m off) is
     /// otherwise out of the ICP's reach at every step.
     bool odometry = true;
   };
