@@ -35,7 +35,8 @@ const char* kUsage =
     "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) [+ odometry.txt] [+ groundtruth.txt];\n"
     "          without odometry.txt each pose is predicted (constant velocity) and d_max starts\n"
     "          at 3 sigma of the prediction errors so far (KISS-ICP), halving to 0.05 m\n"
-    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, floor_band.png\n"
+    "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, map_side.png,\n"
+    "                        floor_band.png\n"
     "                        (side view of the floor, 20x exaggerated) and report.json go;\n"
     "                        written together: an older set there is replaced as a whole, and\n"
     "                        a directory holding other files is refused\n"
@@ -89,8 +90,8 @@ std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
 
 /// The files of one output set (and so the only ones an older OUTDIR may hold to be replaced).
-const char* const kOutputs[] = {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "floor_band.png",
-                                "report.json"};
+const char* const kOutputs[] = {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "map_side.png",
+                                "floor_band.png", "report.json"};
 
 bool
 isMapOutput(const std::string& name)
@@ -406,6 +407,9 @@ writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSeq
   const auto map = mapper.buildMap();
   ProjectionImage top(*map);
   top.drawLabelled(*map);
+  // Seen from the side: a map that drifts up or down (a tilt error) shows at a glance.
+  ProjectionImage side(*map, ProjectionImage::View::Side);
+  side.drawLabelled(*map, true);
   ProjectionImage plan(*map);
   plan.drawFloorPlan(*map, ProjectionImage::floorHeight(*map), settings.floor_height, settings.band);
   std::vector<std::pair<double, double>> stops;
@@ -417,6 +421,7 @@ writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSeq
   saveLabelledScan(dir.file("map.pcd"), *map);
   plan.save(dir.file("floorplan.png"));
   top.save(dir.file("map_top.png"));
+  side.save(dir.file("map_side.png"));
   quality = measureMapQuality(mapper, *map);
   if (quality.floor.available()) {
     FloorBandImage(quality.floor).save(dir.file("floor_band.png"));
@@ -476,7 +481,8 @@ printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t 
     std::cout << "floor thickness not available (" << quality.floor.why_not << ")\n";
   const fs::path out(settings.out_dir);
   std::cout << "wrote " << (out / "poses.txt").string() << ", map.pcd (pcl_viewer " << (out / "map.pcd").string()
-            << "), floorplan.png, map_top.png, " << (quality.picture ? "floor_band.png, " : "") << "report.json\n";
+            << "), floorplan.png, map_top.png, map_side.png, " << (quality.picture ? "floor_band.png, " : "")
+            << "report.json\n";
 }
 
 int

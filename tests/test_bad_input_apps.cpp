@@ -406,8 +406,8 @@ TEST_F(BadInputApps, SimulateRejectsUnwritableOutputAndBadFlags)
 
 // ---- output sets: complete or untouched ----------------------------------------------------
 
-const std::vector<std::string> kMapOutputs = {"floor_band.png", "floorplan.png", "map.pcd", "map_top.png", "poses.txt",
-                                              "report.json"};
+const std::vector<std::string> kMapOutputs = {"floor_band.png", "floorplan.png", "map.pcd", "map_side.png", "map_top.png",
+                                              "poses.txt", "report.json"};
 
 /// A stand-in for an older run's output set: each file holds "old <name>".
 void

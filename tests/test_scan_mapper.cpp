@@ -160,7 +160,7 @@ TEST(MapApp, MapsASimulatedSequenceEndToEnd)
   ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "map").string() +
                        " --metascan --quiet"),
             0);
-  for (const char* f : {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "report.json"})
+  for (const char* f : {"poses.txt", "map.pcd", "floorplan.png", "map_top.png", "map_side.png", "report.json"})
     EXPECT_TRUE(fs::exists(dir / "map" / f)) << f;
   EXPECT_EQ(readTumPoses((dir / "map" / "poses.txt").string()).size(), 4u);
   const auto map = loadLabelledScan((dir / "map" / "map.pcd").string());

@@ -20,6 +20,26 @@ finite(const PointXYZSemantic& p)
 {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
+
+constexpr double kFramedShare = 0.001; ///< of the points left out at each side of the frame
+
+/// The value with kFramedShare of `values` below it (the minimum for fewer than 1000 values).
+double
+robustLow(std::vector<double>& values)
+{
+  const auto k = static_cast<std::ptrdiff_t>(kFramedShare * values.size());
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+/// The value with kFramedShare of `values` above it (the maximum for fewer than 1000 values).
+double
+robustHigh(std::vector<double>& values)
+{
+  const auto k = static_cast<std::ptrdiff_t>(values.size()) - 1 - static_cast<std::ptrdiff_t>(kFramedShare * values.size());
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
 } // namespace
 
 ProjectionImage::ProjectionImage(const pcl::PointCloud<PointXYZSemantic>& cloud, View view,
@@ -28,19 +48,23 @@ ProjectionImage::ProjectionImage(const pcl::PointCloud<PointXYZSemantic>& cloud,
 {
   if (!(metres_per_pixel > 0) || max_pixels < 16)
     throw InputError("ProjectionImage: metres per pixel must be > 0 and max pixels >= 16");
-  double min_u = std::numeric_limits<double>::max(), min_v = min_u;
-  double max_u = -min_u, max_v = -min_u;
+  std::vector<double> us, vs;
+  us.reserve(cloud.size());
+  vs.reserve(cloud.size());
   for (const auto& p : cloud) {
     if (!finite(p))
       continue;
     double u, v, depth;
     project(p, u, v, depth);
-    min_u = std::min(min_u, u); max_u = std::max(max_u, u);
-    min_v = std::min(min_v, v); max_v = std::max(max_v, v);
+    us.push_back(u);
+    vs.push_back(v);
   }
-  if (min_u > max_u)
+  if (us.empty())
     throw InputError("ProjectionImage: the cloud has no finite points to draw");
-  const double margin = 0.5;
+  // Framed on the data: the 0.1-99.9 % extent, so a few stray far returns (a lidar's specks
+  // tens of metres out) do not shrink the map into a corner; points outside are not drawn.
+  double min_u = robustLow(us), max_u = robustHigh(us), min_v = robustLow(vs), max_v = robustHigh(vs);
+  const double margin = 0.5 + 0.02 * std::max(max_u - min_u, max_v - min_v);
   min_u -= margin; min_v -= margin; max_u += margin; max_v += margin;
   const double longer = std::max(max_u - min_u, max_v - min_v);
   metres_per_pixel_ = std::max(metres_per_pixel, longer / max_pixels);
@@ -64,8 +88,9 @@ ProjectionImage::project(const PointXYZSemantic& p, double& u, double& v, double
 bool
 ProjectionImage::toPixel(double u, double v, int& col, int& row) const
 {
-  col = static_cast<int>((u - min_u_) / metres_per_pixel_);
-  row = static_cast<int>((max_v_ - v) / metres_per_pixel_); // image rows grow downwards
+  // floor, not truncation: a point just left of the frame is outside, not in column 0
+  col = static_cast<int>(std::floor((u - min_u_) / metres_per_pixel_));
+  row = static_cast<int>(std::floor((max_v_ - v) / metres_per_pixel_)); // image rows grow downwards
   return col >= 0 && col < width_ && row >= 0 && row < height_;
 }
 

@@ -27,8 +27,10 @@ class ProjectionImage
 public:
   enum class View { Top, Side, Front };
 
-  /// Sizes the image to the bounding box of the finite points plus a margin; the pixel size
-  /// grows if the longer side would exceed max_pixels. Throws InputError if no point is finite.
+  /// Sizes the image to the extent of the finite points without the outermost 0.1 % on each
+  /// side (stray far returns), plus a margin of 0.5 m and 2 % of the extent; points outside
+  /// are not drawn. The pixel size grows if the longer side would exceed max_pixels. Throws
+  /// InputError if no point is finite.
   ProjectionImage(const pcl::PointCloud<PointXYZSemantic>& cloud, View view = View::Top,
                   double metres_per_pixel = 0.02, int max_pixels = 1600);
 
