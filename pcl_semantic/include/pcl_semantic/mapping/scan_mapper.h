@@ -184,7 +184,7 @@ public:
     int max_iterations = 50;
     /// The ICP's error metric (SemanticIterativeClosestPoint::setErrorMetric).
     ErrorMetric metric = ErrorMetric::PointToPlane;
-    /// d_max where odometry gives the guess: DistanceSchedule::withGuess(metric), {0: 0.5, 5: 0.25}
+    /// d_max where odometry gives the guess: DistanceSchedule::withGuess(metric), {0: 0.3, 5: 0.25}
     /// for point to plane; Options::paper() and point to point: the paper's {0: 0.15, 15: 0.05}.
     std::vector<Icp::DistanceStep> schedule = DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps();
     /// d_max where the guess is predicted (no odometry): see AdaptiveDistance.

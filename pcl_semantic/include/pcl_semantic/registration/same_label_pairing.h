@@ -22,9 +22,9 @@ namespace pcl_semantic
 /// for labels without one). Each such point, moved by `pose`, is paired with its nearest
 /// target point within query.max_distance (exact or approximate per query.mode, through a
 /// leaf cache when query.leaf_hints or query.nearest_hints is given). Runs in parallel over the points (OpenMP): each
-/// thread pairs one contiguous range (at least 1024 points per thread, else fewer threads), the
-/// first straight into the result, the others into buffers kept per thread between passes, then
-/// appended in order, so the result is the same whatever the thread count. The target
+/// thread pairs one contiguous range (at least 1024 points per thread, else fewer threads) and
+/// writes its pairs into that range of the result, whose gaps are closed afterwards in order,
+/// so the result is the same whatever the thread count. The target
 /// structures are only read: passes may run concurrently.
 template <typename PointT>
 class SameLabelPairing
