@@ -54,14 +54,8 @@ const char* kUsage =
 Eigen::Vector3f
 parseVector(const std::string& flag, const std::string& text, const char* expected)
 {
-  std::stringstream in(text);
-  Eigen::Vector3f v;
-  char comma1 = 0, comma2 = 0;
-  std::string rest;
-  if (!(in >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' || (in >> rest) ||
-      !v.allFinite())
-    throw UsageError(flag + " expects " + expected + ", got '" + text + "'");
-  return v;
+  const auto v = parseVector3(flag, text, expected);
+  return Eigen::Vector3d(v[0], v[1], v[2]).cast<float>();
 }
 
 Eigen::Vector3f

@@ -37,6 +37,7 @@
 #include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/io/uos_reader.h>
 #include <pcl_semantic/io/uos_sensor.h>
+#include <tool_support/command_line.h>
 #include <tool_support/natural_order.h>
 
 #include <algorithm>
@@ -84,7 +85,7 @@ const char* const kUsage =
     "  Inputs are taken in natural order (scan2 < scan10).\n";
 
 /// Bad command line: main prints the message and the usage, exits 2.
-struct UsageError : std::runtime_error
+struct BadCommandLine : std::runtime_error
 {
   using std::runtime_error::runtime_error;
 };
@@ -97,18 +98,17 @@ struct Options
   std::optional<Eigen::Vector3f> sensor_position;  ///< --sensor X,Y,Z parsed
 };
 
-/// --sensor's X,Y,Z: three comma-separated finite numbers; UsageError naming the flag otherwise.
+/// --sensor's X,Y,Z: three comma-separated finite numbers; BadCommandLine naming the flag otherwise.
 Eigen::Vector3f
 parseSensorPosition(const std::string& text)
 {
-  std::stringstream in(text);
-  Eigen::Vector3f v;
-  char comma1 = 0, comma2 = 0;
-  std::string rest;
-  if (!(in >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' || (in >> rest) ||
-      !v.allFinite())
-    throw UsageError("--sensor expects X,Y,Z (metres) or origin, got '" + text + "'");
-  return v;
+  try {
+    const auto v = pcl_semantic::parseVector3("--sensor", text, "X,Y,Z (metres) or origin");
+    return Eigen::Vector3d(v[0], v[1], v[2]).cast<float>();
+  }
+  catch (const std::runtime_error& e) { // the tools' shared UsageError, as this tool's own
+    throw BadCommandLine(e.what());
+  }
 }
 
 Options
@@ -120,7 +120,7 @@ parseArguments(int argc, char** argv)
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {
       if (i + 1 >= argc)
-        throw UsageError(arg + " needs a value");
+        throw BadCommandLine(arg + " needs a value");
       return argv[++i];
     };
     if (arg == "--format")
@@ -130,21 +130,21 @@ parseArguments(int argc, char** argv)
     else if (arg == "--sensor")
       options.sensor = value();
     else if (arg.size() > 1 && arg[0] == '-')
-      throw UsageError("unknown option " + arg);
+      throw BadCommandLine("unknown option " + arg);
     else
       positional.push_back(arg);
   }
   if (options.format.empty())
-    throw UsageError("--format is required");
+    throw BadCommandLine("--format is required");
   if (options.format != "3dtk" && options.format != "profiles" && options.format != "kitti" &&
       options.format != "cloud")
-    throw UsageError("unknown --format '" + options.format + "' (3dtk, profiles, kitti or cloud)");
+    throw BadCommandLine("unknown --format '" + options.format + "' (3dtk, profiles, kitti or cloud)");
   if (positional.size() != 2)
-    throw UsageError("expected IN and OUT, got " + std::to_string(positional.size()) + " arguments");
+    throw BadCommandLine("expected IN and OUT, got " + std::to_string(positional.size()) + " arguments");
   options.input = positional[0];
   options.output = positional[1];
   if (options.sensor && options.format != "3dtk")
-    throw UsageError("--sensor applies to --format 3dtk only (the other formats keep their sensor frame)");
+    throw BadCommandLine("--sensor applies to --format 3dtk only (the other formats keep their sensor frame)");
   if (options.sensor && *options.sensor != "origin")
     options.sensor_position = parseSensorPosition(*options.sensor);
   return options;
@@ -489,7 +489,7 @@ main(int argc, char** argv)
     }
   try {
     return run(parseArguments(argc, argv));
-  } catch (const UsageError& e) {
+  } catch (const BadCommandLine& e) {
     std::cerr << "pcl_semantic_convert: error: " << e.what() << "\n" << kUsage;
     return 2;
   } catch (const std::exception& e) {

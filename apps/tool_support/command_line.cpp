@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 
 namespace pcl_semantic
 {
@@ -99,6 +100,19 @@ parseDistanceSchedule(const std::string& flag, const std::string& text)
     start = end + 1;
   }
   return steps;
+}
+
+std::array<double, 3>
+parseVector3(const std::string& flag, const std::string& text, const std::string& expected)
+{
+  std::stringstream in(text);
+  std::array<double, 3> v{};
+  char comma1 = 0, comma2 = 0;
+  std::string rest;
+  if (!(in >> v[0] >> comma1 >> v[1] >> comma2 >> v[2]) || comma1 != ',' || comma2 != ',' || (in >> rest) ||
+      !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+    throw UsageError(flag + " expects " + expected + ", got '" + text + "'");
+  return v;
 }
 
 std::array<double, 6>

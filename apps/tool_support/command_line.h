@@ -48,6 +48,10 @@ private:
 /// names the flag on a malformed entry. Ordering and ranges are checked by the ICP itself.
 std::vector<std::pair<int, double>> parseDistanceSchedule(const std::string& flag, const std::string& text);
 
+/// Parses "X,Y,Z": three comma-separated finite numbers; UsageError "FLAG expects EXPECTED,
+/// got 'TEXT'" otherwise.
+std::array<double, 3> parseVector3(const std::string& flag, const std::string& text, const std::string& expected);
+
 /// Parses a robot box "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX" (metres, sensor frame); UsageError
 /// naming the flag for anything but six finite numbers with min < max on every axis.
 std::array<double, 6> parseRobotBox(const std::string& flag, const std::string& text);
