@@ -244,11 +244,23 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
   const ScanMapper::ScanRecord second = mapper.addScan(scans[1].cloud); // no velocity known yet: from scan 0's pose
   EXPECT_EQ(second.prediction, ScanMapper::Prediction::PreviousPose);
   EXPECT_TRUE(isNear(second.initial_pose, pose0));
-  // d_max started at 3 sigma of the prior (no prediction error seen yet), at most half the
-  // scan's median range.
+  // d_max started at 3 sigma of the prior (no prediction error seen yet), at most the scan's
+  // median range.
   ASSERT_FALSE(second.registration.per_iteration.empty());
   EXPECT_DOUBLE_EQ(second.registration.per_iteration.front().max_distance,
-                   std::min(3 * second.predicted_sigma, 0.5 * second.median_range));
+                   std::min(3 * second.predicted_sigma, second.median_range));
+  {
+    // A blown-up sigma is bounded by what the scan supports: its median range.
+    ScanMapper wide;
+    ScanMapper::Options options;
+    options.adaptive.initial_sigma = 3.0; // 3 sigma = 9 m in a corridor whose median range is about 1.3 m
+    wide.setOptions(options);
+    wide.addScan(scans[0].cloud);
+    const ScanMapper::ScanRecord bounded = wide.addScan(scans[1].cloud);
+    EXPECT_GT(bounded.median_range, 0.5);
+    EXPECT_LT(bounded.median_range, 3.0);
+    EXPECT_DOUBLE_EQ(bounded.attempts.front().first_max_distance, bounded.median_range);
+  }
   EXPECT_DOUBLE_EQ(second.predicted_sigma, ScanMapper::Options().adaptive.initial_sigma);
   EXPECT_DOUBLE_EQ(second.registration.per_iteration.back().max_distance,
                    ScanMapper::Options().adaptive.final_max_distance);

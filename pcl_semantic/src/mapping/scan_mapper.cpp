@@ -110,8 +110,10 @@ ScanMapper::setOptions(const Options& options)
   }
   if (!(options.adaptive.max_share_of_range >= 0) || !std::isfinite(options.adaptive.max_share_of_range))
     throw InputError("ScanMapper: the adaptive d_max's share of the range must be >= 0 (0: unbounded)");
-  if (options.retry.iteration_factor < 1 || !(options.retry.jump_factor > 0))
-    throw InputError("ScanMapper: the retry iteration factor must be >= 1 and the jump factor > 0");
+  if (options.retry.iteration_factor < 1 || !(options.retry.jump_factor > 0) ||
+      !(options.retry.margin >= 0) || !std::isfinite(options.retry.margin))
+    throw InputError("ScanMapper: the retry iteration factor must be >= 1, the jump factor > 0 and the margin "
+                     ">= 0");
   if (options.schedule.empty())
     throw InputError("ScanMapper: the d_max schedule is empty");
   // New options start the learnt prediction errors afresh from their priors; odometry's prior
@@ -180,9 +182,11 @@ ScanMapper::scheduleFor(Prediction prediction, double median_range, double& sigm
     return options_.schedule;
   if (prediction == Prediction::Odometry) {
     const double odometry_sigma = odometry_threshold_.sigma();
-    // Odometry within twice what its schedule assumes keeps it: a wider d_max let the
-    // simulated corridor, which repeats along its axis, slide by 13 cm at 0.38 m.
-    if (!options_.adaptive.odometry || 3 * odometry_sigma <= 2 * options_.schedule.front().max_distance)
+    // Odometry within twice what its schedule assumes keeps it, and within 0.6 m whatever the
+    // metric: a wider d_max let the simulated corridor, which repeats along its axis, slide
+    // (13 cm at 0.38 m with the plane metric; the paper's 0.15 m schedule 4.6 -> 7.0 cm at 0.32 m).
+    const double keep_within = 2 * std::max(options_.schedule.front().max_distance, DistanceSchedule::kPlaneGuessFirst);
+    if (!options_.adaptive.odometry || 3 * odometry_sigma <= keep_within)
       return options_.schedule;
     sigma = odometry_sigma;
     // Down to the schedule's own last d_max (the metric's), not the adaptive one's.
@@ -388,12 +392,17 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
       record.attempts.push_back(registerFrom(reduced, record, start.pose, wide, cap, sigma, start.name));
     }
   }
-  // Keep the most consistent: trusted before doubtful, then the larger share within 5 cm.
+  // Keep the most consistent: the largest share within 5 cm, trusted before doubtful at equal
+  // shares. Not trusted first: in the simulated corridor, which repeats along its axis, a wide
+  // retry can converge after sliding along it. So a retry must beat the first try by
+  // Retry::margin: shares a point in a thousand higher were such slides there.
+  const auto score = [&](std::size_t i) {
+    return record.attempts[i].close_share + (i == 0 ? options_.retry.margin : 0.0);
+  };
   std::size_t best = 0;
   for (std::size_t i = 1; i < record.attempts.size(); ++i) {
-    const Attempt& a = record.attempts[i];
-    const Attempt& b = record.attempts[best];
-    if (a.doubts.empty() != b.doubts.empty() ? a.doubts.empty() : a.close_share > b.close_share)
+    const bool trusted_tie = score(i) == score(best) && record.attempts[i].doubts.empty();
+    if (score(i) > score(best) || trusted_tie)
       best = i;
   }
   Attempt& kept = record.attempts[best];

@@ -53,13 +53,16 @@ public:
     /// Before halving d_max (earlier when a step converges).
     int iterations_per_step = DistanceSchedule::kWithoutGuessIterationsPerStep;
     /// What the scans support: the first d_max is at most this share of the scan's median
-    /// range. A partner further off than half the typical range is as likely another surface
-    /// as the same one, so a larger d_max adds wrong pairs, not reach (a swaying sensor's 3σ
-    /// grew to 5.2 m and its scan ended 1.79 m off).
-    double max_share_of_range = 0.5;
+    /// range (0: unbounded). A partner further off than the typical range is as likely another
+    /// surface as the same one, so a larger d_max adds wrong pairs, not reach (a swaying
+    /// sensor's 3σ grew to 5.2 m and its scan ended 1.79 m off). Not half the range: the
+    /// simulated corridor's median range is 1.3 m, its stop-and-go steps about 1 m, and 0.5
+    /// took it from 74 cm to 181 cm off without odometry.
+    double max_share_of_range = 1.0;
     /// Odometry's own σ (m), learnt from its prediction errors the same way: while 3σ stays
-    /// within twice the first d_max of Options::schedule that schedule is used; beyond it d_max
-    /// starts at 3σ (bounded as above) and ends at the schedule's last d_max. Poor wheel odometry (Hannover1: steps up to 1 m off) is
+    /// within twice the first d_max of Options::schedule (and within 0.6 m, twice the plane
+    /// metric's, for any metric) that schedule is used; beyond it d_max starts at 3σ (bounded
+    /// as above) and ends at the schedule's last d_max. Poor wheel odometry (Hannover1: steps up to 1 m off) is
     /// otherwise out of the ICP's reach at every step.
     bool odometry = true;
   };
@@ -75,6 +78,9 @@ public:
     /// A pose change over this many times the start's expected error (3σ, or the first d_max
     /// of a fixed schedule), at the scan's median range, is a pose jump: doubtful.
     double jump_factor = 2.0;
+    /// How much larger a share of the source points within 5 cm of their partner a retry
+    /// must hold to replace the first try (the lidar walk's good retries gained 0.045–0.08).
+    double margin = 0.02;
   };
 
   /// One registration of a scan from one start: what checkMatch thought of it.
