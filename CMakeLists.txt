@@ -27,6 +27,19 @@ if(PCL_SEMANTIC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Build time (CI builds from scratch on 2 cores, see .ci/run): link with lld when the compiler
+# accepts it (about 1.4 s -> 0.3 s per test program here, 50 programs); precompiled headers
+# for the library and the tests (cmake/pch/; -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON turns them
+# off, e.g. to check that every file includes what it uses).
+option(PCL_SEMANTIC_USE_LLD "Link with lld (-fuse-ld=lld) when the compiler supports it" ON)
+if(PCL_SEMANTIC_USE_LLD)
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX -fuse-ld=lld PCL_SEMANTIC_HAVE_LLD)
+  if(PCL_SEMANTIC_HAVE_LLD)
+    add_link_options(-fuse-ld=lld)
+  endif()
+endif()
+
 # We need none of VTK's headers (pcl_io links it internally), and Debian 12's VTK 9.1 config
 # fails without MPI's CMake targets: keep PCL's optional VTK look-up from running at all.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)

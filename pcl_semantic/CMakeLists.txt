@@ -44,6 +44,11 @@ target_compile_features(pcl_semantic PUBLIC cxx_std_17)
 foreach(lib pcl_semantic pcl_semantic_simulation pcl_semantic_visualization)
   target_compile_options(${lib} PRIVATE -Wall -Wextra)
 endforeach()
+# Build time only (PRIVATE: never exported): the heavy PCL/Eigen headers parsed once for the
+# core's 32 files, see cmake/pch/library_pch.h (measured: their compile time -12 %). Not for
+# simulation/ and visualization/: a shared library's PCH is valid only in its own target
+# (<target>_EXPORTS differs) and their 7 light files gain less than a PCH of their own costs.
+target_precompile_headers(pcl_semantic PRIVATE ${PROJECT_SOURCE_DIR}/cmake/pch/library_pch.h)
 # Before 1.0 a minor release may break the ABI (semantic versioning), so the soname carries
 # major.minor; the package version file uses the same rule (see the top-level CMakeLists).
 set_target_properties(pcl_semantic pcl_semantic_simulation pcl_semantic_visualization PROPERTIES
