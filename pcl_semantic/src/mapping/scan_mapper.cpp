@@ -347,11 +347,11 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   attempt.pose = options_.metascan ? result : previous.pose * result;
   const RegistrationResult& r = attempt.registration;
   attempt.close_share = r.source_points ? double(r.close_pairs) / r.source_points : 0.0;
-  // The pose change is judged from this attempt's own start.
   attempt.doubts = checkMatch(attempt, record);
-  // A pose jump: the ICP moved the scan further than twice what its start was expected to be
-  // off (3σ, or the schedule's first d_max where no σ applies). Not the first d_max itself:
-  // a turn moves the far points beyond it while the near ones pair.
+  // A pose jump, judged from this attempt's own start: the ICP moved the scan further than
+  // twice what its start was expected to be off (3σ, or the schedule's first d_max where no σ
+  // applies). Not the first d_max itself: a turn moves the far points beyond it while the
+  // near ones pair.
   const double plausible = std::max(attempt.first_max_distance, 3 * sigma);
   const double moved = AdaptiveThreshold::modelError(start.inverse() * attempt.pose, record.median_range);
   if (moved > options_.retry.jump_factor * plausible)
