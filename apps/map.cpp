@@ -34,7 +34,7 @@ const char* kUsage =
     "usage: pcl_semantic_map SEQDIR --out OUTDIR [options]\n"
     "  SEQDIR: scan000.pcd ... (PointXYZ, organized or not) [+ odometry.txt] [+ groundtruth.txt];\n"
     "          without odometry.txt each pose is predicted (constant velocity) and d_max starts\n"
-    "          at 3 sigma of the prediction errors so far (KISS-ICP; at most half the scan's\n"
+    "          at 3 sigma of the prediction errors so far (KISS-ICP; at most the scan's\n"
     "          median range), halving to the metric's last d_max (0.25 m; point to point 0.05 m);\n"
     "          a doubtful step is registered again from the other predictions (report.json:\n"
     "          attempts)\n"
