@@ -158,20 +158,27 @@ ScanMapper::predictPose(const Eigen::Isometry3d* odometry_pose, Prediction& pred
     prediction = Prediction::PreviousPose;
     return previous.pose;
   }
-  // Constant velocity: pose_i = pose_{i-1} · (pose_{i-2}⁻¹ · pose_{i-1}).
-  const ScanRecord& before = records_[records_.size() - 2];
   prediction = Prediction::ConstantVelocity;
-  return previous.pose * (before.pose.inverse() * previous.pose);
+  return constantVelocityPose();
+}
+
+Eigen::Isometry3d
+ScanMapper::constantVelocityPose() const
+{
+  // pose_i = pose_{i-1} · (pose_{i-2}⁻¹ · pose_{i-1})
+  const Eigen::Isometry3d& previous = records_.back().pose;
+  const Eigen::Isometry3d& before = records_[records_.size() - 2].pose;
+  return previous * (before.inverse() * previous);
 }
 
 std::vector<DistanceStep>
-ScanMapper::adaptiveSchedule(double sigma, double median_range) const
+ScanMapper::adaptiveSchedule(double sigma, double median_range, double final_max_distance) const
 {
   const AdaptiveDistance& adaptive = options_.adaptive;
   double first = 3 * sigma;
   if (adaptive.max_share_of_range > 0 && median_range > 0)
     first = std::min(first, adaptive.max_share_of_range * median_range); // what the scan supports
-  return DistanceSchedule::coarseToFine(first, adaptive.final_max_distance, adaptive.iterations_per_step).steps();
+  return DistanceSchedule::coarseToFine(first, final_max_distance, adaptive.iterations_per_step).steps();
 }
 
 std::vector<ScanMapper::Icp::DistanceStep>
@@ -190,14 +197,10 @@ ScanMapper::scheduleFor(Prediction prediction, double median_range, double& sigm
       return options_.schedule;
     sigma = odometry_sigma;
     // Down to the schedule's own last d_max (the metric's), not the adaptive one's.
-    const double first = std::min(3 * sigma, options_.adaptive.max_share_of_range > 0
-                                                 ? options_.adaptive.max_share_of_range * median_range
-                                                 : 3 * sigma);
-    return DistanceSchedule::coarseToFine(first, options_.schedule.back().max_distance,
-                                          options_.adaptive.iterations_per_step).steps();
+    return adaptiveSchedule(sigma, median_range, options_.schedule.back().max_distance);
   }
   sigma = threshold_.sigma();
-  return adaptiveSchedule(sigma, median_range);
+  return adaptiveSchedule(sigma, median_range, options_.adaptive.final_max_distance);
 }
 
 const ScanMapper::ScanRecord&
@@ -339,7 +342,6 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   catch (const InputError& e) {
     throw InputError(record.name + ": " + e.what());
   }
-  icp_.setMaximumIterations(options_.max_iterations);
   attempt.registration = icp_.getResult();
   Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
   // Re-orthonormalise: float round-off must not accumulate along the sequence.
@@ -368,10 +370,8 @@ ScanMapper::retryStarts(const ScanRecord& record) const
   const ScanRecord& previous = records_.back();
   if (record.prediction != Prediction::PreviousPose)
     starts.push_back({predictionName(Prediction::PreviousPose), previous.pose});
-  if (records_.size() >= 2 && record.prediction != Prediction::ConstantVelocity) {
-    const ScanRecord& before = records_[records_.size() - 2];
-    starts.push_back({predictionName(Prediction::ConstantVelocity), previous.pose * (before.pose.inverse() * previous.pose)});
-  }
+  if (records_.size() >= 2 && record.prediction != Prediction::ConstantVelocity)
+    starts.push_back({predictionName(Prediction::ConstantVelocity), constantVelocityPose()});
   return starts;
 }
 
@@ -384,7 +384,8 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   if (options_.retry.enabled && !record.attempts.front().doubts.empty()) {
     // Wide: d_max from at least withoutGuess's first (1 m), bounded by the scan's range.
     const double sigma = std::max(record.predicted_sigma, DistanceSchedule::kWithoutGuessFirst / 3);
-    const std::vector<DistanceStep> wide = adaptiveSchedule(sigma, record.median_range);
+    const std::vector<DistanceStep> wide =
+        adaptiveSchedule(sigma, record.median_range, options_.adaptive.final_max_distance);
     const int cap = options_.max_iterations * options_.retry.iteration_factor;
     for (const Start& start : retryStarts(record)) {
       // Every start, not the first trusted one: a wide d_max can also converge trusted to a wrong

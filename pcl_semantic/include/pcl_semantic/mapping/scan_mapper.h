@@ -315,8 +315,11 @@ private:
   };
   /// The prediction again with a wide d_max, then the other predictions.
   std::vector<Start> retryStarts(const ScanRecord& record) const;
-  /// d_max for a start of `sigma` (m) on a scan of `median_range`: 3σ bounded by the range.
-  std::vector<DistanceStep> adaptiveSchedule(double sigma, double median_range) const;
+  /// d_max for a start of `sigma` (m) on a scan of `median_range`: 3σ bounded by the range,
+  /// halved down to `final_max_distance`.
+  std::vector<DistanceStep> adaptiveSchedule(double sigma, double median_range, double final_max_distance) const;
+  /// pose_{i−1} · (pose_{i−2}⁻¹ · pose_{i−1}); needs two registered scans.
+  Eigen::Isometry3d constantVelocityPose() const;
   /// Metascan mode: the target for a scan (the cropped map, or all of it).
   LabelledCloud::Ptr metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
                                     double first_max_distance) const;
