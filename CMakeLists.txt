@@ -46,6 +46,9 @@ set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
 # Only the PCL modules we use: keeps configure time and link lines short.
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search filters registration)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# Ceres (Debian libceres-dev): the pose graph that closes loops (mapping/pose_graph.h); private to
+# libpcl_semantic, so a user of the installed package does not need it.
+find_package(Ceres REQUIRED)
 
 # Where the shared real scans live (never copied into the project).
 set(PCL_SEMANTIC_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH

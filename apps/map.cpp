@@ -3,6 +3,7 @@
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
+#include <pcl_semantic/filters/elevation_offset.h>
 #include <pcl_semantic/io/atomic_file.h>
 #include <pcl_semantic/io/json_writer.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
@@ -75,7 +76,13 @@ const char* kUsage =
     "                        by plain descent, 0.15 m for 15 iterations then 0.05 m, no\n"
     "                        acceleration, no early drop, no refinement, SVD; excludes --exact,\n"
     "                        --cached, --uncached and --refine (--schedule still applies)\n"
-    "  --global              global relaxation with pcl::registration::LUM afterwards\n"
+    "  --no-loop-closing     do not look for revisited places (default: a scan within the drift\n"
+    "                        radius of an older one, 5 % of the path between them, 2-10 m, at\n"
+    "                        least 10 scans back, is registered against it by ICP; accepted\n"
+    "                        loops and the steps make a pose graph (Ceres), kept only if the\n"
+    "                        pairs' overlap is not worse; --paper: off)\n"
+    "  --global              also pcl::registration::LUM on the scans' own pairs afterwards\n"
+    "                        (the scans within 10 of each other), loop or not\n"
     "  --schedule LIST       d_max steps ITER:METRES,... where odometry gives the guess (default\n"
     "                        the metric's: point to plane 0:0.3,5:0.25, point to point and --paper\n"
     "                        0:0.15,15:0.05, the paper's)\n"
@@ -251,16 +258,35 @@ writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
 {
   const ScanMapper::Options& o = mapper.getOptions();
   json.member("metric", errorMetricName(o.metric));
+  json.member("elevation_offset_deg", o.elevation_offset * 180.0 / M_PI); // ElevationOffset: 0 = not corrected
   json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
       .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size)
       .member("median", o.local_map.median).endObject();
   json.key("visibility").beginObject(true).member("cull_back_faces", o.visibility.cull_back_faces)
       .member("tolerance_m", o.visibility.tolerance).endObject();
   const ScanMapper::Relaxation& r = mapper.getRelaxation();
-  json.key("global_relaxation").beginObject(true).member("enabled", o.global_relaxation).member("ran", r.ran);
+  json.key("loops").beginArray(true);
+  for (const ScanMapper::Loop& loop : mapper.getLoops()) {
+    const auto& c = loop.candidate;
+    json.beginObject(true).member("older", mapper.getRecords()[c.older].name).member("newer", mapper.getRecords()[c.newer].name)
+        .member("distance_m", c.distance).member("search_radius_m", c.radius).member("path_m", c.path)
+        .member("first_max_distance_m", loop.first_max_distance).member("correction_m", loop.correction)
+        .member("converged", loop.registration.converged).member("iterations", loop.registration.iterations)
+        .member("share_within", loop.close_share).member("accepted", loop.accepted()).member("open", loop.open);
+    json.key("doubts").beginArray(true);
+    for (const auto& d : loop.doubts)
+      json.value(d);
+    json.endArray().endObject();
+  }
+  json.endArray();
+  json.key("global_relaxation").beginObject(true).member("enabled", o.global_relaxation)
+      .member("loop_closure", o.loop_closure.enabled).member("ran", r.ran);
   if (r.ran)
-    json.member("kept", r.kept)
-        .member("check", "consecutive scans' matching points within 5 cm of a same-label point: share, then RMS")
+    json.member("kept", r.kept).member("loop_edges", r.loop_edges).member("lum_edges", r.edges)
+        .member("check", "per pair (consecutive scans, accepted loops) the share of matching points within 5 cm of a "
+                         "same-label point over that share where its own registration put it, averaged "
+                         "(retained), then the RMS of the pairs within 5 cm")
+        .member("retained_before", r.retained_before).member("retained_after", r.retained_after)
         .member("share_before", r.share_before).member("share_after", r.share_after)
         .member("rms_before_m", r.rms_before).member("rms_after_m", r.rms_after).member("proposed_move_m", r.moved);
   json.endObject();
@@ -349,6 +375,8 @@ parseSettings(const CommandLine& cl)
   if (cl.has("--median"))
     options.median_all_points = true;
   options.global_relaxation = cl.has("--global");
+  if (cl.has("--no-loop-closing"))
+    options.loop_closure.enabled = false;
   options.max_iterations = cl.getInteger("--max-iterations", 50, 1, 100000);
   if (cl.has("--schedule")) {
     options.schedule.clear();
@@ -447,20 +475,39 @@ printSummary(const ScanMapper& mapper, const MapSettings& settings, std::size_t 
   std::cout << std::fixed << std::setprecision(1) << "mapped " << mapper.size() << " scans (" << map_points
             << " points) in " << total_ms << " ms; registration " << mapper.getTotalRegistrationMs() << " ms, "
             << mapper.getTotalIterations() << " iterations; " << warnings << " warning(s)\n";
-  if (settings.options.global_relaxation) {
-    const ScanMapper::Relaxation& r = mapper.getRelaxation();
+  std::size_t accepted = 0, closing = 0;
+  for (const ScanMapper::Loop& loop : mapper.getLoops()) {
+    accepted += loop.accepted();
+    closing += loop.closes();
+  }
+  if (!mapper.getLoops().empty())
+    std::cout << "loops: " << mapper.getLoops().size() << " revisited place(s) registered, " << accepted
+              << " accepted, " << closing << " of them open (over " << ScanMapper::kLoopOpen * 100
+              << " cm off) and closed (report.json: loops)\n";
+  const ScanMapper::Relaxation& r = mapper.getRelaxation();
+  if (settings.options.global_relaxation || r.ran) {
+    std::ostringstream what;
+    what << "global relaxation (";
+    if (r.loop_edges)
+      what << "pose graph of " << r.loop_edges << " loop edge(s)" << (settings.options.global_relaxation ? ", then " : "");
+    if (settings.options.global_relaxation)
+      what << "LUM";
+    what << ")";
+    const auto yardsticks = [&] {
+      std::ostringstream y;
+      y << std::fixed << std::setprecision(3) << "each pair's overlap retained " << r.retained_before << " -> "
+        << r.retained_after << std::setprecision(2) << "; within 5 cm " << r.share_before * 100 << " % -> "
+        << r.share_after * 100 << " %, RMS " << r.rms_before * 100 << " -> " << r.rms_after * 100 << " cm";
+      return y.str();
+    };
     if (!r.ran)
-      std::cout << "global relaxation (LUM) not run (fewer than 3 scans)\n";
+      std::cout << what.str() << " not run (fewer than 3 scans)\n";
     else if (r.kept)
-      std::cout << "global relaxation (LUM) moved the poses by " << std::setprecision(3) << moved * 100
-                << " cm on average (kept: consecutive scans within 5 cm " << std::setprecision(2)
-                << r.share_before * 100 << " % -> " << r.share_after * 100 << " %, RMS " << r.rms_before * 100
-                << " -> " << r.rms_after * 100 << " cm)\n";
+      std::cout << what.str() << " moved the poses by " << std::setprecision(3) << moved * 100
+                << " cm on average (kept: " << yardsticks() << ")\n";
     else
-      std::cout << "global relaxation (LUM) discarded: it would have made the map worse (consecutive scans within "
-                << "5 cm " << std::setprecision(2) << r.share_before * 100 << " % -> " << r.share_after * 100
-                << " %, RMS " << r.rms_before * 100 << " -> " << r.rms_after * 100
-                << " cm); the registered poses are kept\n";
+      std::cout << what.str() << " discarded: it would have made the map worse (" << yardsticks()
+                << "); the registered poses are kept\n";
   }
   if (const TrajectoryError* error = accuracy.estimated.get()) {
     std::cout << std::setprecision(2) << "error vs ground truth: " << error->translation_rmse * 100 << " cm, "
@@ -516,14 +563,31 @@ run(const CommandLine& cl)
   // Self-hits: the robot box, plus what up to 16 scans spread over the sequence teach; set
   // on the mapper's classifier before any scan is classified. The note is printed once the
   // scans are mapped, so that a bad input still gets its error as the only line.
+  // The scanner's elevation offset is estimated from the same sample (ElevationOffset), and
+  // taken out of it before the self-hits are learnt from it.
   std::string self_hit_note;
+  ElevationOffset::Estimate elevation;
   {
-    std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from;
+    std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> sample;
     const std::size_t n = seq.scan_files.size(), step = std::max<std::size_t>(1, (n + 15) / 16);
-    if (!cl.has("--no-artefacts") && !cl.has("--no-learn-self-hits") && n >= 2)
+    const bool learn = !cl.has("--no-artefacts") && !cl.has("--no-learn-self-hits") && n >= 2;
+    if (learn || !settings.paper)
       for (std::size_t i = 0; i < n; i += step)
-        learn_from.push_back(loadScan(seq.scan_files[i]));
-    mapper.classifier().setArtefactRegion(selfHitRegion(cl, learn_from, self_hit_note));
+        sample.push_back(loadScan(seq.scan_files[i]));
+    if (!settings.paper) {
+      elevation = ElevationOffset::estimate(sample);
+      ScanMapper::Options corrected = options;
+      corrected.elevation_offset = elevation.offset;
+      mapper.setOptions(corrected);
+      for (auto& scan : sample) {
+        pcl::PointCloud<pcl::PointXYZ>::Ptr turned(new pcl::PointCloud<pcl::PointXYZ>);
+        ElevationOffset::apply(*scan, elevation.offset, *turned);
+        scan = turned;
+      }
+    }
+    if (!learn)
+      sample.clear();
+    mapper.classifier().setArtefactRegion(selfHitRegion(cl, sample, self_hit_note));
   }
   // All outputs go into a temporary directory beside OUTDIR and replace it together at the
   // end: a failed or interrupted run leaves an older output set as it was.
@@ -536,6 +600,8 @@ run(const CommandLine& cl)
     return 130;
   }
   std::cerr << "pcl_semantic_map: note: self-hits: " << self_hit_note << "\n";
+  if (!settings.paper)
+    std::cerr << "pcl_semantic_map: note: scanner elevation offset: " << elevation.note << "\n";
   const double moved = mapper.finish();
   const double total_ms = start.elapsedMs();
   if (g_interrupted) {
@@ -566,7 +632,7 @@ int
 main(int argc, char** argv)
 {
   return runTool("pcl_semantic_map", kUsage, run, argc, argv,
-                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
+                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--no-loop-closing", "--quiet",
                   "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median",
                   "--no-back-face-culling", "--raw-metascan"},
                  {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",

@@ -40,6 +40,7 @@ target_include_directories(pcl_semantic PUBLIC
 # OpenMP is public: impl/semantic_icp.hpp (compiled by users with their own point types)
 # includes <omp.h> and calls omp_get_max_threads().
 target_link_libraries(pcl_semantic PUBLIC ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+target_link_libraries(pcl_semantic PRIVATE Ceres::ceres)
 target_compile_features(pcl_semantic PUBLIC cxx_std_17)
 foreach(lib pcl_semantic pcl_semantic_simulation pcl_semantic_visualization)
   target_compile_options(${lib} PRIVATE -Wall -Wextra)

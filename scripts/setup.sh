@@ -5,11 +5,12 @@ set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-${1:-$ROOT/build}}"
-# libpcl-dev: the library's only dependency (with Eigen, FLANN, Boost); libgtest-dev: the tests;
+# libpcl-dev: the library's dependency (with Eigen, FLANN, Boost); libceres-dev: the loop-closing pose
+# graph (a private dependency of the library); libgtest-dev: the tests;
 # pcl-tools: pcl_viewer, to look at the outputs; libopen3d-dev, libnanoflann-dev: peers that the
 # benchmarks run beside ours (optional at configure time: without them the bench says so);
 # lld: the linker (optional too: without it the default ld links, about 1 s slower a program).
-PACKAGES=(build-essential cmake libpcl-dev libgtest-dev pcl-tools libopen3d-dev libnanoflann-dev lld)
+PACKAGES=(build-essential cmake libpcl-dev libceres-dev libgtest-dev pcl-tools libopen3d-dev libnanoflann-dev lld)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

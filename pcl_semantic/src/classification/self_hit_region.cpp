@@ -1,6 +1,8 @@
 #include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/common/errors.h>
 
+#include "../common/horizontal_plane.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <limits>
@@ -20,8 +22,6 @@ constexpr double kFarFactor = 4.0;
 constexpr double kPlaneMinHorizontal = 1.0;
 constexpr double kMaxPlaneTilt = 15.0 * M_PI / 180.0;
 constexpr double kPlaneTolerance = 0.05;
-constexpr int kPlaneTrials = 100;
-constexpr int kMinPlanePoints = 50;
 /// A robot's parts reach at most this far above its scanner (m): a camera or antenna mast.
 constexpr double kMaxPartAboveSensor = 0.5;
 /// More persistent far voxels than this share: the scans did not move.
@@ -33,74 +33,6 @@ number(double x)
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.3g", x);
   return buf;
-}
-
-/// Horizontal plane z = a·x + b·y + c (sensor frame) of a floor or ceiling seen in one scan.
-struct HorizontalPlane
-{
-  bool found = false;
-  double a = 0.0, b = 0.0, c = 0.0;
-  double offset(const Eigen::Vector3d& p) const { return p.z() - (a * p.x() + b * p.y() + c); }
-};
-
-/// RANSAC for the plane with a normal within kMaxPlaneTilt of the vertical holding the most of
-/// `points` within `tolerance`, refined by least squares on those points. Deterministic (fixed
-/// seed); not found with fewer than kMinPlanePoints inliers.
-HorizontalPlane
-fitHorizontalPlane(const std::vector<Eigen::Vector3d>& points, double tolerance)
-{
-  HorizontalPlane plane;
-  if (points.size() < static_cast<std::size_t>(kMinPlanePoints))
-    return plane;
-  // Candidates are scored on at most 4000 points, evenly taken.
-  const std::size_t stride = std::max<std::size_t>(1, points.size() / 4000);
-  std::mt19937 random(12345);
-  std::uniform_int_distribution<std::size_t> pick(0, points.size() - 1);
-  const double min_cos = std::cos(kMaxPlaneTilt);
-  Eigen::Vector3d best_normal = Eigen::Vector3d::UnitZ();
-  double best_d = 0.0;
-  std::size_t best_count = 0;
-  for (int trial = 0; trial < kPlaneTrials; ++trial) {
-    const Eigen::Vector3d& p0 = points[pick(random)];
-    const Eigen::Vector3d& p1 = points[pick(random)];
-    const Eigen::Vector3d& p2 = points[pick(random)];
-    Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
-    if (n.norm() < 1e-9)
-      continue;
-    n.normalize();
-    if (n.z() < 0)
-      n = -n;
-    if (n.z() < min_cos)
-      continue;
-    const double d = -n.dot(p0);
-    std::size_t count = 0;
-    for (std::size_t k = 0; k < points.size(); k += stride)
-      count += std::abs(n.dot(points[k]) + d) <= tolerance;
-    if (count > best_count) {
-      best_count = count;
-      best_normal = n;
-      best_d = d;
-    }
-  }
-  // Least squares z = a·x + b·y + c on the inliers of the best candidate.
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d atz = Eigen::Vector3d::Zero();
-  std::size_t inliers = 0;
-  for (const auto& p : points)
-    if (std::abs(best_normal.dot(p) + best_d) <= tolerance) {
-      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
-      ata += row * row.transpose();
-      atz += row * p.z();
-      ++inliers;
-    }
-  if (inliers < static_cast<std::size_t>(kMinPlanePoints) || std::abs(ata.determinant()) < 1e-12)
-    return plane;
-  const Eigen::Vector3d abc = ata.ldlt().solve(atz);
-  plane.found = abc.allFinite();
-  plane.a = abc.x();
-  plane.b = abc.y();
-  plane.c = abc.z();
-  return plane;
 }
 
 double
@@ -239,8 +171,8 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
     }
     if (points.empty())
       continue; // a scan without points near the sensor says nothing
-    const HorizontalPlane floor_plane = fitHorizontalPlane(below, kPlaneTolerance);
-    const HorizontalPlane ceiling_plane = fitHorizontalPlane(above, kPlaneTolerance);
+    const detail::HorizontalPlane floor_plane = detail::fitHorizontalPlane(below, kPlaneTolerance, kMaxPlaneTilt);
+    const detail::HorizontalPlane ceiling_plane = detail::fitHorizontalPlane(above, kPlaneTolerance, kMaxPlaneTilt);
     if (floor_plane.found)
       floor_heights.push_back(floor_plane.c);
     if (ceiling_plane.found)

@@ -1,21 +1,25 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/common/stopwatch.h>
+#include <pcl_semantic/filters/elevation_offset.h>
+#include <pcl_semantic/mapping/global_relaxation.h>
 #include <pcl_semantic/mapping/map_quality.h>
+#include <pcl_semantic/mapping/pose_graph.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <pcl_semantic/registration/back_face.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/paper_preset.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
-#include <pcl/registration/lum.h>
 
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
+#include <unordered_map>
 #include <utility>
 
 namespace pcl_semantic
@@ -63,6 +67,7 @@ ScanMapper::Options::paper(bool forest)
   options.metric = ErrorMetric::PointToPoint;
   options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
   options.retry.enabled = false;    // one registration per scan, as the paper's
+  options.loop_closure.enabled = false; // the paper's mapping has no loop search
   options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
@@ -233,8 +238,14 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   if (!record.sensor_origin.allFinite())
     throw InputError(record.name + ": the scan's sensor origin (VIEWPOINT) is not finite");
 
+  pcl::PointCloud<pcl::PointXYZ>::ConstPtr input = scan;
+  if (options_.elevation_offset != 0.0) { // the scanner's floor cone out, before the labels see it
+    pcl::PointCloud<pcl::PointXYZ>::Ptr corrected(new pcl::PointCloud<pcl::PointXYZ>);
+    ElevationOffset::apply(*scan, options_.elevation_offset, *corrected);
+    input = corrected;
+  }
   LabelledCloud labelled;
-  const LabelledCloud::Ptr reduced = classifyAndReduce(scan, labelled, record);
+  const LabelledCloud::Ptr reduced = classifyAndReduce(input, labelled, record);
   record.median_range = medianRange(*reduced, record.sensor_origin);
   if (records_.empty())
     record.pose = record.initial_pose; // scan 0 anchors the map frame
@@ -258,6 +269,8 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
       n = rotation * n;
     addToMetascan(in_map, normals_in_map);
   }
+  registered_steps_.push_back(records_.empty() ? Eigen::Isometry3d::Identity()
+                                               : records_.back().pose.inverse() * record.pose);
   labelled_.push_back(std::move(labelled));
   reduced_.push_back(reduced);
   normals_.push_back(std::move(normals));
@@ -602,65 +615,85 @@ ScanMapper::checkMatch(const Attempt& attempt, const ScanRecord& record) const
   return doubts;
 }
 
+ScanMapper::Loop
+ScanMapper::registerLoop(const LoopClosure::Candidate& candidate)
+{
+  const ScanRecord& older = records_[candidate.older];
+  const ScanRecord& newer = records_[candidate.newer];
+  Loop loop;
+  loop.candidate = candidate;
+  const Eigen::Isometry3d start = older.pose.inverse() * newer.pose;
+  // Off by up to the search radius: its 3σ, bounded by the range, halved to the final d_max.
+  const std::vector<DistanceStep> schedule =
+      adaptiveSchedule(candidate.radius / 3, newer.median_range, options_.adaptive.final_max_distance);
+  loop.first_max_distance = schedule.front().max_distance;
+  icp_.setMaxDistanceSchedule(schedule);
+  icp_.setMaximumIterations(options_.max_iterations * options_.retry.iteration_factor);
+  icp_.setInputSource(reduced_[candidate.newer]);
+  icp_.setInputTarget(reduced_[candidate.older]);
+  LabelledCloud aligned;
+  icp_.align(aligned, start.matrix().cast<float>());
+  loop.registration = icp_.getResult();
+  Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
+  result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
+  loop.newer_in_older = result;
+  loop.correction = AdaptiveThreshold::modelError(start.inverse() * result, newer.median_range);
+  loop.open = loop.correction > kLoopOpen;
+  const RegistrationResult& r = loop.registration;
+  loop.close_share = r.source_points ? double(r.close_pairs) / r.source_points : 0.0;
+  // Trusted as a step is (checkMatch: converged, enough pairs, small residual, overlap), and
+  // moved no further than the drift the search allowed: beyond it, it found another place.
+  // Not by its share within 5 cm: two views of a place from metres apart share few points
+  // that close (Hannover1's loop, 7 m: 2-3 % against the steps' 21 %), right as the match is.
+  Attempt as_step;
+  as_step.registration = r;
+  for (const std::string& doubt : checkMatch(as_step, newer))
+    loop.doubts.push_back("loop to " + older.name + ": " + doubt);
+  if (loop.correction > candidate.radius)
+    loop.doubts.push_back("loop to " + older.name + ": " + newer.name + " moved " + fixed(loop.correction, 2) +
+                          " m (at its median range), beyond the " + fixed(candidate.radius, 2) + " m searched");
+  return loop;
+}
+
 double
 ScanMapper::finish()
 {
   relaxation_ = Relaxation();
-  if (!options_.global_relaxation || records_.size() < 3)
-    return 0.0;
+  loops_.clear();
   const std::vector<Eigen::Isometry3d> registered = getPoses();
-  using Lum = pcl::registration::LUM<pcl::PointXYZ>;
-  // LUM warns that vertex 0's pose is taken as the reference: we rely on exactly that.
-  const auto verbosity = pcl::console::getVerbosityLevel();
-  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
-  Lum lum;
-  lum.setMaxIterations(options_.relaxation_iterations);
-  lum.setConvergenceThreshold(1e-6f);
-  // One forest per scan, in the map frame (artefacts in no tree): edges pair same labels,
-  // like the matching.
-  std::vector<std::unique_ptr<KdTreeForest<PointXYZSemantic>>> forests(records_.size());
-  std::vector<LabelledCloud::Ptr> in_map(records_.size());
-  const Eigen::Isometry3d anchor = records_.front().pose;
-  const Eigen::Isometry3d anchor_inverse = anchor.inverse();
-  for (std::size_t i = 0; i < records_.size(); ++i) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
-    pcl::copyPointCloud(*reduced_[i], *xyz);
-    // LUM fixes vertex 0 at the origin: work relative to scan 0, map back afterwards.
-    const Eigen::Affine3f pose((anchor_inverse * records_[i].pose).matrix().cast<float>());
-    float x, y, z, roll, pitch, yaw;
-    pcl::getTranslationAndEulerAngles(pose, x, y, z, roll, pitch, yaw);
-    Eigen::Vector6f vertex_pose;
-    vertex_pose << x, y, z, roll, pitch, yaw;
-    lum.addPointCloud(xyz, vertex_pose);
-    in_map[i].reset(new LabelledCloud);
-    pcl::transformPointCloud(*reduced_[i], *in_map[i], pose.matrix());
-    forests[i].reset(new KdTreeForest<PointXYZSemantic>());
-    forests[i]->setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
-    forests[i]->setInputCloud(in_map[i]);
-  }
-  // Edges between every pair of scans that overlap: each point's nearest point of its own
-  // label in the other scan, within the pair distance.
-  PairingQuery query;
-  query.mode = KdSearchMode::Exact;
-  query.max_distance = options_.relaxation_pair_distance;
+  if (records_.size() < 3)
+    return 0.0;
+  // Loops: each candidate registered; the accepted ones and the registered steps make a pose
+  // graph, each edge weighed at the scans' median range.
+  std::vector<PoseGraph::Edge> graph;
   for (std::size_t i = 1; i < records_.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j) {
-      pcl::CorrespondencesPtr pairs(new pcl::Correspondences(
-          pairSameLabel(*forests[j], *in_map[i], Eigen::Matrix4f::Identity(), query).pairs));
-      if (pairs->size() >= options_.min_pairs)
-        lum.setCorrespondences(static_cast<Lum::Vertex>(i), static_cast<Lum::Vertex>(j), pairs);
+    graph.push_back({i - 1, i, registered[i - 1].inverse() * registered[i],
+                     std::max(0.5 * (records_[i - 1].median_range + records_[i].median_range), 1.0)});
+  for (const LoopClosure::Candidate& candidate : LoopClosure::find(registered, options_.loop_closure)) {
+    loops_.push_back(registerLoop(candidate));
+    if (loops_.back().closes()) {
+      graph.push_back({candidate.older, candidate.newer, loops_.back().newer_in_older,
+                       std::max(0.5 * (records_[candidate.older].median_range + records_[candidate.newer].median_range), 1.0)});
+      ++relaxation_.loop_edges;
     }
-  lum.compute();
-  pcl::console::setVerbosityLevel(verbosity);
-  double moved = 0.0;
-  std::vector<Eigen::Isometry3d> relaxed = registered;
-  for (std::size_t i = 1; i < records_.size(); ++i) {
-    Eigen::Isometry3d pose(lum.getTransformation(static_cast<Lum::Vertex>(i)).matrix().cast<double>());
-    pose = anchor * pose;
-    pose.linear() = Eigen::Quaterniond(pose.rotation()).normalized().toRotationMatrix();
-    moved += (pose.translation() - records_[i].pose.translation()).norm();
-    relaxed[i] = pose;
   }
+  if (!options_.global_relaxation && relaxation_.loop_edges == 0)
+    return 0.0;
+  std::vector<Eigen::Isometry3d> relaxed = registered;
+  if (relaxation_.loop_edges > 0)
+    relaxed = PoseGraph::relax(registered, graph);
+  if (options_.global_relaxation) { // LUM on the scans' own pairs, from where the loops put them
+    GlobalRelaxation::Options relax;
+    relax.iterations = options_.relaxation_iterations;
+    relax.pair_distance = options_.relaxation_pair_distance;
+    relax.min_pairs = options_.min_pairs;
+    const auto edges = GlobalRelaxation::neighbourEdges(
+        relaxed, static_cast<std::size_t>(std::max(1, options_.loop_closure.min_scans_apart)));
+    relaxed = GlobalRelaxation::relax(reduced_, relaxed, edges, relax, &relaxation_.edges);
+  }
+  double moved = 0.0;
+  for (std::size_t i = 1; i < records_.size(); ++i)
+    moved += (relaxed[i].translation() - registered[i].translation()).norm();
   moved /= (records_.size() - 1);
   relaxation_.moved = moved;
   relaxation_.ran = true;
@@ -676,11 +709,13 @@ ScanMapper::proposePoses(const std::vector<Eigen::Isometry3d>& relaxed)
   relaxation_.rms_before = before.rms;
   relaxation_.share_after = after.share;
   relaxation_.rms_after = after.rms;
-  // Not worse: at least the share within 5 cm (to a thousandth: round-off and noise), and no
-  // larger RMS where the share is the same.
-  const double share_tolerance = 1e-3;
-  relaxation_.kept = after.share > before.share + share_tolerance ||
-                     (after.share >= before.share - share_tolerance && after.rms <= before.rms);
+  relaxation_.retained_before = before.retained;
+  relaxation_.retained_after = after.retained;
+  // Not worse: at least as much of each edge's own overlap retained on average (to a
+  // thousandth: round-off and noise), and no larger RMS where it is the same.
+  const double tolerance = 1e-3;
+  relaxation_.kept = after.retained > before.retained + tolerance ||
+                     (after.retained >= before.retained - tolerance && after.rms <= before.rms);
   if (relaxation_.kept)
     for (std::size_t i = 0; i < records_.size(); ++i)
       records_[i].pose = relaxed[i];
@@ -692,20 +727,46 @@ ScanMapper::consistency(const std::vector<Eigen::Isometry3d>& poses, double dist
 {
   if (poses.size() != records_.size())
     throw InputError("ScanMapper::consistency: one pose per scan expected");
-  // The map-quality yardstick (measureConsecutiveOverlaps) on the matching points, pooled.
-  std::vector<const LabelledCloud*> scans;
-  for (const auto& r : reduced_)
-    scans.push_back(r.get());
-  std::size_t points = 0, within = 0;
-  double sum_sq = 0.0;
-  for (const PairOverlap& o : measureConsecutiveOverlaps(scans, poses, distance)) {
-    points += o.points;
-    within += o.within;
-    sum_sq += o.rms * o.rms * double(o.within);
+  // The edges at `poses`, and where each one's own registration put it.
+  struct Edge
+  {
+    std::size_t older, newer;
+    Eigen::Isometry3d at_poses, registered;
+  };
+  std::vector<Edge> edges;
+  for (std::size_t i = 1; i < records_.size(); ++i)
+    edges.push_back({i - 1, i, poses[i - 1].inverse() * poses[i], registered_steps_[i]});
+  for (const Loop& loop : loops_)
+    if (loop.closes()) {
+      const std::size_t older = loop.candidate.older, newer = loop.candidate.newer;
+      edges.push_back({older, newer, poses[older].inverse() * poses[newer], loop.newer_in_older});
+    }
+  // The map-quality yardstick (measureOverlap, as measureConsecutiveOverlaps) on the matching
+  // points: one forest per target scan, artefacts excluded.
+  std::unordered_map<std::size_t, std::unique_ptr<KdTreeForest<PointXYZSemantic>>> forests;
+  std::size_t points = 0, within = 0, compared = 0;
+  double sum_sq = 0.0, retained = 0.0;
+  for (const Edge& e : edges) {
+    auto& forest = forests[e.older];
+    if (!forest) {
+      forest.reset(new KdTreeForest<PointXYZSemantic>());
+      forest->setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
+      forest->setInputCloud(reduced_[e.older]);
+    }
+    const PairOverlap now = measureOverlap(*forest, *reduced_[e.newer], e.at_poses.matrix().cast<float>(), distance);
+    points += now.points;
+    within += now.within;
+    sum_sq += now.rms * now.rms * double(now.within);
+    const PairOverlap best = measureOverlap(*forest, *reduced_[e.newer], e.registered.matrix().cast<float>(), distance);
+    if (best.share > 0) {
+      retained += now.share / best.share;
+      ++compared;
+    }
   }
   Consistency c;
   c.share = points ? double(within) / points : 0.0;
   c.rms = within ? std::sqrt(sum_sq / within) : 0.0;
+  c.retained = compared ? retained / compared : 0.0;
   return c;
 }
 

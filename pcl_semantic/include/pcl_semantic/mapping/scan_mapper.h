@@ -6,6 +6,7 @@
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
 #include <pcl_semantic/mapping/adaptive_threshold.h>
+#include <pcl_semantic/mapping/loop_closure.h>
 #include <pcl_semantic/registration/error_metric.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/registration/semantic_icp.h>
@@ -143,28 +144,66 @@ public:
     double tolerance = 0.1; ///< m: a sensor this close to a surface's plane still sees it
   };
 
-  /// Global relaxation's check (after finish()): the consistency of consecutive scans before
-  /// and after LUM; LUM's poses are kept only if they are not worse.
+  /// A loop candidate (LoopClosure::find) registered by ICP: scan `newer` against scan `older`
+  /// from where the registered poses put it, d_max from the search radius (bounded by the
+  /// scan's median range) down to the adaptive final d_max.
+  struct Loop
+  {
+    LoopClosure::Candidate candidate;
+    double first_max_distance = 0.0;       ///< m
+    RegistrationResult registration;
+    Eigen::Isometry3d newer_in_older = Eigen::Isometry3d::Identity(); ///< the ICP's answer
+    double correction = 0.0;               ///< m the ICP moved it from the poses' (at the median range)
+    double close_share = 0.0;              ///< pairs within 5 cm per source point
+    std::vector<std::string> doubts;       ///< empty: accepted
+    bool accepted() const { return doubts.empty(); }
+    /// The map is open there: the ICP moved the scan more than kLoopOpen from where the
+    /// registered poses put it. Only an accepted, open loop is an edge of the relaxation.
+    bool open = false;
+    bool closes() const { return accepted() && open; }
+  };
+  /// 5 cm, the consistency yardstick: a loop that agrees with the registered poses closer than
+  /// this finds the map already closed, and spreading the loop ICP's own centimetre over the
+  /// steps only adds it (the simulator's 32-scan loops: corrections of 0.2–1.1 cm, and three of
+  /// its mapping rows 0.06–0.36 cm worse with them as edges).
+  static constexpr double kLoopOpen = 0.05;
+
+  /// Global relaxation's check (after finish()): the consistency of the scans before and after
+  /// LUM, over consecutive scans and the accepted loops; LUM's poses are kept only if they are
+  /// not worse.
   struct Relaxation
   {
-    bool ran = false;            ///< LUM ran (enabled, at least 3 scans)
+    bool ran = false;            ///< LUM ran (enabled or a loop accepted, at least 3 scans)
+    std::size_t loop_edges = 0;  ///< accepted loops among its edges
+    std::size_t edges = 0;       ///< edges with enough pairs
     bool kept = false;           ///< its poses were kept (else the registered ones stay)
     double share_before = 0.0;   ///< share of points within 5 cm of a same-label partner in the previous scan
     double share_after = 0.0;
     double rms_before = 0.0;     ///< m, RMS of those pairs
     double rms_after = 0.0;
-    double moved = 0.0;          ///< m, mean pose change LUM proposed
+    double retained_before = 0.0; ///< Consistency::retained, the yardstick of `kept`
+    double retained_after = 0.0;
+    double moved = 0.0;          ///< m, mean pose change proposed
   };
 
-  /// Consistency of consecutive scans at `poses` (map frame): the map-quality yardstick
+  /// Consistency of the scans at `poses` (map frame): the map-quality yardstick
   /// (measureConsecutiveOverlaps, map_quality.h) on the matching points, pooled over all
-  /// scans i >= 1: the share of scan i's finite, non-artefact matching points with a
-  /// same-label point of scan i-1 within `distance` (exact search; a label scan i-1 lacks
-  /// counts as not within), and the RMS of those pairs.
+  /// scans i >= 1 and the accepted loops (getLoops: the newer scan against the older): the
+  /// share of the source scan's finite, non-artefact matching points with a same-label point
+  /// of the target scan within `distance` (exact search; a label the target lacks counts as
+  /// not within), and the RMS of those pairs. A loop pair counts as a consecutive one does (by
+  /// its source scan's points):
+  /// a closure spreads the loop's error over the consecutive pairs, so they alone would
+  /// always call it worse.
   struct Consistency
   {
     double share = 0.0;
     double rms = 0.0;
+    /// Mean over the same pairs of their share within `distance` at `poses` over their share
+    /// where their own registration put them (a step: as registered; a loop: its ICP's): 1 at
+    /// the registered poses before any loop is closed. What proposePoses compares: a closed
+    /// loop raises its pair from near 0 to 1, while the steps lose a little each.
+    double retained = 0.0;
   };
   Consistency consistency(const std::vector<Eigen::Isometry3d>& poses, double distance = 0.05) const;
 
@@ -183,6 +222,9 @@ public:
     bool metascan = false;                      ///< register against all scans so far
     LocalMap local_map;                         ///< metascan mode: the part registered against
     Visibility visibility;                      ///< both modes: only what the new scan can see
+    /// The scanner's elevation offset δ (rad; ElevationOffset::estimate), taken out of every
+    /// scan before it is labelled (ElevationOffset::apply); 0: the scans as given.
+    double elevation_offset = 0.0;
     double voxel_size = 0.0;                    ///< label-preserving reduction; 0 = all points
     /// The reduction's median filter of the ranges along each profile (organized scans) also
     /// with all points (voxel_size 0); with a voxel size it always runs.
@@ -195,8 +237,15 @@ public:
     std::vector<Icp::DistanceStep> schedule = DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps();
     /// d_max where the guess is predicted (no odometry): see AdaptiveDistance.
     AdaptiveDistance adaptive;
-    bool global_relaxation = false;             ///< pcl::registration::LUM after the sequence
+    /// pcl::registration::LUM after the sequence, also where no loop was found (with an
+    /// accepted loop it always runs, unless loop_closure is disabled).
+    bool global_relaxation = false;
     int relaxation_iterations = 5;
+    /// Revisited places (LoopClosure): registered, and their edges relaxed with LUM.
+    LoopClosure::Options loop_closure;
+    /// LUM's iterations where a loop is closed: metres of loop error take more than the few
+    /// iterations that polish a consistent sequence.
+    int loop_relaxation_iterations = 20;
     double relaxation_pair_distance = 0.05;     ///< LUM pairs this close or closer (m)
     // Doubtful-match thresholds.
     std::size_t min_pairs = 200;
@@ -266,17 +315,18 @@ public:
   Eigen::Isometry3d predictPose(const Eigen::Isometry3d* odometry_pose, Prediction& prediction) const;
   /// σ of the prediction errors so far (m), see AdaptiveThreshold.
   double getPredictionSigma() const { return threshold_.sigma(); }
-  /// Global relaxation with pcl::registration::LUM over all overlapping scan pairs, if
-  /// enabled. The edges are pairSameLabel's: each point's nearest point of its own label in
-  /// the other scan within relaxation_pair_distance (exact search, artefacts never paired).
-  /// LUM's poses are kept only if the consistency of consecutive scans (share within 5 cm,
-  /// then RMS) is not worse than before; getRelaxation() says what happened.
-  /// Returns the mean pose change it made (m), 0 when disabled or not kept.
+  /// Closes loops and relaxes: the loop candidates (Options::loop_closure) registered by ICP
+  /// (getLoops), then, if a loop was accepted or global_relaxation is set, GlobalRelaxation
+  /// (LUM) over the neighbours within loop_closure.min_scans_apart and the accepted loops.
+  /// LUM's poses are kept only if consistency() (share within 5 cm, then RMS, loops
+  /// counted) is not worse than before; getRelaxation() says what happened.
+  /// Returns the mean pose change it made (m), 0 when not run or not kept.
   double finish();
   const Relaxation& getRelaxation() const { return relaxation_; }
+  const std::vector<Loop>& getLoops() const { return loops_; }
   /// Replaces the poses by `poses` (one per scan, e.g. from a relaxation) only if the
-  /// consistency of consecutive scans is not worse: the share within 5 cm not lower (to
-  /// 0.001), or equal with no larger RMS. Fills the share and RMS fields of getRelaxation();
+  /// consistency of the scans is not worse: Consistency::retained not lower (to 0.001), or
+  /// equal with no larger RMS. Fills the share and RMS fields of getRelaxation();
   /// returns whether they were kept. Throws InputError for a wrong number of poses.
   bool proposePoses(const std::vector<Eigen::Isometry3d>& poses);
 
@@ -320,6 +370,8 @@ private:
   std::vector<DistanceStep> adaptiveSchedule(double sigma, double median_range, double final_max_distance) const;
   /// pose_{i−1} · (pose_{i−2}⁻¹ · pose_{i−1}); needs two registered scans.
   Eigen::Isometry3d constantVelocityPose() const;
+  /// One loop candidate registered (see Loop).
+  Loop registerLoop(const LoopClosure::Candidate& candidate);
   /// Metascan mode: the target for a scan (the cropped map, or all of it).
   LabelledCloud::Ptr metascanTarget(const LabelledCloud& reduced, const Eigen::Isometry3d& pose,
                                     double first_max_distance) const;
@@ -347,6 +399,7 @@ private:
   std::vector<ScanRecord> records_;
   std::vector<LabelledCloud> labelled_;  ///< full resolution, sensor frame
   std::vector<LabelledCloud::Ptr> reduced_; ///< matching points, sensor frame
+  std::vector<Eigen::Isometry3d> registered_steps_; ///< scan i in scan i−1's frame as registered (0: identity)
   std::vector<std::vector<Eigen::Vector3f>> normals_; ///< their orientedNormals, sensor frame (pairwise mode)
   // The metascan, map frame. Without a map voxel size: each scan's matching points and
   // their box. With one: voxel centroids per label, indexed by blocks of kBlockSize.
@@ -368,5 +421,6 @@ private:
   std::unordered_map<std::uint64_t, std::uint32_t> voxel_index_;
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> blocks_;
   Relaxation relaxation_;
+  std::vector<Loop> loops_;
 };
 } // namespace pcl_semantic

@@ -1,0 +1,52 @@
+#include <pcl_semantic/io/tum_pose_file.h>
+#include <pcl_semantic/mapping/trajectory_error.h>
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+#include <filesystem>
+
+using namespace pcl_semantic;
+namespace fs = std::filesystem;
+
+namespace
+{
+const std::string kData = PCL_SEMANTIC_DATA_DIR;
+
+std::vector<Eigen::Isometry3d>
+posesOf(const std::string& path)
+{
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto& [index, pose] : readTumPoses(path))
+    poses.push_back(pose);
+  return poses;
+}
+} // namespace
+
+// The real-sequences issue's bar for Hannover1 001-065, converted and mapped with defaults:
+// the loop found, registered and closed, its end within 0.3 m and 1° of 3DTK's GraphSLAM, and
+// the scanner's elevation offset found (without it the map climbs metres).
+TEST(RealSequences, Hannover1ClosesItsLoopWithDefaults)
+{
+  const std::string folder = kData + "/hannover1_001_065";
+  REQUIRE_SAMPLE_DATA(folder + "/reference_3dtk_graphslam.txt");
+  test_support::TempDir dir("pcl_semantic_hannover1");
+  const auto convert = test_support::runTool("convert", {"--format", "3dtk", folder + "/scans", dir / "seq"});
+  ASSERT_EQ(convert.exit_code, 0) << convert.err;
+  const auto map = test_support::runTool("map", {dir / "seq", "--out", dir / "map", "--quiet"}, ".", "", 600);
+  ASSERT_EQ(map.exit_code, 0) << map.err;
+  EXPECT_NE(map.err.find("scanner elevation offset: the floor rises"), std::string::npos) << map.err;
+  EXPECT_NE(map.err.find(": corrected"), std::string::npos) << map.err;
+  EXPECT_NE(map.out.find("global relaxation (pose graph of"), std::string::npos) << map.out;
+  EXPECT_NE(map.out.find("(kept:"), std::string::npos) << map.out;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find("\"accepted\": true"), std::string::npos) << report.substr(report.find("\"loops\""), 2000);
+  const SequenceError e =
+      evaluateSequence(posesOf(dir / "map/poses.txt"), posesOf(folder + "/reference_3dtk_graphslam.txt"));
+  RecordProperty("ate_m", std::to_string(e.ate_m));
+  RecordProperty("loop_end_m", std::to_string(e.loop_end_m));
+  EXPECT_LE(e.loop_end_m, 0.3);
+  EXPECT_LE(e.loop_end_deg, 1.0);
+  EXPECT_LE(e.ate_m, 1.0);
+}
