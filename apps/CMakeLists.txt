@@ -1,5 +1,6 @@
-# The tools' own helpers (flag parsing): a static library, not installed, not part of the API.
-add_library(pcl_semantic_tool_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/tool_support/command_line.cpp)
+# The tools' own helpers (flag and settings file parsing): a static library, not installed, not part of the API.
+add_library(pcl_semantic_tool_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/tool_support/command_line.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/tool_support/settings.cpp)
 target_include_directories(pcl_semantic_tool_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pcl_semantic_tool_support PUBLIC pcl_semantic::pcl_semantic)
 

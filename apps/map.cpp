@@ -1,5 +1,6 @@
 // pcl_semantic_map: a sequence directory in, a registered, labelled 3D map out.
 #include <tool_support/command_line.h>
+#include <tool_support/settings.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
@@ -40,56 +41,59 @@ const char* kUsage =
     "          attempts)\n"
     "  --out OUTDIR          where poses.txt, map.pcd, floorplan.png, map_top.png, map_side.png,\n"
     "                        floor_band.png (side view of the floor, 20x exaggerated) and\n"
-    "                        report.json go;\n"
-    "                        written together: an older set there is replaced as a whole, and\n"
-    "                        a directory holding other files is refused\n"
+    "                        report.json (with the settings in effect) go; written together: an\n"
+    "                        older set there is replaced as a whole, and a directory holding\n"
+    "                        other files is refused\n"
+    "  --config FILE         settings file: 'key = value' lines, '#' comments (keys below; README,\n"
+    "                        Settings files); defaults < --paper < FILE < flags\n"
     "  --metascan            register each scan against all registered scans (default: previous)\n"
-    "  --metascan-voxel M    the metascan as a voxel map: per M-metre voxel and label the centroid\n"
-    "                        of the points registered into it (default 0.05; 0: every point,\n"
-    "                        as the paper; --paper: 0)\n"
-    "  --whole-metascan      register against the whole metascan (default: only its part within\n"
-    "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
-    "                        the first d_max + 0.5 m, so time per scan does not grow with the map;\n"
-    "                        --paper: whole)\n"
-    "  --raw-metascan        with all points, the metascan takes the matched points as they are\n"
-    "                        (default: their ranges median-filtered along each profile, as\n"
-    "                        --median does for the matching; --paper and --metric\n"
-    "                        point-to-point: as they are)\n"
-    "  --no-back-face-culling   register against every target point (default: only the surfaces\n"
-    "                        the new scan can see from its predicted pose, not the back of a wall\n"
-    "                        the map saw from its other side; --paper and --metric\n"
-    "                        point-to-point: every point)\n"
     "  --reduce VOXEL        label-preserving reduction with this voxel size in m (default 0: all points)\n"
     "  --metric point-to-plane|point-to-point   the ICP's error metric (default point-to-plane,\n"
     "                        d_max 0:0.3,5:0.25, the first step point to point; point-to-point:\n"
-    "                        the paper's 0:0.15,15:0.05;\n"
+    "                        the paper's 0:0.15,15:0.05, no back-face culling, raw metascan;\n"
     "                        --paper: point-to-point)\n"
-    "  --median              with all points, the reduction's median filter of the ranges along\n"
-    "                        each profile all the same (it always runs with --reduce)\n"
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
-    "  --exact | --uncached  exact nearest neighbours / approximate without the leaf cache\n"
-    "                        (default --cached: the paper's approximate answers, leaf cache)\n"
-    "  --refine              after approximate convergence, iterate on with exact search\n"
     "  --paper               the paper's method exactly (ScanMapper::Options::paper and the\n"
     "                        paper's gradient rule): approximate forest (or tree, --no-semantic)\n"
     "                        by plain descent, 0.15 m for 15 iterations then 0.05 m, no\n"
-    "                        acceleration, no early drop, no refinement, SVD; excludes --exact,\n"
-    "                        --cached, --uncached and --refine (--schedule still applies)\n"
+    "                        acceleration, no early drop, no refinement, SVD, the whole metascan\n"
+    "                        of every point; the settings file's keys still apply, but not\n"
+    "                        another search or metric\n"
     "  --global              global relaxation with pcl::registration::LUM afterwards\n"
-    "  --schedule LIST       d_max steps ITER:METRES,... where odometry gives the guess (default\n"
-    "                        the metric's: point to plane 0:0.3,5:0.25, point to point and --paper\n"
-    "                        0:0.15,15:0.05, the paper's)\n"
-    "  --max-iterations N    ICP iteration cap (default 50)\n"
-    "  --floor-height M      floor plan height above the floor (default 1.25)\n"
-    "  --band M              floor plan half band (default 0.15)\n"
-    "  --profile-axis rows|columns   profile layout of the scans (default columns)\n"
-    "  --quiet               no progress bar\n"
     "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   the robot's box in the sensor frame (m): its\n"
     "                        points are labelled artefact (self-hits)\n"
-    "  --no-learn-self-hits  do not learn the self-hit region from the sequence (default: learned\n"
-    "                        from up to 16 scans spread over it: what stays fixed in the sensor\n"
-    "                        frame while the robot moves, floor and ceiling excepted)\n"
-    "  --no-artefacts        no self-hit handling at all\n";
+    "  --quiet               no progress bar\n"
+    "settings file keys (besides paper, metric, semantic, metascan, reduce, global, robot_box,\n"
+    "as the flags above; booleans true|false):\n"
+    "  search = cached|approximate|exact   nearest neighbours (default cached: the paper's\n"
+    "                        approximate answers with the leaf cache; approximate: without it,\n"
+    "                        the same pairs; --paper: approximate)\n"
+    "  refine = true         after approximate convergence, iterate on with exact search\n"
+    "  max_iterations = N    ICP iteration cap (default 50)\n"
+    "  schedule = ITER:METRES,...   d_max steps where odometry gives the guess (default the\n"
+    "                        metric's: point to plane 0:0.3,5:0.25, point to point and --paper\n"
+    "                        0:0.15,15:0.05, the paper's)\n"
+    "  metascan_voxel = M    the metascan as a voxel map: per M-metre voxel and label the\n"
+    "                        centroid of the points registered into it (default 0.05; 0: every\n"
+    "                        point, as the paper; --paper: 0)\n"
+    "  whole_metascan = true register against the whole metascan (default: only its part within\n"
+    "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
+    "                        the first d_max + 0.5 m; --paper: whole)\n"
+    "  raw_metascan = true   with all points, the metascan takes the matched points as they are\n"
+    "                        (default: their ranges median-filtered along each profile; --paper\n"
+    "                        and point-to-point: as they are)\n"
+    "  back_face_culling = false   register against every target point (default: only the\n"
+    "                        surfaces the new scan can see from its predicted pose; --paper and\n"
+    "                        point-to-point: every point)\n"
+    "  median = true         with all points, the reduction's median filter of the ranges along\n"
+    "                        each profile all the same (it always runs with --reduce)\n"
+    "  floor_height = M      floor plan height above the floor (default 1.25)\n"
+    "  band = M              floor plan half band (default 0.15)\n"
+    "  profile_axis = rows|columns   profile layout of the scans (default columns)\n"
+    "  learn_self_hits = false   do not learn the self-hit region from the sequence (default:\n"
+    "                        learned from up to 16 scans spread over it: what stays fixed in the\n"
+    "                        sensor frame while the robot moves, floor and ceiling excepted)\n"
+    "  artefacts = false     no self-hit handling at all\n";
 
 std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
@@ -102,6 +106,163 @@ bool
 isMapOutput(const std::string& name)
 {
   return std::find(std::begin(kOutputs), std::end(kOutputs), name) != std::end(kOutputs);
+}
+
+/// The keys of pcl_semantic_map's settings (settings.h): the shared ones and the map's.
+std::vector<SettingKey>
+mapSettingKeys()
+{
+  using T = SettingKey::Type;
+  const std::vector<SettingKey> shared = sharedSettingKeys();
+  std::vector<SettingKey> keys(shared.begin(), shared.begin() + 4); // paper, metric, semantic, robot_box
+  keys.push_back({"metascan", T::Boolean, 0, 0, {}, nullptr, "--metascan", "true", false});
+  keys.push_back({"reduce", T::Number, 0, 10, {}, nullptr, "--reduce", "", false});
+  keys.push_back({"global", T::Boolean, 0, 0, {}, nullptr, "--global", "true", false});
+  keys.insert(keys.end(), shared.begin() + 4, shared.end()); // search ... artefacts
+  keys.push_back({"metascan_voxel", T::Number, 0, 10, {}, nullptr, "", "", true});
+  keys.push_back({"whole_metascan", T::Boolean, 0, 0, {}, nullptr, "", "", true});
+  keys.push_back({"raw_metascan", T::Boolean, 0, 0, {}, nullptr, "", "", true});
+  keys.push_back({"back_face_culling", T::Boolean, 0, 0, {}, nullptr, "", "", true});
+  keys.push_back({"median", T::Boolean, 0, 0, {}, nullptr, "", "", false});
+  keys.push_back({"floor_height", T::Number, -100, 100, {}, nullptr, "", "", false});
+  keys.push_back({"band", T::Number, 0, 100, {}, nullptr, "", "", false});
+  keys.push_back({"learn_self_hits", T::Boolean, 0, 0, {}, nullptr, "", "", false});
+  return keys;
+}
+
+/// The flags 0.4.0 moved into the settings file, each with its key.
+std::map<std::string, std::string>
+mapRemovedFlags()
+{
+  std::map<std::string, std::string> removed = sharedRemovedFlags();
+  for (const auto& [flag, line] : std::map<std::string, std::string>{
+           {"--metascan-voxel", "metascan_voxel = M"},
+           {"--whole-metascan", "whole_metascan = true"},
+           {"--raw-metascan", "raw_metascan = true"},
+           {"--no-back-face-culling", "back_face_culling = false"},
+           {"--median", "median = true"},
+           {"--floor-height", "floor_height = M"},
+           {"--band", "band = M"},
+           {"--no-learn-self-hits", "learn_self_hits = false"}})
+    removed[flag] = movedToSettingsFile(flag, line);
+  return removed;
+}
+
+const char*
+searchModeName(ScanMapper::Icp::SearchMode mode)
+{
+  using Mode = ScanMapper::Icp::SearchMode;
+  return mode == Mode::Exact ? "exact" : mode == Mode::Approximate ? "approximate" : "cached";
+}
+
+/// What the flags and the settings file ask for.
+struct MapSettings
+{
+  std::string out_dir;
+  ScanMapper::Options options;
+  double floor_height = 1.25, band = 0.15;
+  std::string axis;
+  SelfHitChoice self_hits;
+  bool quiet = false;
+  bool paper = false;  ///< also the paper's gradient rule for the classifier
+  /// Each key's value in effect, as the settings file spells it (report.json echoes them).
+  std::map<std::string, std::string> in_effect;
+  std::shared_ptr<const Settings> settings; ///< where each value came from
+};
+
+/// The metric and what follows from it (schedule, back faces, the metascan's median, the
+/// adaptive last d_max): the defaults the other keys may override.
+void
+applyMetric(ScanMapper::Options& options, ErrorMetric metric)
+{
+  options.metric = metric;
+  options.schedule = DistanceSchedule::withGuess(metric).steps();
+  if (metric == ErrorMetric::PointToPoint) { // as Options::paper(): see ScanMapper::Visibility, LocalMap
+    options.visibility.cull_back_faces = false;
+    options.local_map.median = false;
+  }
+  options.adaptive.final_max_distance =
+      metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
+}
+
+/// ScanMapper's options: defaults < the paper preset < the settings file < the flags.
+ScanMapper::Options
+mapperOptions(const Settings& s, bool paper)
+{
+  ScanMapper::Options options =
+      paper ? ScanMapper::Options::paper(s.boolean("semantic", true)) : ScanMapper::Options();
+  if (s.given("metric")) {
+    ErrorMetric metric = ErrorMetric::PointToPlane;
+    parseErrorMetric(s.text("metric", ""), metric); // checked when read
+    applyMetric(options, metric);
+  }
+  options.semantic = s.boolean("semantic", options.semantic);
+  options.metascan = s.boolean("metascan", options.metascan);
+  options.voxel_size = s.number("reduce", options.voxel_size);
+  options.global_relaxation = s.boolean("global", options.global_relaxation);
+  const std::string search = s.text("search", "");
+  if (!search.empty())
+    options.search_mode = search == "exact"       ? ScanMapper::Icp::SearchMode::Exact
+                          : search == "approximate" ? ScanMapper::Icp::SearchMode::Approximate
+                                                    : ScanMapper::Icp::SearchMode::Cached;
+  options.exact_refinement = s.boolean("refine", options.exact_refinement);
+  options.max_iterations = s.integer("max_iterations", options.max_iterations);
+  if (s.given("schedule")) {
+    options.schedule.clear();
+    for (const auto& [iteration, metres] : parseDistanceSchedule(s.where("schedule"), s.text("schedule", "")))
+      options.schedule.push_back({iteration, metres});
+  }
+  options.local_map.voxel_size = s.number("metascan_voxel", options.local_map.voxel_size);
+  options.local_map.crop = !s.boolean("whole_metascan", !options.local_map.crop);
+  options.local_map.median = !s.boolean("raw_metascan", !options.local_map.median);
+  options.visibility.cull_back_faces = s.boolean("back_face_culling", options.visibility.cull_back_faces);
+  options.median_all_points = s.boolean("median", options.median_all_points);
+  return options;
+}
+
+MapSettings
+parseSettings(const CommandLine& cl)
+{
+  cl.requirePositional(1, 1);
+  const Settings s(mapSettingKeys(), cl);
+  MapSettings m;
+  m.out_dir = cl.get("--out", "");
+  if (m.out_dir.empty())
+    throw UsageError("--out OUTDIR is required");
+  checkPaperConflicts(s);
+  m.paper = s.boolean("paper", false);
+  m.options = mapperOptions(s, m.paper);
+  m.floor_height = s.number("floor_height", 1.25);
+  m.band = s.number("band", 0.15);
+  m.axis = s.text("profile_axis", "columns");
+  m.self_hits = {s.boolean("artefacts", true), s.text("robot_box", ""), s.boolean("learn_self_hits", true),
+                 s.given("artefacts") ? s.quote("artefacts") : std::string()};
+  m.quiet = cl.has("--quiet");
+  const ScanMapper::Options& o = m.options;
+  const auto yes = [](bool b) { return std::string(b ? "true" : "false"); };
+  m.in_effect = {{"paper", yes(m.paper)},
+                 {"metric", errorMetricName(o.metric)},
+                 {"semantic", yes(o.semantic)},
+                 {"robot_box", m.self_hits.robot_box.empty() ? "none" : m.self_hits.robot_box},
+                 {"metascan", yes(o.metascan)},
+                 {"reduce", settingNumber(o.voxel_size)},
+                 {"global", yes(o.global_relaxation)},
+                 {"search", searchModeName(o.search_mode)},
+                 {"refine", yes(o.exact_refinement)},
+                 {"max_iterations", std::to_string(o.max_iterations)},
+                 {"schedule", scheduleText(o.schedule)},
+                 {"profile_axis", m.axis},
+                 {"artefacts", yes(m.self_hits.artefacts)},
+                 {"metascan_voxel", settingNumber(o.local_map.voxel_size)},
+                 {"whole_metascan", yes(!o.local_map.crop)},
+                 {"raw_metascan", yes(!o.local_map.median)},
+                 {"back_face_culling", yes(o.visibility.cull_back_faces)},
+                 {"median", yes(o.median_all_points)},
+                 {"floor_height", settingNumber(m.floor_height)},
+                 {"band", settingNumber(m.band)},
+                 {"learn_self_hits", yes(m.self_hits.learn)}};
+  m.settings = std::make_shared<Settings>(s);
+  return m;
 }
 
 /// One scan's entry of report.json, on one line.
@@ -268,13 +429,15 @@ writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
 
 void
 writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequence& seq,
-            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error, bool paper,
-            const MapQuality& quality)
+            double total_ms, const TrajectoryError* error, const TrajectoryError* odometry_error,
+            const MapSettings& settings, const MapQuality& quality)
 {
   writeFileAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp);
     JsonWriter json(out);
-    json.beginObject().member("sequence", seq.directory).member("paper", paper).member("odometry", seq.hasOdometry());
+    json.beginObject().member("sequence", seq.directory).member("paper", settings.paper)
+        .member("odometry", seq.hasOdometry());
+    settings.settings->writeJson(json, settings.in_effect, settings.paper);
     json.key("scans").beginArray();
     const auto& records = mapper.getRecords();
     for (std::size_t i = 0; i < records.size(); ++i)
@@ -294,78 +457,6 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
     out << "\n";
     return static_cast<bool>(out.flush());
   });
-}
-
-/// What the flags ask for.
-struct MapSettings
-{
-  std::string out_dir;
-  ScanMapper::Options options;
-  double floor_height = 1.25, band = 0.15;
-  std::string axis;
-  bool quiet = false;
-  bool paper = false;  ///< also the paper's gradient rule for the classifier
-};
-
-MapSettings
-parseSettings(const CommandLine& cl)
-{
-  cl.requirePositional(1, 1);
-  const std::string out_dir = cl.get("--out", "");
-  if (out_dir.empty())
-    throw UsageError("--out OUTDIR is required");
-  if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
-    throw UsageError("--exact, --cached and --uncached exclude each other");
-  const bool paper = cl.has("--paper");
-  if (paper && (cl.has("--exact") || cl.has("--cached") || cl.has("--uncached") || cl.has("--refine")))
-    throw UsageError("--paper excludes --exact, --cached, --uncached and --refine (the paper's search is fixed)");
-  ScanMapper::Options options = paper ? ScanMapper::Options::paper(!cl.has("--no-semantic")) : ScanMapper::Options();
-  options.metascan = cl.has("--metascan");
-  if (cl.has("--metascan-voxel"))
-    options.local_map.voxel_size = cl.getNumber("--metascan-voxel", 0.05, 0.0, 10.0);
-  if (cl.has("--whole-metascan"))
-    options.local_map.crop = false;
-  if (cl.has("--no-back-face-culling"))
-    options.visibility.cull_back_faces = false;
-  if (cl.has("--raw-metascan"))
-    options.local_map.median = false;
-  if (cl.has("--metric")) {
-    ErrorMetric metric = ErrorMetric::PointToPlane;
-    if (!parseErrorMetric(cl.get("--metric", ""), metric))
-      throw UsageError("--metric must be point-to-point or point-to-plane, got '" + cl.get("--metric", "") + "'");
-    if (paper && metric != ErrorMetric::PointToPoint)
-      throw UsageError("--paper is point to point: it excludes --metric point-to-plane");
-    options.metric = metric;
-    options.schedule = DistanceSchedule::withGuess(metric).steps(); // --schedule below still applies
-    if (metric == ErrorMetric::PointToPoint) { // as Options::paper(): see ScanMapper::Visibility, LocalMap
-      options.visibility.cull_back_faces = false;
-      options.local_map.median = false;
-    }
-    options.adaptive.final_max_distance =
-        metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
-  }
-  options.semantic = !cl.has("--no-semantic");
-  options.voxel_size = cl.getNumber("--reduce", 0.0, 0.0, 10.0);
-  if (cl.has("--median"))
-    options.median_all_points = true;
-  options.global_relaxation = cl.has("--global");
-  options.max_iterations = cl.getInteger("--max-iterations", 50, 1, 100000);
-  if (cl.has("--schedule")) {
-    options.schedule.clear();
-    for (const auto& [iteration, metres] : parseDistanceSchedule("--schedule", cl.get("--schedule", "")))
-      options.schedule.push_back({iteration, metres});
-  }
-  if (cl.has("--exact"))
-    options.search_mode = ScanMapper::Icp::SearchMode::Exact;
-  if (cl.has("--uncached"))
-    options.search_mode = ScanMapper::Icp::SearchMode::Approximate;
-  options.exact_refinement = cl.has("--refine") && !paper;
-  const double floor_height = cl.getNumber("--floor-height", 1.25, -100.0, 100.0);
-  const double band = cl.getNumber("--band", 0.15, 0.0, 100.0);
-  const std::string axis = cl.get("--profile-axis", "columns");
-  if (axis != "columns" && axis != "rows")
-    throw UsageError("--profile-axis must be rows or columns, got '" + axis + "'");
-  return {out_dir, options, floor_height, band, axis, cl.has("--quiet"), paper};
 }
 
 /// Registers every scan of the sequence, with a progress bar; false if interrupted.
@@ -433,7 +524,7 @@ writeOutputs(const AtomicDirectory& dir, const ScanMapper& mapper, const ScanSeq
     quality.picture = true;
   }
   writeReport(dir.file("report.json"), mapper, seq, total_ms, accuracy.estimated.get(), accuracy.odometry.get(),
-              settings.paper, quality);
+              settings, quality);
   return map->size();
 }
 
@@ -520,10 +611,10 @@ run(const CommandLine& cl)
   {
     std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> learn_from;
     const std::size_t n = seq.scan_files.size(), step = std::max<std::size_t>(1, (n + 15) / 16);
-    if (!cl.has("--no-artefacts") && !cl.has("--no-learn-self-hits") && n >= 2)
+    if (settings.self_hits.artefacts && settings.self_hits.learn && n >= 2)
       for (std::size_t i = 0; i < n; i += step)
         learn_from.push_back(loadScan(seq.scan_files[i]));
-    mapper.classifier().setArtefactRegion(selfHitRegion(cl, learn_from, self_hit_note));
+    mapper.classifier().setArtefactRegion(selfHitRegion(settings.self_hits, learn_from, self_hit_note));
   }
   // All outputs go into a temporary directory beside OUTDIR and replace it together at the
   // end: a failed or interrupted run leaves an older output set as it was.
@@ -565,10 +656,7 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_map", kUsage, run, argc, argv,
-                 {"--metascan", "--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--global", "--quiet",
-                  "--no-learn-self-hits", "--no-artefacts", "--paper", "--whole-metascan", "--median",
-                  "--no-back-face-culling", "--raw-metascan"},
-                 {"--out", "--reduce", "--max-iterations", "--floor-height", "--band", "--profile-axis", "--schedule",
-                  "--robot-box", "--metascan-voxel", "--metric"});
+  const std::vector<SettingKey> keys = mapSettingKeys();
+  return runTool("pcl_semantic_map", kUsage, run, argc, argv, settingSwitches(keys, {"--quiet"}),
+                 settingOptions(keys, {"--out"}), mapRemovedFlags());
 }

@@ -1,6 +1,7 @@
 // pcl_semantic_register: semantic ICP of two scans; prints the transform and the statistics.
 #include <tool_support/classify_scan.h>
 #include <tool_support/command_line.h>
+#include <tool_support/settings.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/pcd_header_check.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
@@ -29,32 +30,55 @@ const char* kUsage =
     "  --guess FILE           initial transform: 16 numbers (4x4 rigid, row-major) or one TUM line\n"
     "  --out FILE             aligned source (default aligned.pcd)\n"
     "  --out-initial FILE     also write the source moved by the guess only (for before/after views)\n"
+    "  --config FILE          settings file: 'key = value' lines, '#' comments (keys below; README,\n"
+    "                         Settings files); defaults < --paper < FILE < flags; the settings in\n"
+    "                         effect are printed\n"
     "  --metric point-to-plane|point-to-point   what the ICP minimises (default point-to-plane:\n"
     "                         distances along the target's label-aware normals, robust weights,\n"
     "                         point to point in the coarse d_max steps; point-to-point: the paper's)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
-    "  --exact | --uncached   exact nearest neighbours / approximate without the leaf cache\n"
-    "                         (default --cached: the paper's approximate answers, leaf cache)\n"
-    "  --refine               after approximate convergence, iterate on with exact search\n"
-    "  --all-points           pair every source point in every iteration (default with point to\n"
-    "                         plane: every 8th until the last d_max settles under 5x the epsilons,\n"
-    "                         then all of them)\n"
     "  --paper                the paper's method exactly (setPaperPreset): approximate forest (or\n"
     "                         tree, --no-semantic) by plain descent, no acceleration, d_max 0.15 m\n"
     "                         for all of the first 15 iterations then 0.05 m, no refinement, SVD;\n"
-    "                         all points; the paper's gradient rule for unlabelled scans; excludes\n"
-    "                         --exact, --cached, --uncached and --refine (--schedule still applies)\n"
-    "  --schedule LIST        d_max steps ITER:METRES,... (default point-to-plane: with --guess\n"
-    "                         0:0.3,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
-    "                         0:0.15,15:0.05, the paper's, without 0:1,5:0.5,10:0.25,15:0.125,20:0.05;\n"
-    "                         coarse to fine, a step ending early when it converges)\n"
-    "  --max-iterations N     iteration cap (default 50; reaching it is reported with the reason:\n"
-    "                         the last d_max never reached, or still moving by how much)\n"
-    "  --profile-axis columns|rows   layout for classifying unlabelled scans\n"
+    "                         all points; the paper's gradient rule for unlabelled scans; the\n"
+    "                         settings file's keys still apply, but not another search or metric\n"
     "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   unlabelled scans: the robot's box in the\n"
     "                         sensor frame (m), labelled artefact (self-hits; default none: two\n"
     "                         scans are too few to learn the robot from)\n"
-    "  --no-artefacts         unlabelled scans: no self-hit handling at all\n";
+    "settings file keys (besides paper, metric, semantic, robot_box, as the flags above;\n"
+    "booleans true|false):\n"
+    "  search = cached|approximate|exact   nearest neighbours (default cached: the paper's\n"
+    "                         approximate answers with the leaf cache; approximate: without it,\n"
+    "                         the same pairs; --paper: approximate)\n"
+    "  refine = true          after approximate convergence, iterate on with exact search\n"
+    "  all_points = true      pair every source point in every iteration (default with point to\n"
+    "                         plane: every 8th until the last d_max settles under 5x the epsilons,\n"
+    "                         then all of them)\n"
+    "  schedule = ITER:METRES,...   d_max steps (default point-to-plane: with --guess\n"
+    "                         0:0.3,5:0.25, without 0:1,5:0.5,10:0.25; point-to-point: with --guess\n"
+    "                         0:0.15,15:0.05, the paper's, without 0:1,5:0.5,10:0.25,15:0.125,20:0.05;\n"
+    "                         coarse to fine, a step ending early when it converges)\n"
+    "  max_iterations = N     iteration cap (default 50; reaching it is reported with the reason:\n"
+    "                         the last d_max never reached, or still moving by how much)\n"
+    "  profile_axis = columns|rows   layout for classifying unlabelled scans\n"
+    "  artefacts = false      unlabelled scans: no self-hit handling at all\n";
+
+/// The keys of pcl_semantic_register's settings (settings.h): the shared ones and all_points.
+std::vector<SettingKey>
+registerSettingKeys()
+{
+  std::vector<SettingKey> keys = sharedSettingKeys();
+  keys.push_back({"all_points", SettingKey::Type::Boolean, 0, 0, {}, nullptr, "", "", true});
+  return keys;
+}
+
+std::map<std::string, std::string>
+registerRemovedFlags()
+{
+  std::map<std::string, std::string> removed = sharedRemovedFlags();
+  removed["--all-points"] = movedToSettingsFile("--all-points", "all_points = true");
+  return removed;
+}
 
 Cloud::Ptr
 loadLabelledOrClassify(const std::string& path, bool rows, bool paper, const SelfHitRegion& self_hits)
@@ -148,58 +172,46 @@ readGuess(const std::string& path)
   return m.cast<float>();
 }
 
-/// A d_max schedule as --schedule takes it: ITER:METRES,...
-std::string
-scheduleText(const std::vector<DistanceStep>& schedule)
+const char*
+searchModeName(Icp::SearchMode mode)
 {
-  std::string text;
-  for (const auto& step : schedule) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), "%s%d:%g", text.empty() ? "" : ",", step.first_iteration, step.max_distance);
-    text += buf;
-  }
-  return text;
+  return mode == Icp::SearchMode::Exact ? "exact" : mode == Icp::SearchMode::Approximate ? "approximate" : "cached";
 }
 
 int
 run(const CommandLine& cl)
 {
   cl.requirePositional(2, 2);
-  if (int(cl.has("--exact")) + int(cl.has("--cached")) + int(cl.has("--uncached")) > 1)
-    throw UsageError("--exact, --cached and --uncached exclude each other");
-  const bool paper = cl.has("--paper");
-  if (paper && (cl.has("--exact") || cl.has("--cached") || cl.has("--uncached") || cl.has("--refine")))
-    throw UsageError("--paper excludes --exact, --cached, --uncached and --refine (the paper's search is fixed)");
-  const std::string axis = cl.get("--profile-axis", "columns");
-  if (axis != "columns" && axis != "rows")
-    throw UsageError("--profile-axis must be columns or rows, got '" + axis + "'");
+  const Settings s(registerSettingKeys(), cl);
+  checkPaperConflicts(s);
+  const bool paper = s.boolean("paper", false);
+  const std::string axis = s.text("profile_axis", "columns");
   ErrorMetric metric = ErrorMetric::PointToPlane;
-  if (cl.has("--metric") && !parseErrorMetric(cl.get("--metric", ""), metric))
-    throw UsageError("--metric must be point-to-plane or point-to-point, got '" + cl.get("--metric", "") + "'");
-  if (paper && cl.has("--metric") && metric != ErrorMetric::PointToPoint)
-    throw UsageError("--paper is the point-to-point metric; it excludes --metric " + cl.get("--metric", ""));
+  parseErrorMetric(s.text("metric", paper ? "point-to-point" : "point-to-plane"), metric); // checked when read
   Icp icp;
   icp.setErrorMetric(metric);
+  const bool semantic = s.boolean("semantic", true);
   if (paper)
-    setPaperPreset(icp, !cl.has("--no-semantic"));
-  icp.setSemantic(!cl.has("--no-semantic"));
-  if (cl.has("--exact"))
-    icp.setSearchMode(Icp::SearchMode::Exact);
-  if (cl.has("--uncached"))
-    icp.setSearchMode(Icp::SearchMode::Approximate);
-  icp.setExactRefinement(cl.has("--refine") && !paper);
-  if (cl.has("--all-points"))
+    setPaperPreset(icp, semantic);
+  icp.setSemantic(semantic);
+  const std::string search = s.text("search", "");
+  if (!search.empty())
+    icp.setSearchMode(search == "exact"         ? Icp::SearchMode::Exact
+                      : search == "approximate" ? Icp::SearchMode::Approximate
+                                                : Icp::SearchMode::Cached);
+  icp.setExactRefinement(s.boolean("refine", false) && !paper);
+  if (s.boolean("all_points", false))
     icp.setSourceSubset(SourceSubset{1, 1.0});
-  icp.setMaximumIterations(cl.getInteger("--max-iterations", 50, 1, 100000));
-  if (cl.has("--schedule")) {
+  icp.setMaximumIterations(s.integer("max_iterations", 50));
+  if (s.given("schedule")) {
     std::vector<Icp::DistanceStep> schedule;
-    for (const auto& [iteration, metres] : parseDistanceSchedule("--schedule", cl.get("--schedule", "")))
+    for (const auto& [iteration, metres] : parseDistanceSchedule(s.where("schedule"), s.text("schedule", "")))
       schedule.push_back({iteration, metres});
     try {
       icp.setMaxDistanceSchedule(schedule);
     }
     catch (const InputError& e) {
-      throw UsageError(std::string("--schedule: ") + e.what());
+      throw UsageError(s.where("schedule") + ": " + e.what());
     }
   }
   else if (!paper && !cl.has("--guess")) {
@@ -207,15 +219,32 @@ run(const CommandLine& cl)
     icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
   }
   const std::string schedule_used = scheduleText(icp.getMaxDistanceSchedule());
+  const SelfHitChoice self_hit_choice{s.boolean("artefacts", true), s.text("robot_box", ""), false,
+                                      s.given("artefacts") ? s.quote("artefacts") : std::string()};
+  const auto yes = [](bool b) { return std::string(b ? "true" : "false"); };
+  const SourceSubset subset = icp.getSourceSubset();
+  const std::map<std::string, std::string> in_effect = {
+      {"paper", yes(paper)},
+      {"metric", errorMetricName(icp.getErrorMetric())},
+      {"semantic", yes(semantic)},
+      {"robot_box", self_hit_choice.robot_box.empty() ? "none" : self_hit_choice.robot_box},
+      {"search", searchModeName(icp.getSearchMode())},
+      {"refine", yes(icp.getExactRefinement())},
+      {"max_iterations", std::to_string(icp.getMaximumIterations())},
+      {"schedule", schedule_used},
+      {"profile_axis", axis},
+      {"artefacts", yes(self_hit_choice.artefacts)},
+      {"all_points", yes(subset.stride <= 1)}};
   const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
   const std::string out = cl.get("--out", "aligned.pcd");
 
   // Self-hits of unlabelled scans: the robot box only. Two scans are too few to learn from
   // (SelfHitRegion needs 6: with 2, scenery that stays put is learned too).
   std::string self_hit_note;
-  const SelfHitRegion self_hits = selfHitRegion(cl, {}, self_hit_note);
+  const SelfHitRegion self_hits = selfHitRegion(self_hit_choice, {}, self_hit_note);
   const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows", paper, self_hits);
   const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows", paper, self_hits);
+  std::printf("%s", s.describe(in_effect, paper).c_str());
   std::printf("self-hits: %s\n", self_hit_note.c_str());
   icp.setInputSource(source);
   icp.setInputTarget(target);
@@ -223,7 +252,8 @@ run(const CommandLine& cl)
   icp.align(aligned, guess);
   const auto& r = icp.getResult();
   const Eigen::Matrix4f t = icp.getFinalTransformation();
-  std::printf("d_max schedule (%s): %s\n", cl.has("--schedule") ? "--schedule" : paper ? "--paper" : cl.has("--guess") ? "--guess given" : "no --guess",
+  std::printf("d_max schedule (%s): %s\n",
+              s.given("schedule") ? "settings file" : paper ? "--paper" : cl.has("--guess") ? "--guess given" : "no --guess",
               schedule_used.c_str());
   std::printf("metric: %s\n", errorMetricName(icp.getErrorMetric()));
   std::printf("transform (source -> target):\n");
@@ -251,7 +281,7 @@ run(const CommandLine& cl)
 int
 main(int argc, char** argv)
 {
-  return runTool("pcl_semantic_register", kUsage, run, argc, argv, {"--no-semantic", "--exact", "--cached", "--uncached", "--refine", "--paper", "--all-points",
-                  "--no-artefacts"},
-                 {"--guess", "--out", "--max-iterations", "--profile-axis", "--schedule", "--out-initial", "--robot-box", "--metric"});
+  const std::vector<SettingKey> keys = registerSettingKeys();
+  return runTool("pcl_semantic_register", kUsage, run, argc, argv, settingSwitches(keys, {}),
+                 settingOptions(keys, {"--guess", "--out", "--out-initial"}), registerRemovedFlags());
 }

@@ -25,8 +25,9 @@ ROOM_ROBOT="-0.6,-0.9,-1.0,0.6,0.7,0.0"
 
 # Before / after registration of room_scan2 onto room_scan1 from PCL's NDT tutorial guess.
 printf '%s\n' "0.769139 -0.639082 0 1.79387" "0.639082 0.769139 0 0.720047" "0 0 1 0" "0 0 0 1" > "$TMP/guess.txt"
+printf '%s\n' "schedule = 0:0.5,15:0.05" "max_iterations = 100" > "$TMP/room_pair.conf"
 "$BIN/pcl_semantic_register" "$TMP/room1.pcd" "$TMP/room0.pcd" --guess "$TMP/guess.txt" \
-  --schedule 0:0.5,15:0.05 --max-iterations 100 --out "$TMP/room1_after.pcd" --out-initial "$TMP/room1_before.pcd" || true
+  --config "$TMP/room_pair.conf" --out "$TMP/room1_after.pcd" --out-initial "$TMP/room1_before.pcd" || true
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$TMP/room1_before.pcd" "$IMG/room_pair_before.png" --colour-per-file --max-pixels 1000
 "$BIN/pcl_semantic_render" "$TMP/room0.pcd" "$TMP/room1_after.pcd" "$IMG/room_pair_after.png" --colour-per-file --max-pixels 1000
 

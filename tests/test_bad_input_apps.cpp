@@ -309,12 +309,17 @@ TEST_F(BadInputApps, RegisterRejectsBadGuessUnwritableOutputAndBadFlags)
   expectUsageError("register", runTool("register", {good_, "--out", out}, cwd), "missing argument");
   expectUsageError("register", runTool("register", {good_, good_, "--out"}, cwd), "--out");
   expectUsageError("register", runTool("register", {good_, good_, "--bogus", "--out", out}, cwd), "--bogus");
-  expectUsageError("register", runTool("register", {good_, good_, "--exact", "--cached", "--out", out}, cwd),
-                   "--exact");
-  expectUsageError("register", runTool("register", {good_, good_, "--exact", "--uncached", "--out", out}, cwd),
-                   "--uncached");
+  // Flags moved into the settings file name the key; bad values there name the file and line.
+  expectUsageError("register", runTool("register", {good_, good_, "--exact", "--out", out}, cwd),
+                   "--exact is now the settings file key `search = exact`");
   expectUsageError("register", runTool("register", {good_, good_, "--max-iterations", "0", "--out", out}, cwd),
-                   "--max-iterations");
+                   "--max-iterations is now the settings file key `max_iterations = N`");
+  const std::string bad_config = dir_ / "bad.conf";
+  writeText(bad_config, "search = exact\nmax_iterations = 0\n");
+  expectUsageError("register", runTool("register", {good_, good_, "--config", bad_config, "--out", out}, cwd),
+                   bad_config + ":2: max_iterations must lie in");
+  expectUsageError("register", runTool("register", {good_, good_, "--metric", "point-to-line", "--out", out}, cwd),
+                   "--metric must be point-to-plane or point-to-point, got 'point-to-line'");
   expectNoOutput(out, out_dir);
   // No output named: the default aligned.pcd must not appear in the working directory either.
   expectNoOutput(dir_ / "aligned.pcd");
@@ -375,9 +380,16 @@ TEST_F(BadInputApps, MapRejectsUnwritableOutputAndBadFlags)
   expectUsageError("map", runTool("map", {"--out", out}, cwd), "missing argument");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--bogus"}, cwd), "--bogus");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--reduce", "-1"}, cwd), "--reduce");
-  expectUsageError("map", runTool("map", {seq, "--out", out, "--exact", "--cached"}, cwd), "--exact");
-  expectUsageError("map", runTool("map", {seq, "--out", out, "--cached", "--uncached"}, cwd), "--uncached");
-  expectUsageError("map", runTool("map", {seq, "--out", out, "--profile-axis", "diagonal"}, cwd), "--profile-axis");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--exact"}, cwd),
+                   "--exact is now the settings file key `search = exact`");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--profile-axis", "rows"}, cwd),
+                   "--profile-axis is now the settings file key `profile_axis = columns|rows`");
+  const std::string bad_config = dir_ / "bad.conf";
+  writeText(bad_config, "search = cached\nprofile_axis = diagonal\n");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--config", bad_config}, cwd),
+                   bad_config + ":2: profile_axis must be columns or rows, got 'diagonal'");
+  expectUsageError("map", runTool("map", {seq, "--out", out, "--config", dir_ / "no.conf"}, cwd),
+                   "--config " + dir_ / "no.conf" + ": no such file");
   expectNoOutput(out);
 }
 

@@ -199,12 +199,14 @@ TEST(PaperFlag, RegisterAndMapRunThePaperAndRefuseFlagsThatContradictIt)
   writeTumPoses(dir / "seq/odometry.txt", odometry);
   const std::string source = dir / "seq/scan001.pcd", target = dir / "seq/scan000.pcd";
 
-  for (const char* other : {"--exact", "--cached", "--uncached", "--refine"}) {
-    const auto r = test_support::runTool("register", {source, target, "--paper", other, "--out", dir / "a.pcd"},
-                                         dir.path.string());
+  for (const char* other : {"search = exact", "search = cached", "refine = true"}) {
+    std::ofstream(dir / "other.conf") << other << "\n";
+    const auto r = test_support::runTool(
+        "register", {source, target, "--paper", "--config", dir / "other.conf", "--out", dir / "a.pcd"}, dir.path.string());
     EXPECT_EQ(r.exit_code, 2) << r.command << "\n" << r.err;
     EXPECT_NE(r.err.find("--paper"), std::string::npos) << r.err;
-    const auto m = test_support::runTool("map", {dir / "seq", "--paper", other, "--out", dir / "m"}, dir.path.string());
+    const auto m = test_support::runTool("map", {dir / "seq", "--paper", "--config", dir / "other.conf", "--out", dir / "m"},
+                                         dir.path.string());
     EXPECT_EQ(m.exit_code, 2) << m.command << "\n" << m.err;
   }
   EXPECT_FALSE(fs::exists(dir / "a.pcd"));
@@ -215,7 +217,7 @@ TEST(PaperFlag, RegisterAndMapRunThePaperAndRefuseFlagsThatContradictIt)
   EXPECT_TRUE(fs::exists(dir / "a.pcd")) << r.out << r.err;
   EXPECT_NE(r.out.find("(0 on the source subset)"), std::string::npos) << "the paper pairs all points\n" << r.out;
 
-  // The defaults start on the source subset; --all-points does not.
+  // The defaults start on the source subset; all_points = true does not.
   const std::string guess = dir / "guess.txt";
   {
     const Eigen::Matrix4d g = (scans[0].odometry_pose.inverse() * scans[1].odometry_pose).matrix();
@@ -228,8 +230,10 @@ TEST(PaperFlag, RegisterAndMapRunThePaperAndRefuseFlagsThatContradictIt)
                                        dir.path.string());
   ASSERT_EQ(d.exit_code, 0) << d.err;
   EXPECT_EQ(d.out.find("(0 on the source subset)"), std::string::npos) << d.out;
+  std::ofstream(dir / "all.conf") << "all_points = true\n";
   const auto all = test_support::runTool(
-      "register", {source, target, "--guess", guess, "--all-points", "--out", dir / "e.pcd"}, dir.path.string());
+      "register", {source, target, "--guess", guess, "--config", dir / "all.conf", "--out", dir / "e.pcd"},
+      dir.path.string());
   ASSERT_EQ(all.exit_code, 0) << all.err;
   EXPECT_NE(all.out.find("(0 on the source subset)"), std::string::npos) << all.out;
   const auto m = test_support::runTool("map", {dir / "seq", "--paper", "--quiet", "--out", dir / "m"},

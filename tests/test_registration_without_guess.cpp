@@ -168,8 +168,9 @@ TEST(RegistrationWithoutGuess, TheRegisterToolDefaultsConvergeOnKittiAndSayWhyWh
   run = test_support::runTool("register", {dir / "95.pcd", dir / "94.pcd", "--paper", "--metric", "point-to-plane"});
   EXPECT_EQ(run.exit_code, 2) << run.err;
 
+  std::ofstream(dir / "cap.conf") << "max_iterations = 3\n";
   run = test_support::runTool(
-      "register", {dir / "95.pcd", dir / "94.pcd", "--out", dir / "aligned.pcd", "--max-iterations", "3"});
+      "register", {dir / "95.pcd", dir / "94.pcd", "--out", dir / "aligned.pcd", "--config", dir / "cap.conf"});
   EXPECT_EQ(run.exit_code, 3) << "not converged";
   EXPECT_NE(run.out.find("converged: no (iteration cap (3 iterations) before the last d_max: at step 1 of 3"),
             std::string::npos) << run.out;

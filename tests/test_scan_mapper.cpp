@@ -180,10 +180,11 @@ TEST(MapApp, MapsASimulatedSequenceEndToEnd)
   EXPECT_NE(text.str().find("\"exact_search_iterations\": 0"), std::string::npos);
   EXPECT_EQ(scansWithExactSearch(text.str()), 0u) << "approximate search only by default";
 
-  // --refine: scans whose approximate search converged go on with exact search (a scan that
-  // reaches the iteration cap first has none).
+  // refine = true (settings file): scans whose approximate search converged go on with exact
+  // search (a scan that reaches the iteration cap first has none).
+  std::ofstream((dir / "refine.conf").string()) << "refine = true\n";
   ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "refined").string() +
-                       " --refine --quiet"),
+                       " --config " + (dir / "refine.conf").string() + " --quiet"),
             0);
   std::ifstream refined_report((dir / "refined" / "report.json").string());
   std::stringstream refined_text;
@@ -336,8 +337,9 @@ TEST(MapApp, AScanAtTheIterationCapSaysWhyInTheReport)
   test_support::TempDir dir("pcl_semantic_cap");
   const fs::path seq_dir = dir.path / "seq";
   writeSequenceWithoutOdometry(seq_dir, "arena", 2, 1.0, 2.0);
+  std::ofstream(dir / "cap.conf") << "max_iterations = 3\n";
   const auto run =
-      test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--max-iterations", "3", "--quiet"});
+      test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--config", dir / "cap.conf", "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.err.find("scan001.pcd: registration did not converge (iteration cap ("), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("scan001.pcd: doubtful from its prediction; retried"), std::string::npos) << run.err;
@@ -535,8 +537,12 @@ TEST(MapApp, GlobalRelaxationSaysWhetherItWasKept)
   test_support::TempDir dir("pcl_semantic_global");
   const fs::path seq_dir = dir.path / "seq";
   writeSequenceWithoutOdometry(seq_dir, "arena", 4, 1.0, 2.0);
-  const auto run = test_support::runTool(
-      "map", {seq_dir.string(), "--out", dir / "map", "--global", "--metascan", "--metascan-voxel", "0.1", "--quiet"});
+  const auto config = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  const auto run = test_support::runTool("map", {seq_dir.string(), "--out", dir / "map", "--global", "--metascan",
+                                                 "--config", config("voxel.conf", "metascan_voxel = 0.1\n"), "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("global relaxation (LUM)"), std::string::npos) << run.out;
   const bool kept = run.out.find("on average (kept") != std::string::npos;
@@ -547,12 +553,16 @@ TEST(MapApp, GlobalRelaxationSaysWhetherItWasKept)
   EXPECT_NE(report.find("\"share_before\""), std::string::npos);
   EXPECT_NE(report.find("\"voxel_size_m\": 0.1"), std::string::npos);
   EXPECT_NE(report.find("\"target_points\""), std::string::npos);
-  // Bad local map flags.
-  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m2", "--metascan-voxel", "-1"}).exit_code, 2);
-  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m3", "--metascan-voxel", "0.0001"}).exit_code,
+  // Bad local map settings.
+  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m2", "--config",
+                                          config("m2.conf", "metascan_voxel = -1\n")}).exit_code,
             2);
-  const auto whole = test_support::runTool("map", {seq_dir.string(), "--out", dir / "m4", "--metascan",
-                                                   "--whole-metascan", "--metascan-voxel", "0", "--quiet"});
+  EXPECT_EQ(test_support::runTool("map", {seq_dir.string(), "--out", dir / "m3", "--config",
+                                          config("m3.conf", "metascan_voxel = 0.0001\n")}).exit_code,
+            2);
+  const auto whole = test_support::runTool(
+      "map", {seq_dir.string(), "--out", dir / "m4", "--metascan", "--config",
+              config("m4.conf", "whole_metascan = true\nmetascan_voxel = 0\n"), "--quiet"});
   EXPECT_EQ(whole.exit_code, 0) << whole.err;
   EXPECT_NE(test_support::slurp(dir / "m4/report.json").find("\"crop\": false"), std::string::npos);
 }

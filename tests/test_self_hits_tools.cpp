@@ -1,6 +1,6 @@
 // The self-hit flags of pcl_semantic_map and pcl_semantic_register end to end: the map tool
 // learns the region from the sequence before registering, --robot-box is parsed (bad boxes
-// exit 2 naming the flag), --no-artefacts switches it off, register uses only a box.
+// exit 2 naming the flag), artefacts = false (settings file) switches it off, register uses only a box.
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 namespace fs = std::filesystem;
 using namespace pcl_semantic;
@@ -50,14 +51,17 @@ TEST(SelfHitsTools, MapLearnsTheRegionFromTheSequenceAndHonoursTheFlags)
   // The map leaves the self-hits out: the robot's ~11 k points per scan are missing from it.
   const auto map = loadLabelledScan((fs::path(dir / "out") / "map.pcd").string());
 
-  const ToolRun off = test_support::runTool("map", {dir / "seq", "--out", dir / "out_off", "--quiet", "--no-artefacts"});
+  std::ofstream(dir / "off.conf") << "artefacts = false\n";
+  const ToolRun off =
+      test_support::runTool("map", {dir / "seq", "--out", dir / "out_off", "--quiet", "--config", dir / "off.conf"});
   ASSERT_EQ(off.exit_code, 0) << off.err;
   EXPECT_NE(off.err.find("self-hits: off"), std::string::npos) << off.err;
   const auto map_off = loadLabelledScan((fs::path(dir / "out_off") / "map.pcd").string());
   EXPECT_GT(map_off->size(), map->size() + 6 * 9000) << "the robot's points are not left out";
 
+  std::ofstream(dir / "box.conf") << "learn_self_hits = false\n";
   const ToolRun box = test_support::runTool(
-      "map", {dir / "seq", "--out", dir / "out_box", "--quiet", "--no-learn-self-hits", "--robot-box",
+      "map", {dir / "seq", "--out", dir / "out_box", "--quiet", "--config", dir / "box.conf", "--robot-box",
               "-0.25,-0.22,-0.27,0.25,0.22,0.05"});
   ASSERT_EQ(box.exit_code, 0) << box.err;
   EXPECT_NE(box.err.find("self-hits: robot box"), std::string::npos) << box.err;

@@ -47,31 +47,50 @@ constexpr const char* kSelfHitUsage =
     "                        the robot moves, floor and ceiling excepted; fewer: none)\n"
     "  --no-artefacts        no self-hit handling at all (neither box nor learned region)\n";
 
-/// The self-hit region a tool uses (flags --robot-box, --no-learn-self-hits, --no-artefacts):
-/// the box if given, plus what `learn_from` teaches (SelfHitRegion::learn: 6 or more scans of
-/// one robot). `note`
-/// gets one line saying what was used.
+/// What a tool's self-hit handling is asked for: `artefacts` false = none at all; a robot box
+/// "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX" ("" or "none": no box); `learn`: from the scans given.
+/// `where_off` names what switched it off, for the note.
+struct SelfHitChoice
+{
+  bool artefacts = true;
+  std::string robot_box;
+  bool learn = true;
+  std::string where_off = "--no-artefacts";
+};
+
+/// The self-hit region a tool uses: the box if given, plus what `learn_from` teaches
+/// (SelfHitRegion::learn: 6 or more scans of one robot). `note` gets one line saying what was
+/// used.
 inline SelfHitRegion
-selfHitRegion(const CommandLine& cl, const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& learn_from,
+selfHitRegion(const SelfHitChoice& choice, const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& learn_from,
               std::string& note)
 {
   SelfHitRegion region;
-  if (cl.has("--no-artefacts")) {
-    note = "off (--no-artefacts)";
+  if (!choice.artefacts) {
+    note = "off (" + choice.where_off + ")";
     return region;
   }
-  if (cl.has("--robot-box")) {
-    const auto b = parseRobotBox("--robot-box", cl.get("--robot-box", ""));
+  if (!choice.robot_box.empty() && choice.robot_box != "none") {
+    const auto b = parseRobotBox("--robot-box", choice.robot_box);
     region.setBox(Eigen::Vector3f(float(b[0]), float(b[1]), float(b[2])),
                   Eigen::Vector3f(float(b[3]), float(b[4]), float(b[5])));
-    note = "robot box " + cl.get("--robot-box", "");
+    note = "robot box " + choice.robot_box;
   }
-  if (!cl.has("--no-learn-self-hits") && !learn_from.empty()) {
+  if (choice.learn && !learn_from.empty()) {
     const bool learned = region.learn(learn_from);
     note += std::string(note.empty() ? "" : "; ") + (learned ? "learned: " : "none: ") + region.getLearnMessage();
   }
   if (note.empty())
     note = "none (no robot assumed: --robot-box)";
   return region;
+}
+
+/// The same from the flags --robot-box, --no-learn-self-hits and --no-artefacts.
+inline SelfHitRegion
+selfHitRegion(const CommandLine& cl, const std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr>& learn_from,
+              std::string& note)
+{
+  return selfHitRegion(SelfHitChoice{!cl.has("--no-artefacts"), cl.get("--robot-box", ""), !cl.has("--no-learn-self-hits")},
+                       learn_from, note);
 }
 } // namespace pcl_semantic

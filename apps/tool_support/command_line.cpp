@@ -10,10 +10,12 @@
 namespace pcl_semantic
 {
 CommandLine::CommandLine(int argc, const char* const* argv, const std::set<std::string>& switches,
-                         const std::set<std::string>& options)
+                         const std::set<std::string>& options, const std::map<std::string, std::string>& removed)
 {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (const auto gone = removed.find(arg); gone != removed.end())
+      throw UsageError(gone->second);
     if (arg == "--help" || arg == "-h")
       help_ = true;
     else if (switches.count(arg))
@@ -141,13 +143,13 @@ parseRobotBox(const std::string& flag, const std::string& text)
 int
 runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), int argc,
         const char* const* argv, const std::set<std::string>& switches,
-        const std::set<std::string>& options)
+        const std::set<std::string>& options, const std::map<std::string, std::string>& removed)
 {
   // The tools report every problem in one line of their own; PCL's console messages would
   // only repeat it over several.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   try {
-    const CommandLine cl(argc, argv, switches, options);
+    const CommandLine cl(argc, argv, switches, options, removed);
     if (cl.helpRequested()) {
       std::cout << usage;
       return 0;

@@ -23,9 +23,10 @@ class CommandLine
 {
 public:
   /// switches: flags without a value (e.g. "--metascan"); options: flags taking one value.
-  /// "--help" / "-h" is always known. Throws UsageError for an unknown flag or a missing value.
+  /// "--help" / "-h" is always known. Throws UsageError for an unknown flag or a missing value,
+  /// and for a flag of `removed` its message (what replaces the flag).
   CommandLine(int argc, const char* const* argv, const std::set<std::string>& switches,
-              const std::set<std::string>& options);
+              const std::set<std::string>& options, const std::map<std::string, std::string>& removed = {});
 
   bool helpRequested() const { return help_; }
   bool has(const std::string& flag) const;
@@ -57,8 +58,9 @@ std::array<double, 3> parseVector3(const std::string& flag, const std::string& t
 std::array<double, 6> parseRobotBox(const std::string& flag, const std::string& text);
 
 /// Runs a tool's body: prints "<tool>: error: <message>" for exceptions, and the usage for
-/// UsageError; returns the exit code (0 ok, 1 error, 2 usage).
+/// UsageError; returns the exit code (0 ok, 1 error, 2 usage). `removed`: flags that were
+/// removed, each with the message saying what replaces it.
 int runTool(const char* tool, const char* usage, int (*body)(const CommandLine&), int argc,
             const char* const* argv, const std::set<std::string>& switches,
-            const std::set<std::string>& options);
+            const std::set<std::string>& options, const std::map<std::string, std::string>& removed = {});
 } // namespace pcl_semantic

@@ -110,24 +110,23 @@ readKittiBin(const std::string& path)
   return cloud;
 }
 
-OrganizedVelodyne
-organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrganizerOptions& options,
-                 const std::string& name)
+namespace
 {
-  if (sweep.empty())
-    throw InputError(name + ": holds no points");
-  if (options.rings < 1 || options.azimuth_bins < 1 || !(options.wrap_threshold_deg > 0.0) ||
-      options.wrap_threshold_deg >= 360.0 || options.boundary_search_deg < 0.0)
-    throw InputError(name + ": invalid organizer options (rings, azimuth_bins >= 1, 0 < wrap threshold < 360)");
-
-  OrganizedVelodyne result;
-  result.row_of_point.assign(sweep.size(), -1);
-  result.column_of_point.assign(sweep.size(), -1);
-
-  // 1. Usable points with azimuth and elevation, in firing order.
-  std::vector<std::size_t> usable;
+/// A sweep's usable points (finite, far enough from the axis) in firing order, with their
+/// azimuth and elevation (degrees).
+struct SweepAngles
+{
+  std::vector<std::size_t> usable; ///< index into the sweep
   std::vector<double> azimuth, elevation;
-  usable.reserve(sweep.size());
+};
+
+/// Step 1: the usable points and their angles; counts the others as skipped.
+SweepAngles
+usableAngles(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrganizerOptions& options,
+             OrganizedVelodyne& result, const std::string& name)
+{
+  SweepAngles a;
+  a.usable.reserve(sweep.size());
   for (std::size_t k = 0; k < sweep.size(); ++k) {
     const auto& p = sweep.points[k];
     const double horizontal = std::hypot(double(p.x), double(p.y));
@@ -136,15 +135,22 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
       ++result.skipped_points;
       continue;
     }
-    usable.push_back(k);
-    azimuth.push_back(std::atan2(double(p.y), double(p.x)) * kRadToDeg);
-    elevation.push_back(std::atan2(double(p.z), horizontal) * kRadToDeg);
+    a.usable.push_back(k);
+    a.azimuth.push_back(std::atan2(double(p.y), double(p.x)) * kRadToDeg);
+    a.elevation.push_back(std::atan2(double(p.z), horizontal) * kRadToDeg);
   }
-  const std::size_t n = usable.size();
-  if (n == 0)
+  if (a.usable.empty())
     throw InputError(name + ": no point with a usable azimuth");
+  return a;
+}
 
-  // 2. Turning direction: the sign most small steps between consecutive points agree on.
+/// Step 2: the turning direction, the sign most small steps between consecutive points agree
+/// on (sets result.clockwise); returns the phase, which grows along the firing order within a
+/// ring.
+std::vector<double>
+firingPhase(const std::vector<double>& azimuth, OrganizedVelodyne& result)
+{
+  const std::size_t n = azimuth.size();
   std::size_t ccw_steps = 0, cw_steps = 0;
   for (std::size_t i = 1; i < n; ++i) {
     const double d = wrap180(azimuth[i] - azimuth[i - 1]);
@@ -153,15 +159,23 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
   }
   result.clockwise = cw_steps > ccw_steps;
   const double turn_sign = result.clockwise ? -1.0 : 1.0;
-  std::vector<double> phase(n);  // grows along the firing order within a ring
+  std::vector<double> phase(n);
   for (std::size_t i = 0; i < n; ++i)
     phase[i] = turn_sign * azimuth[i];
+  return phase;
+}
 
-  // 3. Rings from the wrap-around: the phase is measured from a fixed cut, the phase of the
-  //    sweep's first point (where KITTI cuts its sweeps); a ring ends where that phase falls
-  //    back by more than the threshold. Until a ring has turned half way, a point up to 90°
-  //    behind the cut counts as slightly negative, so jitter around the cut is no full turn.
-  //    (A fixed cut, not each ring's own first point: per-ring references would drift.)
+/// Step 3: rings from the wrap-around: the phase is measured from a fixed cut, the phase of the
+/// sweep's first point (where KITTI cuts its sweeps); a ring ends where that phase falls back by
+/// more than the threshold. Until a ring has turned half way, a point up to 90° behind the cut
+/// counts as slightly negative, so jitter around the cut is no full turn. (A fixed cut, not each
+/// ring's own first point: per-ring references would drift.) Returns each ring's first point
+/// and, last, the point count; throws InputError unless there are options.rings rings.
+std::vector<std::size_t>
+splitRings(const std::vector<double>& phase, const VelodyneOrganizerOptions& options, OrganizedVelodyne& result,
+           const std::string& name)
+{
+  const std::size_t n = phase.size();
   const double cut = phase[0];
   auto phaseFromCut = [&](std::size_t i) { return wrap360(phase[i] - cut); };
   std::vector<std::size_t> ring_start{0};
@@ -192,43 +206,62 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
     throw InputError(name + ": found " + std::to_string(rings) + " rings in the point order, expected " +
                      std::to_string(options.rings));
   ring_start.push_back(n);  // sentinel
+  return ring_start;
+}
 
-  auto ringMedianElevation = [&](std::size_t r) {
-    return median(std::vector<double>(elevation.begin() + ring_start[r], elevation.begin() + ring_start[r + 1]));
+/// The median elevation of each ring.
+std::vector<double>
+ringElevations(const std::vector<double>& elevation, const std::vector<std::size_t>& ring_start)
+{
+  std::vector<double> ring_elevation(ring_start.size() - 1);
+  for (std::size_t r = 0; r < ring_elevation.size(); ++r)
+    ring_elevation[r] = median(std::vector<double>(elevation.begin() + ring_start[r], elevation.begin() + ring_start[r + 1]));
+  return ring_elevation;
+}
+
+/// Step 4: the elevation check at each boundary. Lasers do not start their revolution exactly
+/// at the cut: one that starts a little before it has its first points counted to the previous
+/// ring, and a ring that ends a little past it has its last points counted to the next. Near
+/// the cut, points move to the neighbouring ring whose elevation they match better.
+void
+refineRingBoundaries(std::vector<std::size_t>& ring_start, const std::vector<double>& phase,
+                     const std::vector<double>& elevation, const VelodyneOrganizerOptions& options,
+                     OrganizedVelodyne& result)
+{
+  const std::size_t rings = ring_start.size() - 1;
+  if (rings <= 1)
+    return;
+  const double cut = phase[0];
+  const std::vector<double> ring_elevation = ringElevations(elevation, ring_start);
+  auto closerTo = [&](std::size_t i, std::size_t ring, std::size_t other) {
+    return std::abs(elevation[i] - ring_elevation[ring]) < std::abs(elevation[i] - ring_elevation[other]);
   };
-
-  // 4. Elevation check at each boundary. Lasers do not start their revolution exactly at the
-  //    cut: one that starts a little before it has its first points counted to the previous
-  //    ring, and a ring that ends a little past it has its last points counted to the next.
-  //    Near the cut, points move to the neighbouring ring whose elevation they match better.
-  if (rings > 1) {
-    std::vector<double> ring_elevation(rings);
-    for (std::size_t r = 0; r < rings; ++r)
-      ring_elevation[r] = ringMedianElevation(r);
-    auto closerTo = [&](std::size_t i, std::size_t ring, std::size_t other) {
-      return std::abs(elevation[i] - ring_elevation[ring]) < std::abs(elevation[i] - ring_elevation[other]);
-    };
-    for (std::size_t r = 0; r + 1 < rings; ++r) {
-      const std::size_t detected = ring_start[r + 1];
-      std::size_t s = detected;
-      while (s - 1 > ring_start[r] && wrap360(cut - phase[s - 1]) <= options.boundary_search_deg &&
-             closerTo(s - 1, r + 1, r)) {
-        --s;  // the next ring's first points, fired just before the cut
+  for (std::size_t r = 0; r + 1 < rings; ++r) {
+    const std::size_t detected = ring_start[r + 1];
+    std::size_t s = detected;
+    while (s - 1 > ring_start[r] && wrap360(cut - phase[s - 1]) <= options.boundary_search_deg &&
+           closerTo(s - 1, r + 1, r)) {
+      --s;  // the next ring's first points, fired just before the cut
+      ++result.boundary_corrections;
+    }
+    if (s == detected)
+      while (s + 1 < ring_start[r + 2] && wrap360(phase[s] - cut) <= options.boundary_search_deg &&
+             closerTo(s, r, r + 1)) {
+        ++s;  // this ring's last points, fired just past the cut
         ++result.boundary_corrections;
       }
-      if (s == detected)
-        while (s + 1 < ring_start[r + 2] && phaseFromCut(s) <= options.boundary_search_deg && closerTo(s, r, r + 1)) {
-          ++s;  // this ring's last points, fired just past the cut
-          ++result.boundary_corrections;
-        }
-      ring_start[r + 1] = s;
-    }
+    ring_start[r + 1] = s;
   }
+}
 
-  // 5. Rows: rings sorted by median elevation, row 0 = lowest.
-  std::vector<double> ring_elevation(rings);
-  for (std::size_t r = 0; r < rings; ++r)
-    ring_elevation[r] = ringMedianElevation(r);
+/// Step 5: rows, the rings sorted by median elevation (row 0 = lowest); fills
+/// result.ring_elevation_deg and returns each ring's row.
+std::vector<int>
+rowsByElevation(const std::vector<double>& elevation, const std::vector<std::size_t>& ring_start,
+                OrganizedVelodyne& result)
+{
+  const std::vector<double> ring_elevation = ringElevations(elevation, ring_start);
+  const std::size_t rings = ring_elevation.size();
   std::vector<std::size_t> ring_by_height(rings);
   std::iota(ring_by_height.begin(), ring_by_height.end(), 0);
   std::stable_sort(ring_by_height.begin(), ring_by_height.end(),
@@ -239,8 +272,17 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
     row_of_ring[ring_by_height[row]] = static_cast<int>(row);
     result.ring_elevation_deg[row] = ring_elevation[ring_by_height[row]];
   }
+  return row_of_ring;
+}
 
-  // 6. Columns: azimuth bins; a taken bin sends the point to the neighbour its azimuth is nearer.
+/// Step 6: columns, azimuth bins; a taken bin sends the point to the neighbour its azimuth is
+/// nearer, and a point whose two bins are taken stays unplaced. Fills result.cloud.
+void
+placeInColumns(const pcl::PointCloud<pcl::PointXYZI>& sweep, const SweepAngles& a,
+               const std::vector<std::size_t>& ring_start, const std::vector<int>& row_of_ring,
+               const VelodyneOrganizerOptions& options, OrganizedVelodyne& result)
+{
+  const std::size_t rings = row_of_ring.size();
   const std::size_t width = static_cast<std::size_t>(options.azimuth_bins);
   const std::size_t height = rings;
   pcl::PointXYZ nan_point;
@@ -251,7 +293,7 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
   for (std::size_t r = 0; r < rings; ++r) {
     const std::size_t row = static_cast<std::size_t>(row_of_ring[r]);
     for (std::size_t i = ring_start[r]; i < ring_start[r + 1]; ++i) {
-      const double bin_position = (azimuth[i] + 180.0) / 360.0 * static_cast<double>(bins);
+      const double bin_position = (a.azimuth[i] + 180.0) / 360.0 * static_cast<double>(bins);
       const long own = static_cast<long>(std::floor(bin_position)) % bins;
       const long neighbour = (bin_position - std::floor(bin_position) >= 0.5 ? own + 1 : own - 1 + bins) % bins;
       long column = own;
@@ -265,17 +307,38 @@ organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrg
       }
       const std::size_t cell = row * width + static_cast<std::size_t>(column);
       occupied[cell] = true;
-      const auto& p = sweep.points[usable[i]];
+      const auto& p = sweep.points[a.usable[i]];
       cloud->points[cell].x = p.x;
       cloud->points[cell].y = p.y;
       cloud->points[cell].z = p.z;
-      result.row_of_point[usable[i]] = static_cast<int>(row);
-      result.column_of_point[usable[i]] = static_cast<int>(column);
+      result.row_of_point[a.usable[i]] = static_cast<int>(row);
+      result.column_of_point[a.usable[i]] = static_cast<int>(column);
       ++result.valid_points;
     }
   }
   cloud->is_dense = result.valid_points == width * height;
   result.cloud = cloud;
+}
+} // namespace
+
+OrganizedVelodyne
+organizeVelodyne(const pcl::PointCloud<pcl::PointXYZI>& sweep, const VelodyneOrganizerOptions& options,
+                 const std::string& name)
+{
+  if (sweep.empty())
+    throw InputError(name + ": holds no points");
+  if (options.rings < 1 || options.azimuth_bins < 1 || !(options.wrap_threshold_deg > 0.0) ||
+      options.wrap_threshold_deg >= 360.0 || options.boundary_search_deg < 0.0)
+    throw InputError(name + ": invalid organizer options (rings, azimuth_bins >= 1, 0 < wrap threshold < 360)");
+  OrganizedVelodyne result;
+  result.row_of_point.assign(sweep.size(), -1);
+  result.column_of_point.assign(sweep.size(), -1);
+  const SweepAngles angles = usableAngles(sweep, options, result, name);
+  const std::vector<double> phase = firingPhase(angles.azimuth, result);
+  std::vector<std::size_t> ring_start = splitRings(phase, options, result, name);
+  refineRingBoundaries(ring_start, phase, angles.elevation, options, result);
+  const std::vector<int> row_of_ring = rowsByElevation(angles.elevation, ring_start, result);
+  placeInColumns(sweep, angles, ring_start, row_of_ring, options, result);
   return result;
 }
 
