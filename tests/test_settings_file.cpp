@@ -167,10 +167,10 @@ TEST_F(SettingsFile, AGoodFileIsReadAndEchoed)
   EXPECT_NE(report.find("\"max_iterations\": 7"), std::string::npos) << report;
   EXPECT_NE(r.err.find("self-hits: robot box -0.2,-0.2,-0.5,0.2,0.2,0.1"), std::string::npos) << r.err;
 
-  // Without --config: config_file null, every source a default or a flag.
+  // Without --config: config_file "", every source a default or a flag.
   ASSERT_EQ(map({"--out", dir_ / "out2"}).exit_code, 0);
   const std::string plain = settingsOf(slurp(dir_ / "out2/report.json"));
-  EXPECT_EQ(jsonValue(plain, "config_file"), "null") << plain;
+  EXPECT_EQ(jsonValue(plain, "config_file"), "\"\"") << plain;
   EXPECT_EQ(plain.find("\"config\""), std::string::npos) << plain;
   EXPECT_EQ(jsonValue(plain, "max_iterations"), "50") << plain;
 }

@@ -228,10 +228,7 @@ void
 Settings::writeJson(JsonWriter& json, const std::map<std::string, std::string>& in_effect, bool paper) const
 {
   json.key("settings").beginObject();
-  if (file_.empty())
-    json.key("config_file").null();
-  else
-    json.member("config_file", file_);
+  json.member("config_file", file_); // "" = none (the report holds no null: see test_map_quality)
   json.member("precedence", "defaults < paper preset < config file < flags");
   json.key("values").beginObject();
   for (const auto& k : keys_) {

@@ -81,7 +81,8 @@ public:
   const std::string& file() const { return file_; }
   const std::vector<SettingKey>& keys() const { return keys_; }
 
-  /// Writes "settings": {"config_file", "values": {key: value in effect}, "from": {key: source}}
+  /// Writes "settings": {"config_file" ("" = none), "precedence", "values": {key: value in
+  /// effect}, "from": {key: source}}
   /// into an open JSON object; `in_effect` gives each key's value as a config file would.
   void writeJson(JsonWriter& json, const std::map<std::string, std::string>& in_effect, bool paper) const;
   /// The same as lines "  key = value  # source", after a first line naming the file.
