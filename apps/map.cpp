@@ -135,16 +135,14 @@ std::map<std::string, std::string>
 mapRemovedFlags()
 {
   std::map<std::string, std::string> removed = sharedRemovedFlags();
-  for (const auto& [flag, line] : std::map<std::string, std::string>{
-           {"--metascan-voxel", "metascan_voxel = M"},
-           {"--whole-metascan", "whole_metascan = true"},
-           {"--raw-metascan", "raw_metascan = true"},
-           {"--no-back-face-culling", "back_face_culling = false"},
-           {"--median", "median = true"},
-           {"--floor-height", "floor_height = M"},
-           {"--band", "band = M"},
-           {"--no-learn-self-hits", "learn_self_hits = false"}})
-    removed[flag] = movedToSettingsFile(flag, line);
+  removed.merge(movedToSettingsFile({{"--metascan-voxel", "metascan_voxel = M"},
+                                     {"--whole-metascan", "whole_metascan = true"},
+                                     {"--raw-metascan", "raw_metascan = true"},
+                                     {"--no-back-face-culling", "back_face_culling = false"},
+                                     {"--median", "median = true"},
+                                     {"--floor-height", "floor_height = M"},
+                                     {"--band", "band = M"},
+                                     {"--no-learn-self-hits", "learn_self_hits = false"}}));
   return removed;
 }
 

@@ -290,6 +290,15 @@ movedToSettingsFile(const std::string& flag, const std::string& key_line)
   return flag + " is now the settings file key `" + key_line + "` (--config FILE; see README, Settings files)";
 }
 
+std::map<std::string, std::string>
+movedToSettingsFile(const std::map<std::string, std::string>& flag_to_key_line)
+{
+  std::map<std::string, std::string> removed;
+  for (const auto& [flag, line] : flag_to_key_line)
+    removed[flag] = movedToSettingsFile(flag, line);
+  return removed;
+}
+
 void
 checkSchedule(const std::string& subject, const std::string& value)
 {
@@ -324,18 +333,14 @@ sharedSettingKeys()
 std::map<std::string, std::string>
 sharedRemovedFlags()
 {
-  std::map<std::string, std::string> removed;
-  for (const auto& [flag, line] : std::map<std::string, std::string>{
-           {"--exact", "search = exact"},
-           {"--cached", "search = cached"},
-           {"--uncached", "search = approximate"},
-           {"--refine", "refine = true"},
-           {"--max-iterations", "max_iterations = N"},
-           {"--schedule", "schedule = ITER:METRES,..."},
-           {"--profile-axis", "profile_axis = columns|rows"},
-           {"--no-artefacts", "artefacts = false"}})
-    removed[flag] = movedToSettingsFile(flag, line);
-  return removed;
+  return movedToSettingsFile({{"--exact", "search = exact"},
+                              {"--cached", "search = cached"},
+                              {"--uncached", "search = approximate"},
+                              {"--refine", "refine = true"},
+                              {"--max-iterations", "max_iterations = N"},
+                              {"--schedule", "schedule = ITER:METRES,..."},
+                              {"--profile-axis", "profile_axis = columns|rows"},
+                              {"--no-artefacts", "artefacts = false"}});
 }
 
 void

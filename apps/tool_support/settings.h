@@ -114,6 +114,8 @@ std::map<std::string, std::pair<std::string, int>> readSettingsFile(const std::s
 /// The removed flag's message: "--exact is now the settings file key `search = exact` (--config
 /// FILE; see README, Settings files)".
 std::string movedToSettingsFile(const std::string& flag, const std::string& key_line);
+/// The same for each flag of `flag_to_key_line`: flag -> message, as runTool takes them.
+std::map<std::string, std::string> movedToSettingsFile(const std::map<std::string, std::string>& flag_to_key_line);
 
 /// The flags of `keys` with values (options) and without (switches), for CommandLine, with
 /// "--config" and the tool's `other_options`.
