@@ -91,3 +91,5 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion
 install(FILES ${PROJECT_BINARY_DIR}/pcl_semanticConfig.cmake ${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion.cmake
   DESTINATION ${PCL_SEMANTIC_CMAKE_DIR})
 install(FILES LICENSE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The settings file that gives what --paper gives (README, "Settings files").
+install(FILES examples/paper.conf DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
