@@ -146,13 +146,6 @@ mapRemovedFlags()
   return removed;
 }
 
-const char*
-searchModeName(ScanMapper::Icp::SearchMode mode)
-{
-  using Mode = ScanMapper::Icp::SearchMode;
-  return mode == Mode::Exact ? "exact" : mode == Mode::Approximate ? "approximate" : "cached";
-}
-
 /// What the flags and the settings file ask for.
 struct MapSettings
 {
@@ -198,11 +191,8 @@ mapperOptions(const Settings& s, bool paper)
   options.metascan = s.boolean("metascan", options.metascan);
   options.voxel_size = s.number("reduce", options.voxel_size);
   options.global_relaxation = s.boolean("global", options.global_relaxation);
-  const std::string search = s.text("search", "");
-  if (!search.empty())
-    options.search_mode = search == "exact"       ? ScanMapper::Icp::SearchMode::Exact
-                          : search == "approximate" ? ScanMapper::Icp::SearchMode::Approximate
-                                                    : ScanMapper::Icp::SearchMode::Cached;
+  if (s.given("search"))
+    options.search_mode = searchModeOf(s.text("search", ""));
   options.exact_refinement = s.boolean("refine", options.exact_refinement);
   options.max_iterations = s.integer("max_iterations", options.max_iterations);
   if (s.given("schedule")) {

@@ -172,33 +172,21 @@ readGuess(const std::string& path)
   return m.cast<float>();
 }
 
-const char*
-searchModeName(Icp::SearchMode mode)
+/// The ICP as the settings ask: defaults < the paper preset < the settings file < the flags;
+/// without a guess (and no schedule given) the wide schedule.
+void
+configureIcp(Icp& icp, const Settings& s, bool has_guess)
 {
-  return mode == Icp::SearchMode::Exact ? "exact" : mode == Icp::SearchMode::Approximate ? "approximate" : "cached";
-}
-
-int
-run(const CommandLine& cl)
-{
-  cl.requirePositional(2, 2);
-  const Settings s(registerSettingKeys(), cl);
-  checkPaperConflicts(s);
   const bool paper = s.boolean("paper", false);
-  const std::string axis = s.text("profile_axis", "columns");
   ErrorMetric metric = ErrorMetric::PointToPlane;
   parseErrorMetric(s.text("metric", paper ? "point-to-point" : "point-to-plane"), metric); // checked when read
-  Icp icp;
   icp.setErrorMetric(metric);
   const bool semantic = s.boolean("semantic", true);
   if (paper)
     setPaperPreset(icp, semantic);
   icp.setSemantic(semantic);
-  const std::string search = s.text("search", "");
-  if (!search.empty())
-    icp.setSearchMode(search == "exact"         ? Icp::SearchMode::Exact
-                      : search == "approximate" ? Icp::SearchMode::Approximate
-                                                : Icp::SearchMode::Cached);
+  if (s.given("search"))
+    icp.setSearchMode(searchModeOf(s.text("search", "")));
   icp.setExactRefinement(s.boolean("refine", false) && !paper);
   if (s.boolean("all_points", false))
     icp.setSourceSubset(SourceSubset{1, 1.0});
@@ -214,47 +202,36 @@ run(const CommandLine& cl)
       throw UsageError(s.where("schedule") + ": " + e.what());
     }
   }
-  else if (!paper && !cl.has("--guess")) {
+  else if (!paper && !has_guess) {
     // No guess: the identity may be as far off as a car's sweep-to-sweep motion, so start wide.
     icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
   }
-  const std::string schedule_used = scheduleText(icp.getMaxDistanceSchedule());
-  const SelfHitChoice self_hit_choice{s.boolean("artefacts", true), s.text("robot_box", ""), false,
-                                      s.given("artefacts") ? s.quote("artefacts") : std::string()};
-  const auto yes = [](bool b) { return std::string(b ? "true" : "false"); };
-  const SourceSubset subset = icp.getSourceSubset();
-  const std::map<std::string, std::string> in_effect = {
-      {"paper", yes(paper)},
-      {"metric", errorMetricName(icp.getErrorMetric())},
-      {"semantic", yes(semantic)},
-      {"robot_box", self_hit_choice.robot_box.empty() ? "none" : self_hit_choice.robot_box},
-      {"search", searchModeName(icp.getSearchMode())},
-      {"refine", yes(icp.getExactRefinement())},
-      {"max_iterations", std::to_string(icp.getMaximumIterations())},
-      {"schedule", schedule_used},
-      {"profile_axis", axis},
-      {"artefacts", yes(self_hit_choice.artefacts)},
-      {"all_points", yes(subset.stride <= 1)}};
-  const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
-  const std::string out = cl.get("--out", "aligned.pcd");
+}
 
-  // Self-hits of unlabelled scans: the robot box only. Two scans are too few to learn from
-  // (SelfHitRegion needs 6: with 2, scenery that stays put is learned too).
-  std::string self_hit_note;
-  const SelfHitRegion self_hits = selfHitRegion(self_hit_choice, {}, self_hit_note);
-  const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows", paper, self_hits);
-  const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows", paper, self_hits);
-  std::printf("%s", s.describe(in_effect, paper).c_str());
-  std::printf("self-hits: %s\n", self_hit_note.c_str());
-  icp.setInputSource(source);
-  icp.setInputTarget(target);
-  Cloud aligned;
-  icp.align(aligned, guess);
+/// Each key's value in effect, as the settings file spells it.
+std::map<std::string, std::string>
+settingsInEffect(Icp& icp, bool paper, const SelfHitChoice& self_hits, const std::string& axis)
+{
+  const auto yes = [](bool b) { return std::string(b ? "true" : "false"); };
+  return {{"paper", yes(paper)},
+          {"metric", errorMetricName(icp.getErrorMetric())},
+          {"semantic", yes(icp.getSemantic())},
+          {"robot_box", self_hits.robot_box.empty() ? "none" : self_hits.robot_box},
+          {"search", searchModeName(icp.getSearchMode())},
+          {"refine", yes(icp.getExactRefinement())},
+          {"max_iterations", std::to_string(icp.getMaximumIterations())},
+          {"schedule", scheduleText(icp.getMaxDistanceSchedule())},
+          {"profile_axis", axis},
+          {"artefacts", yes(self_hits.artefacts)},
+          {"all_points", yes(icp.getSourceSubset().stride <= 1)}};
+}
+
+/// The registration's outcome: the transform and its statistics.
+void
+printResult(Icp& icp) // PCL's getters are not const
+{
   const auto& r = icp.getResult();
   const Eigen::Matrix4f t = icp.getFinalTransformation();
-  std::printf("d_max schedule (%s): %s\n",
-              s.given("schedule") ? "settings file" : paper ? "--paper" : cl.has("--guess") ? "--guess given" : "no --guess",
-              schedule_used.c_str());
   std::printf("metric: %s\n", errorMetricName(icp.getErrorMetric()));
   std::printf("transform (source -> target):\n");
   for (int i = 0; i < 4; ++i)
@@ -267,6 +244,40 @@ run(const CommandLine& cl)
   for (std::uint32_t l = 0; l < kNumLabels; ++l)
     std::printf(" %s %zu", labelName(l), r.pairs_per_label[l]);
   std::printf("\n");
+}
+
+int
+run(const CommandLine& cl)
+{
+  cl.requirePositional(2, 2);
+  const Settings s(registerSettingKeys(), cl);
+  checkPaperConflicts(s);
+  const bool paper = s.boolean("paper", false);
+  const std::string axis = s.text("profile_axis", "columns");
+  Icp icp;
+  configureIcp(icp, s, cl.has("--guess"));
+  const SelfHitChoice self_hit_choice{s.boolean("artefacts", true), s.text("robot_box", ""), false,
+                                      s.given("artefacts") ? s.quote("artefacts") : std::string()};
+  const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();
+  const std::string out = cl.get("--out", "aligned.pcd");
+
+  // Self-hits of unlabelled scans: the robot box only. Two scans are too few to learn from
+  // (SelfHitRegion needs 6: with 2, scenery that stays put is learned too).
+  std::string self_hit_note;
+  const SelfHitRegion self_hits = selfHitRegion(self_hit_choice, {}, self_hit_note);
+  const auto source = loadLabelledOrClassify(cl.positional()[0], axis == "rows", paper, self_hits);
+  const auto target = loadLabelledOrClassify(cl.positional()[1], axis == "rows", paper, self_hits);
+  std::printf("%s", s.describe(settingsInEffect(icp, paper, self_hit_choice, axis), paper).c_str());
+  std::printf("self-hits: %s\n", self_hit_note.c_str());
+  const std::string schedule_used = scheduleText(icp.getMaxDistanceSchedule());
+  icp.setInputSource(source);
+  icp.setInputTarget(target);
+  Cloud aligned;
+  icp.align(aligned, guess);
+  std::printf("d_max schedule (%s): %s\n",
+              s.given("schedule") ? "settings file" : paper ? "--paper" : cl.has("--guess") ? "--guess given" : "no --guess",
+              schedule_used.c_str());
+  printResult(icp);
   saveLabelledScan(out, aligned);
   if (cl.has("--out-initial")) {
     Cloud initial;
@@ -274,7 +285,7 @@ run(const CommandLine& cl)
     saveLabelledScan(cl.get("--out-initial", ""), initial);
   }
   std::printf("wrote %s\n", out.c_str());
-  return r.converged ? 0 : 3;
+  return icp.getResult().converged ? 0 : 3;
 }
 } // namespace
 

@@ -1,6 +1,7 @@
 #include <tool_support/settings.h>
 
 #include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/registration/icp_core.h>
 
 #include <cmath>
 #include <cstdio>
@@ -341,6 +342,20 @@ sharedRemovedFlags()
                               {"--schedule", "schedule = ITER:METRES,..."},
                               {"--profile-axis", "profile_axis = columns|rows"},
                               {"--no-artefacts", "artefacts = false"}});
+}
+
+const char*
+searchModeName(IcpSearchMode mode)
+{
+  return mode == IcpSearchMode::Exact ? "exact" : mode == IcpSearchMode::Approximate ? "approximate" : "cached";
+}
+
+IcpSearchMode
+searchModeOf(const std::string& value)
+{
+  return value == "exact" ? IcpSearchMode::Exact
+         : value == "approximate" ? IcpSearchMode::Approximate
+                                  : IcpSearchMode::Cached; // checked when read
 }
 
 void

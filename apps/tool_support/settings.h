@@ -28,6 +28,7 @@
 namespace pcl_semantic
 {
 class JsonWriter;
+enum class IcpSearchMode; // registration/icp_core.h
 
 /// One setting a tool takes.
 struct SettingKey
@@ -146,6 +147,9 @@ std::vector<SettingKey> sharedSettingKeys();
 /// The flags both tools removed for those keys (--exact, --cached, --uncached, --refine,
 /// --max-iterations, --schedule, --profile-axis, --no-artefacts): flag -> message.
 std::map<std::string, std::string> sharedRemovedFlags();
+/// The `search` key's value for a mode and back: "cached", "approximate", "exact".
+const char* searchModeName(IcpSearchMode mode);
+IcpSearchMode searchModeOf(const std::string& value);
 /// Throws UsageError where the settings contradict the paper preset: a metric other than
 /// point-to-point, a search other than approximate, refine = true.
 void checkPaperConflicts(const Settings& settings);
