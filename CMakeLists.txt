@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(pcl_semantic VERSION 0.3.0 LANGUAGES CXX)
+project(pcl_semantic VERSION 0.4.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -94,3 +94,5 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion
 install(FILES ${PROJECT_BINARY_DIR}/pcl_semanticConfig.cmake ${PROJECT_BINARY_DIR}/pcl_semanticConfigVersion.cmake
   DESTINATION ${PCL_SEMANTIC_CMAKE_DIR})
 install(FILES LICENSE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The settings file that gives what --paper gives (README, "Settings files").
+install(FILES examples/paper.conf DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)

@@ -49,4 +49,14 @@ TEST(RealSequences, Hannover1ClosesItsLoopWithDefaults)
   EXPECT_LE(e.loop_end_m, 0.3);
   EXPECT_LE(e.loop_end_deg, 1.0);
   EXPECT_LE(e.ate_m, 1.0);
+
+  // --no-loop-closing: no loop searched, the registered poses as they are (metres off there).
+  const auto open = test_support::runTool("map", {dir / "seq", "--out", dir / "open", "--quiet", "--no-loop-closing"},
+                                          ".", "", 600);
+  ASSERT_EQ(open.exit_code, 0) << open.err;
+  EXPECT_EQ(open.out.find("global relaxation"), std::string::npos) << open.out;
+  EXPECT_NE(test_support::slurp(dir / "open/report.json").find("\"loop_closing\": false"), std::string::npos);
+  const SequenceError without =
+      evaluateSequence(posesOf(dir / "open/poses.txt"), posesOf(folder + "/reference_3dtk_graphslam.txt"));
+  EXPECT_GT(without.loop_end_m, 1.0);
 }
