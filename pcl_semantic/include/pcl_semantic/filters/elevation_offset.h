@@ -16,9 +16,10 @@ namespace pcl_semantic
 /// as a shallow cone around itself: the floor rises by tan δ per metre of horizontal range, in
 /// every direction. A tilt of the robot raises it on one side only; a cone cannot come from a
 /// pose. Two such scans a step d apart disagree by up to d·tan δ on their common floor, and a
-/// floor-dominated match answers with a pitch: Hannover1's floor rises 1.35 cm per metre
-/// (0.77°) in all 65 scans, and its registered steps pitched by −0.43° each (3DTK's ICP,
-/// matching 10 cm voxels and walls point to point, −0.04°), so the map climbed 3.7 m.
+/// floor-dominated match answers with a pitch: Hannover1's floor rises about 1 cm per metre
+/// (estimate() there: 0.58°) in most of its 65 scans, and its registered steps pitched by
+/// −0.43° on average (3DTK's ICP, matching 10 cm voxels and walls point to point, −0.04°), so
+/// the map climbed metres (docs/bench/step_bias.md).
 ///
 /// estimate() fits each sample scan's floor (sensor frame, about the scan's VIEWPOINT) as
 /// z = a·x + b·y + c + k·r, r the horizontal range: the tilt (a, b) is the pose's, k the cone's;
