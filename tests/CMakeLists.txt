@@ -11,7 +11,8 @@ find_package(GTest REQUIRED)
 #     the point type's memory layout;
 #   search: the kd-tree and the kd-tree forest;
 #   registration: same-label pairing, the ICP core, point to plane;
-#   classification: the gradient and local-surface classifiers.
+#   classification: the gradient and local-surface classifiers;
+#   mapping: the loop candidates and the pose graph (Ceres), the elevation offset.
 # Left out (plain build only): the end-to-end tools and sequences (scan_mapper, convert_app,
 # paper_preset, self_hits_*, ...), which run the same readers and cores on big inputs and are
 # the slow ones (test_scan_mapper alone takes ~2 min without sanitizers).
@@ -20,7 +21,8 @@ set(PCL_SEMANTIC_SANITIZE_TESTS
   test_sequence_io test_fuzz_regressions test_bad_input_apps test_point_types
   test_approximate_kd_tree test_kd_tree_forest
   test_same_label_pairing test_icp_core test_point_to_plane
-  test_gradient_classifier test_local_surface_classifier)
+  test_gradient_classifier test_local_surface_classifier
+  test_loop_closure test_elevation_offset)
 
 # Rough run time in seconds (plain Release build, 2 cores, measured): ctest starts the slow
 # tests first, so on a clean machine (no ctest cost data yet) none of them is left running
@@ -29,7 +31,7 @@ set(PCL_SEMANTIC_TEST_COSTS
   test_scan_mapper=120 test_point_to_plane=37 test_convert_app=30 test_self_hit_region=26
   test_bad_input_apps=25 test_semantic_icp=23 test_paper_preset=22 test_self_hits_tools=20
   test_settings_file=20 test_registration_without_guess=18 test_self_hits_real_scans=18
-  test_scan_simulator=17 test_unorganized_classification=15)
+  test_scan_simulator=17 test_unorganized_classification=15 test_real_sequences=25)
 
 set(PCL_SEMANTIC_TEST_DEFINITIONS
   PCL_SEMANTIC_DATA_DIR="${PCL_SEMANTIC_DATA_DIR}"
