@@ -31,7 +31,8 @@ set(PCL_SEMANTIC_TEST_COSTS
   test_scan_mapper=120 test_point_to_plane=37 test_convert_app=30 test_self_hit_region=26
   test_bad_input_apps=25 test_semantic_icp=23 test_paper_preset=22 test_self_hits_tools=20
   test_settings_file=20 test_registration_without_guess=18 test_self_hits_real_scans=18
-  test_scan_simulator=17 test_unorganized_classification=15 test_real_sequences=25)
+  test_scan_simulator=17 test_unorganized_classification=15 test_real_sequences=25
+  test_mapper_loops=25)
 
 set(PCL_SEMANTIC_TEST_DEFINITIONS
   PCL_SEMANTIC_DATA_DIR="${PCL_SEMANTIC_DATA_DIR}"
