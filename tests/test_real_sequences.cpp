@@ -60,3 +60,26 @@ TEST(RealSequences, Hannover1ClosesItsLoopWithDefaults)
       evaluateSequence(posesOf(dir / "open/poses.txt"), posesOf(folder + "/reference_3dtk_graphslam.txt"));
   EXPECT_GT(without.loop_end_m, 1.0);
 }
+
+// The lidar walk's scan 4 oscillated 7 cm / 1° off from every wide start; the narrow retry
+// from the most consistent of them converges (ScanMapper::Retry).
+TEST(RealSequences, ALidarWalkStepThatOscillatesConvergesOnTheNarrowRetry)
+{
+  const std::string folder = kData + "/lidar_walk_060_119";
+  REQUIRE_SAMPLE_DATA(folder + "/reference_balm.txt");
+  test_support::TempDir dir("pcl_semantic_walk");
+  fs::create_directories(dir / "seq");
+  for (int i = 0; i <= 5; ++i) {
+    const std::string name = "scan00" + std::to_string(i) + ".pcd";
+    fs::create_symlink(folder + "/" + name, dir / ("seq/" + name));
+  }
+  const auto map = test_support::runTool("map", {dir / "seq", "--out", dir / "map", "--quiet"}, ".", "", 600);
+  ASSERT_EQ(map.exit_code, 0) << map.err;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find(", narrow"), std::string::npos) << "no narrow retry in the report";
+  std::vector<Eigen::Isometry3d> reference = posesOf(folder + "/reference_balm.txt");
+  reference.resize(6);
+  const SequenceError e = evaluateSequence(posesOf(dir / "map/poses.txt"), reference);
+  RecordProperty("step_max_mm", std::to_string(e.step_max_m * 1000));
+  EXPECT_LT(e.step_max_m, 0.02) << "step " << e.step_max_index;
+}

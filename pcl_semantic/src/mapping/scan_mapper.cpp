@@ -405,6 +405,22 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
       // turn (a carried lidar's step 7: 36° off from constant velocity, right from the previous pose).
       record.attempts.push_back(registerFrom(reduced, record, start.pose, wide, cap, sigma, start.name));
     }
+    // None converged (a wide d_max keeps far pairs that pull to and fro: the lidar walk's scan 4
+    // oscillated 7 cm / 1° off from every start): once more from the most consistent of them,
+    // with the schedule a good start gets (Options::schedule). See Retry.
+    bool converged = false;
+    std::size_t closest = 0;
+    for (std::size_t i = 0; i < record.attempts.size(); ++i) {
+      converged = converged || record.attempts[i].registration.converged;
+      if (record.attempts[i].close_share > record.attempts[closest].close_share)
+        closest = i;
+    }
+    if (!converged) {
+      const Eigen::Isometry3d from = record.attempts[closest].pose;
+      record.attempts.push_back(registerFrom(reduced, record, from, options_.schedule, cap,
+                                             options_.schedule.front().max_distance / 3,
+                                             record.attempts[closest].start + ", narrow"));
+    }
   }
   // Keep the most consistent: the largest share within 5 cm, trusted before doubtful at equal
   // shares. Not trusted first: in the simulated corridor, which repeats along its axis, a wide

@@ -69,7 +69,10 @@ public:
   };
 
   /// A doubtful step (checkMatch) is registered again from the other predictions, and the
-  /// most consistent result is kept.
+  /// most consistent result is kept. If none of them converged, once more from the most
+  /// consistent with Options::schedule (the narrow d_max a good start gets, named "..., narrow"):
+  /// the lidar walk's scan 4 oscillated 7 cm / 1° off from every wide start and converged from
+  /// there (drift 0.69 -> 0.26 %; the mapping bench's 28 rows unchanged).
   struct Retry
   {
     bool enabled = true;
