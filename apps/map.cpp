@@ -276,7 +276,8 @@ parseSettings(const CommandLine& cl)
 
 /// One scan's entry of report.json, on one line.
 void
-writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, const std::string& file, bool first)
+writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, const std::string& file, bool first,
+                const std::vector<ScanMapper::Loop>& loops)
 {
   int exact_iterations = 0; // --exact, or the --refine tail
   for (const auto& it : r.registration.per_iteration)
@@ -317,6 +318,14 @@ writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, co
       json.value(d);
     json.endArray().endObject();
   }
+  json.endArray();
+  // This scan's loop edges (the full loop records: report.json "loops"): the older scans it was
+  // registered against as a revisited place, and whether that closed the loop.
+  json.key("loops").beginArray(true);
+  for (const auto& loop : loops)
+    if (loop.candidate.newer == static_cast<std::size_t>(r.index))
+      json.beginObject(true).member("older", static_cast<int>(loop.candidate.older))
+          .member("accepted", loop.accepted()).member("closed", loop.closes()).endObject();
   json.endArray();
   json.key("warnings").beginArray(true);
   for (const auto& w : r.warnings)
@@ -469,7 +478,7 @@ writeReport(const std::string& path, const ScanMapper& mapper, const ScanSequenc
     json.key("scans").beginArray();
     const auto& records = mapper.getRecords();
     for (std::size_t i = 0; i < records.size(); ++i)
-      writeScanRecord(json, records[i], seq.indices[i], seq.scan_files[i], i == 0);
+      writeScanRecord(json, records[i], seq.indices[i], seq.scan_files[i], i == 0, mapper.getLoops());
     json.endArray()
         .member("total_ms", total_ms)
         .member("registration_ms", mapper.getTotalRegistrationMs())

@@ -42,6 +42,7 @@ TEST(RealSequences, Hannover1ClosesItsLoopWithDefaults)
   EXPECT_NE(map.out.find("(kept:"), std::string::npos) << map.out;
   const std::string report = test_support::slurp(dir / "map/report.json");
   EXPECT_NE(report.find("\"accepted\": true"), std::string::npos) << report.substr(report.find("\"loops\""), 2000);
+  EXPECT_NE(report.find("\"closed\": true"), std::string::npos) << "no scan's own loop entry says it closed";
   const SequenceError e =
       evaluateSequence(posesOf(dir / "map/poses.txt"), posesOf(folder + "/reference_3dtk_graphslam.txt"));
   RecordProperty("ate_m", std::to_string(e.ate_m));
