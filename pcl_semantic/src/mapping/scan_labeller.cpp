@@ -1,0 +1,67 @@
+#include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/stopwatch.h>
+#include <pcl_semantic/filters/elevation_offset.h>
+#include <pcl_semantic/mapping/scan_labeller.h>
+
+#include <cmath>
+
+namespace pcl_semantic
+{
+ScanLabeller::ScanLabeller()
+{
+  map_reduction_.setVoxelSize(0.0);
+  map_reduction_.setMedianFilter(true);
+}
+
+void
+ScanLabeller::setOptions(double elevation_offset, double voxel_size, bool median_all_points)
+{
+  elevation_offset_ = elevation_offset;
+  reduction_.setVoxelSize(voxel_size);
+  // Without a voxel size the paper's "all points" rows: no median either, just usable points.
+  reduction_.setMedianFilter(voxel_size > 0 || median_all_points);
+}
+
+ScanLabeller::LabelledCloud::Ptr
+ScanLabeller::label(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const std::string& name,
+                    LabelledCloud& labelled, Counts& counts)
+{
+  pcl::PointCloud<pcl::PointXYZ>::ConstPtr input = scan;
+  if (elevation_offset_ != 0.0) { // the scanner's floor cone out, before the labels see it
+    pcl::PointCloud<pcl::PointXYZ>::Ptr corrected(new pcl::PointCloud<pcl::PointXYZ>);
+    ElevationOffset::apply(*scan, elevation_offset_, *corrected);
+    input = corrected;
+  }
+  Stopwatch stopwatch;
+  classifier_.setInputCloud(input);
+  try {
+    classifier_.filter(labelled);
+  }
+  catch (const InputError& e) {
+    throw InputError(name + ": " + e.what());
+  }
+  counts.classify_ms = stopwatch.elapsedMs();
+  counts.label_counts = classifier_.getLabelCounts();
+  for (const auto& p : labelled)
+    counts.points += std::isfinite(p.x) ? 1 : 0;
+  if (counts.points == 0)
+    throw InputError(name + ": the scan has no valid (finite) points");
+
+  stopwatch.restart();
+  LabelledCloud::Ptr reduced(new LabelledCloud);
+  reduction_.reduce(labelled, *reduced);
+  counts.reduce_ms = stopwatch.elapsedMs();
+  counts.reduced_points = reduced->size();
+  return reduced;
+}
+
+ScanLabeller::LabelledCloud::ConstPtr
+ScanLabeller::mapPoints(const LabelledCloud::Ptr& reduced, const LabelledCloud& labelled, bool median) const
+{
+  if (!median || reduction_.getMedianFilter())
+    return reduced;
+  LabelledCloud::Ptr filtered(new LabelledCloud); // raw points matched: a filtered map
+  map_reduction_.reduce(labelled, *filtered);
+  return filtered;
+}
+} // namespace pcl_semantic
