@@ -679,6 +679,8 @@ run(const CommandLine& cl)
       elevation = ElevationOffset::estimate(sample);
       corrected.elevation_offset = elevation.offset;
       for (auto& scan : sample) {
+        if (elevation.offset == 0.0)
+          break; // not corrected: the sample as loaded, no copies
         pcl::PointCloud<pcl::PointXYZ>::Ptr turned(new pcl::PointCloud<pcl::PointXYZ>);
         ElevationOffset::apply(*scan, elevation.offset, *turned);
         scan = turned;

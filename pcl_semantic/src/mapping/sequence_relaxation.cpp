@@ -107,8 +107,11 @@ SequenceRelaxation::relax(const Scans& scans, const Options& options, Icp& icp,
 bool
 SequenceRelaxation::propose(const Scans& scans, const std::vector<Eigen::Isometry3d>& relaxed)
 {
-  const Consistency before = consistency(scans, scans.poses, 0.05);
-  const Consistency after = consistency(scans, relaxed, 0.05);
+  if (relaxed.size() != scans.poses.size())
+    throw InputError("ScanMapper::consistency: one pose per scan expected");
+  const std::vector<Consistency> measured = measure(scans, {&scans.poses, &relaxed}, 0.05);
+  const Consistency& before = measured[0];
+  const Consistency& after = measured[1];
   relaxation_.share_before = before.share;
   relaxation_.rms_before = before.rms;
   relaxation_.share_after = after.share;
@@ -129,47 +132,66 @@ SequenceRelaxation::consistency(const Scans& scans, const std::vector<Eigen::Iso
 {
   if (poses.size() != scans.poses.size())
     throw InputError("ScanMapper::consistency: one pose per scan expected");
+  return measure(scans, {&poses}, distance).front();
+}
+
+std::vector<SequenceRelaxation::Consistency>
+SequenceRelaxation::measure(const Scans& scans, const std::vector<const std::vector<Eigen::Isometry3d>*>& pose_sets,
+                            double distance) const
+{
   const std::vector<LabelledCloud::Ptr>& reduced = *scans.reduced;
-  // The edges at `poses`, and where each one's own registration put it.
-  struct Edge
+  // The pairs (consecutive scans, closed loops), and where each one's own registration put it.
+  struct Pair
   {
     std::size_t older, newer;
-    Eigen::Isometry3d at_poses, registered;
+    Eigen::Isometry3d registered;
   };
-  std::vector<Edge> edges;
-  for (std::size_t i = 1; i < poses.size(); ++i)
-    edges.push_back({i - 1, i, poses[i - 1].inverse() * poses[i], (*scans.registered_steps)[i]});
+  std::vector<Pair> pairs;
+  for (std::size_t i = 1; i < scans.poses.size(); ++i)
+    pairs.push_back({i - 1, i, (*scans.registered_steps)[i]});
   for (const Loop& loop : loops_)
-    if (loop.closes()) {
-      const std::size_t older = loop.candidate.older, newer = loop.candidate.newer;
-      edges.push_back({older, newer, poses[older].inverse() * poses[newer], loop.newer_in_older});
-    }
+    if (loop.closes())
+      pairs.push_back({loop.candidate.older, loop.candidate.newer, loop.newer_in_older});
   // The map-quality yardstick (measureOverlap, as measureConsecutiveOverlaps) on the matching
   // points: one forest per target scan, artefacts excluded.
   std::unordered_map<std::size_t, std::unique_ptr<KdTreeForest<PointXYZSemantic>>> forests;
-  std::size_t points = 0, within = 0, compared = 0;
-  double sum_sq = 0.0, retained = 0.0;
-  for (const Edge& e : edges) {
-    auto& forest = forests[e.older];
+  struct Sums
+  {
+    std::size_t points = 0, within = 0, compared = 0;
+    double sum_sq = 0.0, retained = 0.0;
+  };
+  std::vector<Sums> sums(pose_sets.size());
+  for (const Pair& pair : pairs) {
+    auto& forest = forests[pair.older];
     if (!forest) {
       forest.reset(new KdTreeForest<PointXYZSemantic>());
       forest->setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
-      forest->setInputCloud(reduced[e.older]);
+      forest->setInputCloud(reduced[pair.older]);
     }
-    const PairOverlap now = measureOverlap(*forest, *reduced[e.newer], e.at_poses.matrix().cast<float>(), distance);
-    points += now.points;
-    within += now.within;
-    sum_sq += now.rms * now.rms * double(now.within);
-    const PairOverlap best = measureOverlap(*forest, *reduced[e.newer], e.registered.matrix().cast<float>(), distance);
-    if (best.share > 0) {
-      retained += now.share / best.share;
-      ++compared;
+    const PairOverlap best =
+        measureOverlap(*forest, *reduced[pair.newer], pair.registered.matrix().cast<float>(), distance);
+    for (std::size_t k = 0; k < pose_sets.size(); ++k) {
+      const std::vector<Eigen::Isometry3d>& poses = *pose_sets[k];
+      const Eigen::Isometry3d at_poses = poses[pair.older].inverse() * poses[pair.newer];
+      const PairOverlap now = measureOverlap(*forest, *reduced[pair.newer], at_poses.matrix().cast<float>(), distance);
+      Sums& s = sums[k];
+      s.points += now.points;
+      s.within += now.within;
+      s.sum_sq += now.rms * now.rms * double(now.within);
+      if (best.share > 0) {
+        s.retained += now.share / best.share;
+        ++s.compared;
+      }
     }
   }
-  Consistency c;
-  c.share = points ? double(within) / points : 0.0;
-  c.rms = within ? std::sqrt(sum_sq / within) : 0.0;
-  c.retained = compared ? retained / compared : 0.0;
-  return c;
+  std::vector<Consistency> out;
+  for (const Sums& s : sums) {
+    Consistency c;
+    c.share = s.points ? double(s.within) / s.points : 0.0;
+    c.rms = s.within ? std::sqrt(s.sum_sq / s.within) : 0.0;
+    c.retained = s.compared ? s.retained / s.compared : 0.0;
+    out.push_back(c);
+  }
+  return out;
 }
 } // namespace pcl_semantic

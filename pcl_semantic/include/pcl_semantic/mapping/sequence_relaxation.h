@@ -129,6 +129,10 @@ private:
   /// One loop candidate registered (see Loop).
   Loop registerLoop(const Scans& scans, const LoopClosure::Candidate& candidate, const Options& options, Icp& icp,
                     const AdaptiveDistanceSchedule& schedules, const StepCheck& check) const;
+  /// consistency() at each of `pose_sets`, in one pass: each target's forest and each pair's
+  /// share at its own registration are measured once for all of them.
+  std::vector<Consistency> measure(const Scans& scans, const std::vector<const std::vector<Eigen::Isometry3d>*>& pose_sets,
+                                   double distance) const;
 
   Relaxation relaxation_;
   std::vector<Loop> loops_;
