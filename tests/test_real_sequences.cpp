@@ -84,3 +84,29 @@ TEST(RealSequences, ALidarWalkStepThatOscillatesConvergesOnTheNarrowRetry)
   RecordProperty("step_max_mm", std::to_string(e.step_max_m * 1000));
   EXPECT_LT(e.step_max_m, 0.02) << "step " << e.step_max_index;
 }
+
+// --metascan: each prediction registered against the metascan itself kept the lidar walk's
+// scans 4 and 6-8 10-108 cm and up to 13° off (the metascan overlaps well at wrong poses too);
+// refining the pairwise steps on it (LocalMap::refine_pairwise) keeps every step within 2 cm.
+TEST(RealSequences, TheMetascanRefinesALidarWalksPairwiseStepsWithoutWreckingThem)
+{
+  const std::string folder = kData + "/lidar_walk_060_119";
+  REQUIRE_SAMPLE_DATA(folder + "/reference_balm.txt");
+  test_support::TempDir dir("pcl_semantic_walk_metascan");
+  fs::create_directories(dir / "seq");
+  const int n = 9;
+  for (int i = 0; i < n; ++i) {
+    const std::string name = "scan00" + std::to_string(i) + ".pcd";
+    fs::create_symlink(folder + "/" + name, dir / ("seq/" + name));
+  }
+  const auto map =
+      test_support::runTool("map", {dir / "seq", "--out", dir / "map", "--quiet", "--metascan"}, ".", "", 900);
+  ASSERT_EQ(map.exit_code, 0) << map.err;
+  const std::string report = test_support::slurp(dir / "map/report.json");
+  EXPECT_NE(report.find("\"start\": \"metascan\""), std::string::npos) << "no metascan refinement in the report";
+  std::vector<Eigen::Isometry3d> reference = posesOf(folder + "/reference_balm.txt");
+  reference.resize(n);
+  const SequenceError e = evaluateSequence(posesOf(dir / "map/poses.txt"), reference);
+  RecordProperty("step_max_mm", std::to_string(e.step_max_m * 1000));
+  EXPECT_LT(e.step_max_m, 0.02) << "step " << e.step_max_index;
+}

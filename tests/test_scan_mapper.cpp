@@ -419,17 +419,20 @@ TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
 
 TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
 {
-  // The demo's corridor (9 scans, seed 1) with all points, point to point: every point of the
+  // The demo's corridor (9 scans, seed 1) with all points, point to point, each prediction
+  // registered against the metascan (refine_pairwise off, as the paper): every point of the
   // metascan kept (the paper's) ends 2.25 cm off, scan 4 at the iteration cap; the voxel map
-  // (default) measured 1.19 cm / 0.08 deg, no warning. (The point-to-plane default is checked
-  // below.)
+  // measured 1.19 cm / 0.08 deg, no warning. (The point-to-plane default is checked below.)
   ScanMapper::LocalMap paper;
   paper.crop = false;
   paper.voxel_size = 0.0;
+  paper.refine_pairwise = false;
+  ScanMapper::LocalMap from_prediction;
+  from_prediction.refine_pairwise = false;
   std::vector<Eigen::Isometry3d> truth;
   const auto old = mapMetascan("corridor", 9, paper, 0.0, &truth, ErrorMetric::PointToPoint);
   std::vector<Eigen::Isometry3d> truth2;
-  const auto voxel = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth2, ErrorMetric::PointToPoint);
+  const auto voxel = mapMetascan("corridor", 9, from_prediction, 0.0, &truth2, ErrorMetric::PointToPoint);
   const TrajectoryError e_old = compareTrajectories(old->getPoses(), truth);
   const TrajectoryError e = compareTrajectories(voxel->getPoses(), truth2);
   RecordProperty("every_point_ate_cm", std::to_string(e_old.translation_rmse * 100));
@@ -438,14 +441,20 @@ TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
   EXPECT_LT(e.translation_rmse, 0.015);
   EXPECT_LT(e.rotation_rmse_deg, 0.15);
   EXPECT_LT(e.translation_rmse, e_old.translation_rmse);
-  std::size_t warnings = 0;
   for (const auto& r : voxel->getRecords())
-    warnings += r.warnings.size();
-  EXPECT_EQ(warnings, 0u) << "the demo's corridor maps without a warning";
+    EXPECT_TRUE(r.warnings.empty()) << "the demo's corridor maps without a warning: " << r.warnings.front();
   // Every point kept: the target is the sum of the scans' points.
   EXPECT_EQ(old->getRecords()[2].target_points,
             old->getRecords()[0].reduced_points + old->getRecords()[1].reduced_points);
   EXPECT_LT(voxel->getRecords()[2].target_points, old->getRecords()[2].target_points);
+
+  // The default metascan refines the pairwise steps: point to point, whose pairwise steps
+  // creep along this corridor (4.4 cm alone), measured 2.18 cm.
+  std::vector<Eigen::Isometry3d> truth4;
+  const auto refined = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth4, ErrorMetric::PointToPoint);
+  const TrajectoryError er = compareTrajectories(refined->getPoses(), truth4);
+  RecordProperty("refined_point_to_point_ate_cm", std::to_string(er.translation_rmse * 100));
+  EXPECT_LT(er.translation_rmse, 0.025);
 
   // The defaults (point to plane, voxel map): issue 15's 1 cm / 0.2 deg, without a warning.
   std::vector<Eigen::Isometry3d> truth3;

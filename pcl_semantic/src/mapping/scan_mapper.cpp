@@ -79,7 +79,7 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   std::vector<Eigen::Vector3f> normals;
   if (options_.metascan)
     addToMetascan(reduced, labelled, record);
-  else
+  if (firstTarget() == Target::PreviousScan)
     normals = visibility_.orientedNormals(*reduced, record.sensor_origin, icp_.getNormalOptions());
   registered_steps_.push_back(records_.empty() ? Eigen::Isometry3d::Identity()
                                                : records_.back().pose.inverse() * record.pose);
@@ -125,7 +125,7 @@ ScanMapper::addToMetascan(const LabelledCloud::Ptr& reduced, const LabelledCloud
 ScanMapper::Attempt
 ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
                          const std::vector<DistanceStep>& schedule, int max_iterations, double sigma,
-                         const std::string& name)
+                         const std::string& name, Target against)
 {
   Attempt attempt;
   attempt.start = name;
@@ -135,7 +135,7 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   icp_.setMaximumIterations(max_iterations);
   icp_.setInputSource(reduced);
   Eigen::Matrix4f guess;
-  const LabelledCloud::Ptr target = targetFor(*reduced, record, start, attempt.first_max_distance, guess);
+  const LabelledCloud::Ptr target = targetFor(*reduced, record, start, attempt.first_max_distance, against, guess);
   attempt.target_points = target->size();
   icp_.setInputTarget(target);
   LabelledCloud aligned;
@@ -149,7 +149,7 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
   // Re-orthonormalise: float round-off must not accumulate along the sequence.
   result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
-  attempt.pose = options_.metascan ? result : records_.back().pose * result;
+  attempt.pose = against == Target::Metascan ? result : records_.back().pose * result;
   const RegistrationResult& r = attempt.registration;
   attempt.close_share = r.source_points ? double(r.close_pairs) / r.source_points : 0.0;
   attempt.doubts = step_check_.doubts(r, record.name);
@@ -161,9 +161,9 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
 
 ScanMapper::LabelledCloud::Ptr
 ScanMapper::targetFor(const LabelledCloud& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
-                      double first_max_distance, Eigen::Matrix4f& guess) const
+                      double first_max_distance, Target against, Eigen::Matrix4f& guess) const
 {
-  if (options_.metascan) {
+  if (against == Target::Metascan) {
     LabelledCloud::Ptr target = metascan_.target(reduced, start, first_max_distance, visibility_);
     if (target->empty())
       throw InputError(record.name + ": nothing of the metascan lies within the scan's reach at its predicted pose");
@@ -202,7 +202,7 @@ ScanMapper::retry(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   for (const Start& start : retryStarts(record)) {
     // Every start, not the first trusted one: a wide d_max can also converge trusted to a wrong
     // turn (a carried lidar's step 7: 36° off from constant velocity, right from the previous pose).
-    record.attempts.push_back(registerFrom(reduced, record, start.pose, wide, cap, sigma, start.name));
+    record.attempts.push_back(registerFrom(reduced, record, start.pose, wide, cap, sigma, start.name, firstTarget()));
   }
   // None converged (a wide d_max keeps far pairs that pull to and fro: the lidar walk's scan 4
   // oscillated 7 cm / 1° off from every start): once more from the most consistent of them,
@@ -213,7 +213,8 @@ ScanMapper::retry(const LabelledCloud::Ptr& reduced, ScanRecord& record)
       return a.close_share < b.close_share;
     });
     const Attempt narrow = registerFrom(reduced, record, closest.pose, options_.schedule, cap,
-                                        options_.schedule.front().max_distance / 3, closest.start + ", narrow");
+                                        options_.schedule.front().max_distance / 3, closest.start + ", narrow",
+                                        firstTarget());
     record.attempts.push_back(narrow);
   }
 }
@@ -224,22 +225,60 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   const std::vector<DistanceStep> schedule =
       schedules_.scheduleFor(record.prediction, record.median_range, record.predicted_sigma);
   record.attempts.push_back(registerFrom(reduced, record, record.initial_pose, schedule, options_.max_iterations,
-                                         record.predicted_sigma, predictionName(record.prediction)));
+                                         record.predicted_sigma, predictionName(record.prediction), firstTarget()));
   if (options_.retry.enabled && !record.attempts.front().doubts.empty())
     retry(reduced, record);
-  Attempt& kept = record.attempts[step_check_.kept(record.attempts)];
-  kept.kept = true;
-  record.pose = kept.pose;
-  record.registration = kept.registration;
-  record.target_points = kept.target_points;
-  record.warnings = kept.doubts;
-  if (record.attempts.size() > 1)
-    record.warnings.push_back(record.name + ": doubtful from its prediction; retried " +
-                              std::to_string(record.attempts.size() - 1) + " time(s), kept '" + kept.start + "'");
+  const std::size_t tries = record.attempts.size();
+  const std::size_t registered = step_check_.kept(record.attempts);
+  std::size_t kept = registered;
+  std::vector<std::string> notes;
+  if (options_.metascan && firstTarget() == Target::PreviousScan)
+    kept = refineOnMetascan(reduced, record, registered, notes);
+  const Attempt& final = record.attempts[kept];
+  record.attempts[kept].kept = true;
+  record.pose = final.pose;
+  record.registration = final.registration;
+  record.target_points = final.target_points;
+  record.warnings = final.doubts;
+  if (tries > 1)
+    record.warnings.push_back(record.name + ": doubtful from its prediction; retried " + std::to_string(tries - 1) +
+                              " time(s), kept '" + record.attempts[registered].start + "'");
+  record.warnings.insert(record.warnings.end(), notes.begin(), notes.end());
   // What the prediction missed (KISS-ICP's model deviation), at the scan's typical range;
   // a result still in doubt teaches nothing (a wrong match would inflate σ for good).
-  if (kept.doubts.empty())
+  if (final.doubts.empty())
     schedules_.addDeviation(record.prediction, record.initial_pose.inverse() * record.pose, record.median_range);
+}
+
+ScanMapper::Target
+ScanMapper::firstTarget() const
+{
+  return options_.metascan && !options_.local_map.refine_pairwise ? Target::Metascan : Target::PreviousScan;
+}
+
+std::size_t
+ScanMapper::refineOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record, std::size_t pairwise,
+                             std::vector<std::string>& notes)
+{
+  // From the pairwise pose with the schedule a good start gets, and a retry's cap (point to
+  // point creeps along a corridor); kept only if trusted and within that schedule's first
+  // d_max of where it started (LocalMap::refine_pairwise).
+  const Eigen::Isometry3d from = record.attempts[pairwise].pose;
+  const double reach = options_.schedule.front().max_distance;
+  Attempt refined = registerFrom(reduced, record, from, options_.schedule,
+                                 options_.max_iterations * options_.retry.iteration_factor, reach / 3, "metascan",
+                                 Target::Metascan);
+  const double moved = AdaptiveThreshold::modelError(from.inverse() * refined.pose, record.median_range);
+  if (refined.doubts.empty() && moved > reach)
+    refined.doubts.push_back(record.name + ": the metascan moved the pairwise pose " + StepCheck::fixed(moved, 2) +
+                             " m (at its median range), beyond the " + StepCheck::fixed(reach, 2) +
+                             " m it refines within");
+  const bool keep = refined.doubts.empty();
+  if (!keep)
+    notes.push_back(record.name + ": metascan refinement not kept, the pairwise pose stays (" +
+                    refined.doubts.front() + ")");
+  record.attempts.push_back(std::move(refined));
+  return keep ? record.attempts.size() - 1 : pairwise;
 }
 
 SequenceRelaxation::Scans

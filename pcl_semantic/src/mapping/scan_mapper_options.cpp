@@ -28,6 +28,7 @@ ScanMapper::Options::paper(bool forest)
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
   options.local_map.median = false;           // the matching points
+  options.local_map.refine_pairwise = false;  // the prediction against the metascan
   options.visibility.cull_back_faces = false; // every target point
   return options;
 }

@@ -221,14 +221,28 @@ private:
   /// initial pose, and again from the other starts if that is doubtful; sets the record's
   /// pose, registration result, warnings and attempts.
   void registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record);
+  /// What a scan is registered against.
+  enum class Target
+  {
+    PreviousScan, ///< its predecessor's visible part (pairwise)
+    Metascan      ///< the metascan's part within its reach
+  };
+  /// What a step is registered against first: the metascan only with
+  /// LocalMap::refine_pairwise off; otherwise the metascan refines it (refineOnMetascan).
+  Target firstTarget() const;
   /// One registration from `start` (map frame) with `schedule` and `max_iterations`.
   Attempt registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
                        const std::vector<DistanceStep>& schedule, int max_iterations, double sigma,
-                       const std::string& name);
-  /// What a scan at `start` is registered against: the previous scan's visible part (pairwise,
-  /// in its frame; `guess` the start there) or the metascan's (map frame).
+                       const std::string& name, Target against);
+  /// What a scan at `start` is registered against: the previous scan's visible part (in its
+  /// frame; `guess` the start there) or the metascan's (map frame).
   LabelledCloud::Ptr targetFor(const LabelledCloud& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
-                               double first_max_distance, Eigen::Matrix4f& guess) const;
+                               double first_max_distance, Target against, Eigen::Matrix4f& guess) const;
+  /// Metascan mode (LocalMap::refine_pairwise): attempt `pairwise`'s pose registered against
+  /// the metascan, an attempt ("metascan"); returns the attempt to keep: the refinement if it
+  /// is trusted and within the guess schedule's first d_max, else `pairwise` (with a note).
+  std::size_t refineOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record, std::size_t pairwise,
+                               std::vector<std::string>& notes);
   /// Where a doubtful step is registered again from (map frame).
   struct Start
   {

@@ -46,6 +46,14 @@ public:
     /// the map tool's --metric point-to-point too: the 9-scan corridor's metascan measured
     /// 1.19 -> 1.62 cm with it, one iteration cap).
     bool median = true;
+    /// The metascan refines each step registered pairwise (with its checks and retries),
+    /// starting there with the guess schedule (ScanMapper::Options::schedule), and the
+    /// refinement is kept only if it is trusted and moves the scan less than that schedule's
+    /// first d_max. Registered against the metascan from the prediction itself, a scan
+    /// overlaps older scans well at wrong poses too: Hannover1's scans 37-38 were kept 1.9 and
+    /// 3.8 m off, the lidar walk's scans 6, 15 and 18 up to 1.9 m and 13 deg off (ATE 33.5 m
+    /// and 3.1 m). false: the prediction registered against the metascan (the paper's).
+    bool refine_pairwise = true;
   };
 
   /// The voxel size must not change once points were added (the mapper checks).
