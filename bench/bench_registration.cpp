@@ -430,7 +430,9 @@ makeSequence(const std::string& scene, int num_scans, int seed)
   LabelPreservingReduction reduction; // median filter on (default)
   reduction.setVoxelSize(0.1);
   for (const auto& scan : seq.scans) {
-    Labelled labelled, reduced, labelled_paper;
+    Labelled::Ptr labelled_points(new Labelled);
+    Labelled& labelled = *labelled_points;
+    Labelled reduced, labelled_paper;
     watch.restart();
     classifier.setInputCloud(scan.cloud);
     classifier.filter(labelled);
@@ -442,7 +444,8 @@ makeSequence(const std::string& scene, int num_scans, int seed)
     for (const auto& p : labelled)
       seq.self_hit_points += p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact);
     watch.restart();
-    reduction.reduce(labelled, reduced);
+    reduction.setInputCloud(labelled_points);
+    reduction.filter(reduced);
     seq.reduce_ms += watch.elapsedMs();
     seq.all.labelled.push_back(withoutArtefacts(labelled));
     seq.reduced.labelled.push_back(withoutArtefacts(reduced));

@@ -142,12 +142,15 @@ runChild(const CommandLine& cl)
   std::vector<Xyz::Ptr> xyz(used_scans);
   double classify_ms = 0.0;
   for (std::size_t k = 0; k < used_scans; ++k) {
-    Labelled labelled, small;
+    Labelled::Ptr labelled_points(new Labelled);
+    Labelled& labelled = *labelled_points;
+    Labelled small;
     const Stopwatch t0;
     classifier.setInputCloud(scans[k].cloud);
     classifier.filter(labelled);
     classify_ms += t0.elapsedMs();
-    reduction.reduce(labelled, small);
+    reduction.setInputCloud(labelled_points);
+    reduction.filter(small);
     all[k] = withoutArtefacts(labelled);
     reduced[k] = withoutArtefacts(small);
     xyz[k].reset(new Xyz);

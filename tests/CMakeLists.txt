@@ -12,6 +12,7 @@ find_package(GTest REQUIRED)
 #   search: the kd-tree and the kd-tree forest;
 #   registration: same-label pairing, the ICP core, point to plane;
 #   classification: the gradient and local-surface classifiers;
+#   filters: the label-preserving reduction (its indices and profiles);
 #   mapping: the loop candidates and the pose graph (Ceres), the elevation offset.
 # Left out (plain build only): the end-to-end tools and sequences (scan_mapper, convert_app,
 # paper_preset, self_hits_*, ...), which run the same readers and cores on big inputs and are
@@ -22,7 +23,7 @@ set(PCL_SEMANTIC_SANITIZE_TESTS
   test_approximate_kd_tree test_kd_tree_forest
   test_same_label_pairing test_icp_core test_point_to_plane
   test_gradient_classifier test_local_surface_classifier
-  test_loop_closure test_elevation_offset)
+  test_loop_closure test_elevation_offset test_label_preserving_reduction)
 
 # Rough run time in seconds (plain Release build, 2 cores, measured): ctest starts the slow
 # tests first, so on a clean machine (no ctest cost data yet) none of them is left running

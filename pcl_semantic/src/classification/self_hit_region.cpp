@@ -43,6 +43,172 @@ median(std::vector<double> values)
   std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
   return values[values.size() / 2];
 }
+/// Calls `visit` on `key` and its 26 neighbours (SelfHitRegion::voxelKey's packing: 21 bits
+/// per axis), in a fixed order.
+template <typename Visit>
+void
+forEachNeighbour(std::int64_t key, const Visit& visit)
+{
+  const std::int64_t dx = std::int64_t(1) << 42, dy = std::int64_t(1) << 21, dz = 1;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j)
+      for (int k = -1; k <= 1; ++k)
+        visit(key + i * dx + j * dy + k * dz);
+}
+
+/// The centre of a voxel from its key (the inverse of SelfHitRegion::voxelKey), sensor frame.
+struct VoxelCentre
+{
+  double voxel_size;
+  Eigen::Vector3d
+  operator()(std::int64_t key) const // a value, not an Eigen expression
+  {
+    const std::int64_t cell_mask = (std::int64_t(1) << 21) - 1;
+    return Eigen::Vector3d(double(((key >> 42) & cell_mask) - (1 << 20)) + 0.5,
+                           double(((key >> 21) & cell_mask) - (1 << 20)) + 0.5,
+                           double((key & cell_mask) - (1 << 20)) + 0.5) * voxel_size;
+  }
+};
+
+/// One scan's part in learning: its floor and ceiling planes and the voxels its other points
+/// occupy within the far shell.
+struct ScanOccupancy
+{
+  bool has_points = false; ///< any finite point within the far shell
+  detail::HorizontalPlane floor, ceiling;
+  std::unordered_set<std::int64_t> voxels;
+};
+
+/// The occupancy of one scan: points within `far` of its sensor; the floor (ceiling) fitted to
+/// those more than `floor_margin` below (above) the sensor and `plane_min_horizontal` from its
+/// axis; the voxels (`key_of`) of the points off both planes by more than the margin.
+template <typename KeyOf>
+ScanOccupancy
+occupancyOf(const pcl::PointCloud<pcl::PointXYZ>& scan, double far, double plane_min_horizontal, double floor_margin,
+            const KeyOf& key_of)
+{
+  ScanOccupancy occupancy;
+  const Eigen::Vector3d origin = scan.sensor_origin_.head<3>().cast<double>();
+  std::vector<Eigen::Vector3d> points, below, above;
+  for (const auto& p : scan) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    const Eigen::Vector3d d = p.getVector3fMap().cast<double>() - origin;
+    if (d.norm() > far)
+      continue;
+    points.push_back(d);
+    if (std::hypot(d.x(), d.y()) >= plane_min_horizontal) {
+      if (d.z() < -floor_margin)
+        below.push_back(d);
+      else if (d.z() > floor_margin)
+        above.push_back(d);
+    }
+  }
+  if (points.empty())
+    return occupancy;
+  occupancy.has_points = true;
+  occupancy.floor = detail::fitHorizontalPlane(below, kPlaneTolerance, kMaxPlaneTilt);
+  occupancy.ceiling = detail::fitHorizontalPlane(above, kPlaneTolerance, kMaxPlaneTilt);
+  const detail::HorizontalPlane& floor_plane = occupancy.floor;
+  const detail::HorizontalPlane& ceiling_plane = occupancy.ceiling;
+  for (const auto& d : points)
+    if (!(floor_plane.found && std::abs(floor_plane.offset(d)) <= floor_margin) &&
+        !(ceiling_plane.found && std::abs(ceiling_plane.offset(d)) <= floor_margin))
+      occupancy.voxels.insert(key_of(d));
+  return occupancy;
+}
+
+/// Why `n` scans with points (fewer than `min_scans`) learn nothing.
+std::string
+tooFewScansMessage(std::size_t n, int min_scans)
+{
+  return n == 0   ? "no scan with points: nothing learned"
+         : n == 1 ? "one scan has nothing to learn from (a self-hit is what stays fixed while the "
+                    "robot moves): nothing learned"
+                  : std::to_string(n) + " scans are too few to tell the robot from scenery that stayed "
+                    "put (" + std::to_string(min_scans) + " needed): nothing learned";
+}
+
+/// How many scans occupy each voxel.
+std::unordered_map<std::int64_t, int>
+scansPerVoxel(const std::vector<std::unordered_set<std::int64_t>>& voxels)
+{
+  std::unordered_map<std::int64_t, int> counts;
+  for (const auto& set : voxels)
+    for (const auto key : set)
+      ++counts[key];
+  return counts;
+}
+
+/// The voxels occupied in at least `required` scans, and for the motion check how many of the
+/// occupied and of those are beyond `max_range` (far).
+struct PersistentVoxels
+{
+  std::unordered_set<std::int64_t> keys;
+  std::size_t far_occupied = 0, far_persistent = 0;
+};
+
+PersistentVoxels
+persistentVoxels(const std::unordered_map<std::int64_t, int>& counts, int required, const VoxelCentre& centre,
+                 double max_range)
+{
+  PersistentVoxels persistent;
+  for (const auto& [key, count] : counts) {
+    const bool is_far = centre(key).norm() > max_range;
+    persistent.far_occupied += is_far;
+    if (count >= required) {
+      persistent.keys.insert(key);
+      persistent.far_persistent += is_far;
+    }
+  }
+  return persistent;
+}
+
+/// The persistent voxels that can be a robot's. A robot is compact and carries its scanner on
+/// top. A piece of persistent voxels is followed on through the voxels occupied in at least
+/// `often` scans (half of them: a wall goes on where it is sampled too sparsely to be in every
+/// scan; around a robot part there is free space or changing scenery); if it reaches beyond
+/// `max_range`, the ceiling or higher above the sensor than a robot's parts, it is scenery that
+/// stayed put (a wall beside a straight drive) and counted in `pieces_dropped`.
+std::unordered_set<std::int64_t>
+robotPieces(const std::unordered_set<std::int64_t>& persistent, const std::unordered_map<std::int64_t, int>& counts,
+            int often, const VoxelCentre& centre, double max_range, double ceiling_level, double floor_margin,
+            std::size_t& pieces_dropped)
+{
+  const auto isOften = [&](std::int64_t key) {
+    const auto it = counts.find(key);
+    return it != counts.end() && it->second >= often;
+  };
+  std::unordered_set<std::int64_t> visited, kept;
+  for (const auto seed : persistent) {
+    if (!visited.insert(seed).second)
+      continue;
+    std::vector<std::int64_t> piece, stack{seed};
+    bool reaches_far = false;
+    double top = -std::numeric_limits<double>::infinity();
+    while (!stack.empty()) {
+      const std::int64_t key = stack.back();
+      stack.pop_back();
+      if (persistent.count(key))
+        piece.push_back(key);
+      const Eigen::Vector3d c = centre(key);
+      reaches_far |= c.norm() > max_range;
+      top = std::max(top, c.z());
+      forEachNeighbour(key, [&](std::int64_t next) {
+        if (isOften(next) && visited.insert(next).second)
+          stack.push_back(next);
+      });
+    }
+    // kMaxPartAboveSensor leaves room for a camera or an antenna above the scanner.
+    const bool reaches_up =
+        top > kMaxPartAboveSensor || (std::isfinite(ceiling_level) && top >= ceiling_level - 2.0 * floor_margin);
+    if (reaches_far || reaches_up)
+      ++pieces_dropped;
+    else
+      kept.insert(piece.begin(), piece.end());
+  }
+  return kept;
+}
 } // namespace
 
 void
@@ -152,45 +318,20 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
   std::vector<std::unordered_set<std::int64_t>> voxels;
   std::vector<double> floor_heights, ceiling_heights;
   const double plane_min_horizontal = std::min(kPlaneMinHorizontal, max_range_);
+  const auto key_of = [this](const Eigen::Vector3d& d) { return voxelKey(d); };
   for (const auto& scan : scans) {
-    const Eigen::Vector3d origin = scan->sensor_origin_.head<3>().cast<double>();
-    std::vector<Eigen::Vector3d> points, below, above;
-    for (const auto& p : *scan) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        continue;
-      const Eigen::Vector3d d = p.getVector3fMap().cast<double>() - origin;
-      if (d.norm() > far)
-        continue;
-      points.push_back(d);
-      if (std::hypot(d.x(), d.y()) >= plane_min_horizontal) {
-        if (d.z() < -floor_margin_)
-          below.push_back(d);
-        else if (d.z() > floor_margin_)
-          above.push_back(d);
-      }
-    }
-    if (points.empty())
+    ScanOccupancy occupancy = occupancyOf(*scan, far, plane_min_horizontal, floor_margin_, key_of);
+    if (!occupancy.has_points)
       continue; // a scan without points near the sensor says nothing
-    const detail::HorizontalPlane floor_plane = detail::fitHorizontalPlane(below, kPlaneTolerance, kMaxPlaneTilt);
-    const detail::HorizontalPlane ceiling_plane = detail::fitHorizontalPlane(above, kPlaneTolerance, kMaxPlaneTilt);
-    if (floor_plane.found)
-      floor_heights.push_back(floor_plane.c);
-    if (ceiling_plane.found)
-      ceiling_heights.push_back(ceiling_plane.c);
-    std::unordered_set<std::int64_t> occupied;
-    for (const auto& d : points)
-      if (!(floor_plane.found && std::abs(floor_plane.offset(d)) <= floor_margin_) &&
-          !(ceiling_plane.found && std::abs(ceiling_plane.offset(d)) <= floor_margin_))
-        occupied.insert(voxelKey(d));
-    voxels.push_back(std::move(occupied));
+    if (occupancy.floor.found)
+      floor_heights.push_back(occupancy.floor.c);
+    if (occupancy.ceiling.found)
+      ceiling_heights.push_back(occupancy.ceiling.c);
+    voxels.push_back(std::move(occupancy.voxels));
   }
   const std::size_t n = voxels.size();
   if (n < static_cast<std::size_t>(min_scans_)) {
-    learn_message_ = n == 0   ? "no scan with points: nothing learned"
-                     : n == 1 ? "one scan has nothing to learn from (a self-hit is what stays fixed while the "
-                                "robot moves): nothing learned"
-                              : std::to_string(n) + " scans are too few to tell the robot from scenery that stayed "
-                                "put (" + std::to_string(min_scans_) + " needed): nothing learned";
+    learn_message_ = tooFewScansMessage(n, min_scans_);
     return false;
   }
   // The levels under and over the sensor's axis, for the points marked later.
@@ -199,28 +340,11 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
 
   // Persistent: occupied by at least ⌈f·N⌉ scans.
   const int required = std::max(2, static_cast<int>(std::ceil(persistence_ * n - 1e-9)));
-  std::unordered_map<std::int64_t, int> counts;
-  for (const auto& set : voxels)
-    for (const auto key : set)
-      ++counts[key];
-  const std::int64_t cell_mask = (std::int64_t(1) << 21) - 1;
-  const auto centre = [&](std::int64_t key) -> Eigen::Vector3d { // a value, not an Eigen expression
-    return Eigen::Vector3d(double(((key >> 42) & cell_mask) - (1 << 20)) + 0.5,
-                           double(((key >> 21) & cell_mask) - (1 << 20)) + 0.5,
-                           double((key & cell_mask) - (1 << 20)) + 0.5) * voxel_size_;
-  };
-  std::unordered_set<std::int64_t> persistent;
-  std::size_t far_occupied = 0, far_persistent = 0;
-  for (const auto& [key, count] : counts) {
-    const bool is_far = centre(key).norm() > max_range_;
-    far_occupied += is_far;
-    if (count >= required) {
-      persistent.insert(key);
-      far_persistent += is_far;
-    }
-  }
+  const std::unordered_map<std::int64_t, int> counts = scansPerVoxel(voxels);
+  const VoxelCentre centre{voxel_size_};
+  const PersistentVoxels persistent = persistentVoxels(counts, required, centre, max_range_);
   // Motion check: beyond any robot, the world must change between the scans.
-  static_fraction_ = far_occupied ? double(far_persistent) / far_occupied : 0.0;
+  static_fraction_ = persistent.far_occupied ? double(persistent.far_persistent) / persistent.far_occupied : 0.0;
   if (static_fraction_ > kMaxStaticFraction) {
     learn_message_ = number(100.0 * static_fraction_) + " % of the voxels " + number(max_range_) + " .. " +
                      number(far) + " m from the sensor are the same in " + std::to_string(required) + " of " +
@@ -228,56 +352,14 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
     floor_level_ = ceiling_level_ = std::nan("");
     return false;
   }
-  // A robot is compact and carries its scanner on top. A piece of persistent voxels is
-  // followed on through the voxels occupied in at least half of the scans (a wall goes on
-  // where it is sampled too sparsely to be in every scan; around a robot part there is free
-  // space or changing scenery); if it reaches beyond R, the ceiling or higher above the
-  // sensor than a robot's parts, it is scenery that stayed put (a wall beside a straight drive).
   const int often = std::max(2, static_cast<int>(std::ceil(0.5 * n - 1e-9)));
-  const auto isOften = [&](std::int64_t key) {
-    const auto it = counts.find(key);
-    return it != counts.end() && it->second >= often;
-  };
-  const std::int64_t dx = std::int64_t(1) << 42, dy = std::int64_t(1) << 21, dz = 1;
-  std::unordered_set<std::int64_t> visited, kept;
   std::size_t pieces_dropped = 0;
-  for (const auto seed : persistent) {
-    if (!visited.insert(seed).second)
-      continue;
-    std::vector<std::int64_t> piece, stack{seed};
-    bool reaches_far = false;
-    double top = -std::numeric_limits<double>::infinity();
-    while (!stack.empty()) {
-      const std::int64_t key = stack.back();
-      stack.pop_back();
-      if (persistent.count(key))
-        piece.push_back(key);
-      const Eigen::Vector3d c = centre(key);
-      reaches_far |= c.norm() > max_range_;
-      top = std::max(top, c.z());
-      for (int i = -1; i <= 1; ++i)
-        for (int j = -1; j <= 1; ++j)
-          for (int k = -1; k <= 1; ++k) {
-            const std::int64_t next = key + i * dx + j * dy + k * dz;
-            if (isOften(next) && visited.insert(next).second)
-              stack.push_back(next);
-          }
-    }
-    // kMaxPartAboveSensor leaves room for a camera or an antenna above the scanner.
-    const bool reaches_up = top > kMaxPartAboveSensor ||
-                            (std::isfinite(ceiling_level_) && top >= ceiling_level_ - 2.0 * floor_margin_);
-    if (reaches_far || reaches_up)
-      ++pieces_dropped;
-    else
-      kept.insert(piece.begin(), piece.end());
-  }
+  const std::unordered_set<std::int64_t> kept =
+      robotPieces(persistent.keys, counts, often, centre, max_range_, ceiling_level_, floor_margin_, pieces_dropped);
   persistent_count_ = kept.size();
   // Grown by one voxel: the ±3σ noise tails of the robot's surfaces reach the next voxel.
   for (const auto key : kept)
-    for (int i = -1; i <= 1; ++i)
-      for (int j = -1; j <= 1; ++j)
-        for (int k = -1; k <= 1; ++k)
-          learned_.insert(key + i * dx + j * dy + k * dz);
+    forEachNeighbour(key, [&](std::int64_t next) { learned_.insert(next); });
   learn_message_ = std::to_string(persistent_count_) + " voxels of " + number(voxel_size_) + " m within " +
                    number(max_range_) + " m fixed in " + std::to_string(required) + " of " + std::to_string(n) +
                    " scans; " + std::to_string(pieces_dropped) + " fixed piece(s) reaching beyond " +

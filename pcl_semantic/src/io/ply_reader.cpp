@@ -2,6 +2,7 @@
 #include <pcl_semantic/common/errors.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -276,6 +277,86 @@ readWholeFile(const std::string& path)
     throw IoError(path + ": read error");
   return buffer.str();
 }
+/// The property index of x, y and z among the vertex's properties (the first of each name).
+/// InputError for a missing one or one that is a list.
+std::array<int, 3>
+coordinateProperties(const Element& vertex, const std::string& path)
+{
+  std::array<int, 3> axis_of_property = {-1, -1, -1};
+  for (std::size_t k = 0; k < vertex.properties.size(); ++k) {
+    const Property& property = vertex.properties[k];
+    for (int axis = 0; axis < 3; ++axis)
+      if (property.name == std::string(1, char('x' + axis))) {
+        if (property.is_list)
+          throw InputError(path + ": vertex property '" + property.name + "' is a list, expected a number");
+        if (axis_of_property[axis] < 0)
+          axis_of_property[axis] = static_cast<int>(k);
+      }
+  }
+  for (int axis = 0; axis < 3; ++axis)
+    if (axis_of_property[axis] < 0)
+      throw InputError(path + ": vertices have no '" + std::string(1, char('x' + axis)) + "' property");
+  return axis_of_property;
+}
+
+/// Reads one instance of `element`, handing each scalar value to `use(property, value)` (list
+/// items are read past). Throws naming the element and instance on a truncated file or a
+/// non-number.
+template <typename Use>
+void
+readInstance(DataCursor& data, const Element& element, std::uint64_t instance, const std::string& path, Use&& use)
+{
+  auto fail = [&](const std::string& what) {
+    return IoError(path + ": " + what + " in element '" + element.name + "' " + std::to_string(instance) + " of " +
+                   std::to_string(element.count));
+  };
+  auto next = [&](const ScalarType& type) {
+    double value = 0.0;
+    bool bad_number = false;
+    std::string token;
+    if (!data.read(type, value, bad_number, token))
+      throw fail("data ends early (truncated file)");
+    if (bad_number)
+      throw fail("'" + token + "' is not a number");
+    return value;
+  };
+  for (std::size_t k = 0; k < element.properties.size(); ++k) {
+    const Property& property = element.properties[k];
+    if (!property.is_list) {
+      use(k, next(property.type));
+      continue;
+    }
+    const double items = next(property.count_type);
+    if (!(items >= 0) || items != std::floor(items))
+      throw fail("list length " + std::to_string(items) + " is not a whole number >= 0");
+    if (!data.ascii()) {
+      if (!data.skipBinary(static_cast<std::uint64_t>(items), property.type.size))
+        throw fail("data ends early (truncated file)");
+    } else {
+      if (items > double(data.remaining()))
+        throw fail("data ends early (truncated file)");
+      for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(items); ++i)
+        next(property.type);
+    }
+  }
+}
+
+/// No allocation by a count the file cannot hold: a vertex needs at least one byte per binary
+/// value, or a character and a separator per ASCII value. IoError for a truncated file,
+/// InputError for more vertices than a PCL cloud holds.
+void
+checkVertexCount(const Element& vertex, const DataCursor& data, const std::string& path)
+{
+  std::uint64_t min_bytes_per_vertex = 0;
+  for (const Property& property : vertex.properties)
+    min_bytes_per_vertex += data.ascii() ? 2 : (property.is_list ? property.count_type.size : property.type.size);
+  const std::uint64_t count = vertex.count;
+  if (count > (data.remaining() + 1) / min_bytes_per_vertex)
+    throw IoError(path + ": header promises " + std::to_string(count) + " vertices, the file holds at most " +
+                  std::to_string((data.remaining() + 1) / min_bytes_per_vertex) + " (truncated file)");
+  if (count > std::numeric_limits<std::uint32_t>::max())
+    throw InputError(path + ": " + std::to_string(count) + " vertices, more than a PCL cloud holds");
+}
 } // namespace
 
 pcl::PointCloud<pcl::PointXYZ>::Ptr
@@ -290,88 +371,27 @@ readPlyVertices(const std::string& path)
                                            [](const Element& e) { return e.name == "vertex"; });
   if (vertex_element == header.elements.end())
     throw InputError(path + ": no 'vertex' element, so no points");
-  int axis_of_property[3] = {-1, -1, -1};  // property index of x, y, z
-  for (std::size_t k = 0; k < vertex_element->properties.size(); ++k) {
-    const Property& property = vertex_element->properties[k];
-    for (int axis = 0; axis < 3; ++axis)
-      if (property.name == std::string(1, char('x' + axis))) {
-        if (property.is_list)
-          throw InputError(path + ": vertex property '" + property.name + "' is a list, expected a number");
-        if (axis_of_property[axis] < 0)
-          axis_of_property[axis] = static_cast<int>(k);
-      }
-  }
-  for (int axis = 0; axis < 3; ++axis)
-    if (axis_of_property[axis] < 0)
-      throw InputError(path + ": vertices have no '" + std::string(1, char('x' + axis)) + "' property");
+  const std::array<int, 3> axis_of_property = coordinateProperties(*vertex_element, path);
   if (vertex_element->count == 0)
     throw InputError(path + ": holds no points (0 vertices)");
 
   DataCursor data(bytes, header.data_offset, header.encoding);
-  std::string token;
-  bool bad_number = false;
-  double value = 0.0;
-  // Reads one instance of `element`, handing each scalar value to `use(property, value)`.
-  // Throws naming the element and instance on a truncated file or a non-number.
-  auto readInstance = [&](const Element& element, std::uint64_t instance, auto&& use) {
-    auto fail = [&](const std::string& what) {
-      return IoError(path + ": " + what + " in element '" + element.name + "' " + std::to_string(instance) +
-                     " of " + std::to_string(element.count));
-    };
-    auto next = [&](const ScalarType& type) {
-      if (!data.read(type, value, bad_number, token))
-        throw fail("data ends early (truncated file)");
-      if (bad_number)
-        throw fail("'" + token + "' is not a number");
-      return value;
-    };
-    for (std::size_t k = 0; k < element.properties.size(); ++k) {
-      const Property& property = element.properties[k];
-      if (!property.is_list) {
-        use(k, next(property.type));
-        continue;
-      }
-      const double items = next(property.count_type);
-      if (!(items >= 0) || items != std::floor(items))
-        throw fail("list length " + std::to_string(items) + " is not a whole number >= 0");
-      if (!data.ascii()) {
-        if (!data.skipBinary(static_cast<std::uint64_t>(items), property.type.size))
-          throw fail("data ends early (truncated file)");
-      } else {
-        if (items > double(data.remaining()))
-          throw fail("data ends early (truncated file)");
-        for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(items); ++i)
-          next(property.type);
-      }
-    }
-  };
-
   // Elements before the vertices (rare, allowed) are read past.
   for (auto element = header.elements.begin(); element != vertex_element; ++element) {
     if (element->properties.empty())
       continue;  // nothing stored, whatever the count
     for (std::uint64_t i = 0; i < element->count; ++i)
-      readInstance(*element, i, [](std::size_t, double) {});
+      readInstance(data, *element, i, path, [](std::size_t, double) {});
   }
+  checkVertexCount(*vertex_element, data, path);
 
-  // No allocation by a count the file cannot hold: a vertex needs at least one byte per binary
-  // value, or a character and a separator per ASCII value.
-  std::uint64_t min_bytes_per_vertex = 0;
-  for (const Property& property : vertex_element->properties)
-    min_bytes_per_vertex += data.ascii() ? 2 : (property.is_list ? property.count_type.size : property.type.size);
   const std::uint64_t count = vertex_element->count;
-  if (count > (data.remaining() + 1) / min_bytes_per_vertex)
-    throw IoError(path + ": header promises " + std::to_string(count) + " vertices, the file holds at most " +
-                  std::to_string((data.remaining() + 1) / min_bytes_per_vertex) + " (truncated file)");
-  if (count > std::numeric_limits<std::uint32_t>::max())
-    throw InputError(path + ": " + std::to_string(count) + " vertices, more than a PCL cloud holds");
-
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   cloud->resize(static_cast<std::size_t>(count));
   bool dense = true;
   for (std::uint64_t i = 0; i < count; ++i) {
     pcl::PointXYZ& p = (*cloud)[i];
-    readInstance(*vertex_element, i, [&](std::size_t property, double v) {
+    readInstance(data, *vertex_element, i, path, [&](std::size_t property, double v) {
       if (int(property) == axis_of_property[0])
         p.x = static_cast<float>(v);
       else if (int(property) == axis_of_property[1])

@@ -80,6 +80,78 @@ fitPlane(const pcl::PointCloud<PointXYZSemantic>& cloud, const std::vector<int>&
   min_xy_sigma = std::sqrt(std::max(0.0, xy.eigenvalues()(0)));
   return true;
 }
+/// Floor points by x-y cell (ordered, so the samples come out the same every run).
+using FloorCells = std::map<std::pair<long long, long long>, std::vector<int>>;
+
+/// The finite floor-labelled points of `cloud` by cell of `cell_size`; `floor_points` counts them.
+FloorCells
+floorCells(const pcl::PointCloud<PointXYZSemantic>& cloud, double cell_size, std::size_t& floor_points)
+{
+  FloorCells cells;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud[i];
+    if (!finite(p.x, p.y, p.z) || p.label != static_cast<std::uint32_t>(SemanticLabel::Floor))
+      continue;
+    ++floor_points;
+    const auto key = std::make_pair(static_cast<long long>(std::floor(p.x / cell_size)),
+                                    static_cast<long long>(std::floor(p.y / cell_size)));
+    cells[key].push_back(static_cast<int>(i));
+  }
+  return cells;
+}
+
+/// One cell's floor: the points near its median height (`gated`), the robust plane through
+/// them and each gated point's signed distance from it.
+struct CellPlane
+{
+  std::vector<int> gated;
+  std::vector<double> distance; ///< per gated point, along the normal
+  Eigen::Vector3d normal, centroid;
+  double min_xy_sigma = 0;
+  bool fitted = false;
+};
+
+/// The cell's floor: the points within the gate of its median height; the plane refitted to
+/// the points within 3 robust sigma (3 · 1.4826 · MAD) of it until the set is stable.
+CellPlane
+robustCellPlane(const pcl::PointCloud<PointXYZSemantic>& cloud, const std::vector<int>& members,
+                const FloorThicknessOptions& options)
+{
+  CellPlane plane;
+  std::vector<double> z;
+  z.reserve(members.size());
+  for (int i : members)
+    z.push_back(cloud[i].z);
+  const double mid = median(z);
+  for (int i : members)
+    if (std::abs(cloud[i].z - mid) <= options.gate)
+      plane.gated.push_back(i);
+  const std::vector<int>& gated = plane.gated;
+  std::vector<int> inliers = gated;
+  plane.distance.resize(gated.size());
+  for (int round = 0; round < 10; ++round) {
+    if (inliers.size() < options.min_points || !fitPlane(cloud, inliers, plane.normal, plane.centroid, plane.min_xy_sigma))
+      break;
+    plane.fitted = true;
+    std::vector<double> deviation(gated.size());
+    for (std::size_t k = 0; k < gated.size(); ++k) {
+      plane.distance[k] = plane.normal.dot(cloud[gated[k]].getVector3fMap().cast<double>() - plane.centroid);
+      deviation[k] = plane.distance[k];
+    }
+    const double med = median(deviation);
+    for (auto& d : deviation)
+      d = std::abs(d - med);
+    const double limit = std::max(3.0 * 1.4826 * median(deviation), 1e-4);
+    std::vector<int> next;
+    for (std::size_t k = 0; k < gated.size(); ++k)
+      if (std::abs(plane.distance[k]) <= limit)
+        next.push_back(gated[k]);
+    if (next == inliers)
+      break;
+    inliers.swap(next);
+  }
+  return plane;
+}
 } // namespace
 
 PairOverlap
@@ -171,17 +243,7 @@ measureFloorThickness(const pcl::PointCloud<PointXYZSemantic>& cloud, const Floo
                      "max tilt 0..90 degrees");
   FloorThickness result;
   result.cell_size = options.cell_size;
-  // Floor points by x-y cell (ordered, so the samples come out the same every run).
-  std::map<std::pair<long long, long long>, std::vector<int>> cells;
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const auto& p = cloud[i];
-    if (!finite(p.x, p.y, p.z) || p.label != static_cast<std::uint32_t>(SemanticLabel::Floor))
-      continue;
-    ++result.floor_points;
-    const auto key = std::make_pair(static_cast<long long>(std::floor(p.x / options.cell_size)),
-                                    static_cast<long long>(std::floor(p.y / options.cell_size)));
-    cells[key].push_back(static_cast<int>(i));
-  }
+  const FloorCells cells = floorCells(cloud, options.cell_size, result.floor_points);
   if (result.floor_points == 0) {
     result.why_not = "no floor-labelled points";
     return result;
@@ -195,54 +257,18 @@ measureFloorThickness(const pcl::PointCloud<PointXYZSemantic>& cloud, const Floo
       ++result.cells_skipped;
       continue;
     }
-    // The cell's floor: points near its median height.
-    std::vector<double> z;
-    z.reserve(members.size());
-    for (int i : members)
-      z.push_back(cloud[i].z);
-    const double mid = median(z);
-    std::vector<int> gated;
-    for (int i : members)
-      if (std::abs(cloud[i].z - mid) <= options.gate)
-        gated.push_back(i);
-    // Robust plane: refit to the points within 3 robust sigma until the set is stable.
-    std::vector<int> inliers = gated;
-    Eigen::Vector3d normal, centroid;
-    double min_xy_sigma = 0;
-    std::vector<double> distance(gated.size());
-    bool fitted = false;
-    for (int round = 0; round < 10; ++round) {
-      if (inliers.size() < options.min_points || !fitPlane(cloud, inliers, normal, centroid, min_xy_sigma))
-        break;
-      fitted = true;
-      std::vector<double> deviation(gated.size());
-      for (std::size_t k = 0; k < gated.size(); ++k) {
-        distance[k] = normal.dot(cloud[gated[k]].getVector3fMap().cast<double>() - centroid);
-        deviation[k] = distance[k];
-      }
-      const double med = median(deviation);
-      for (auto& d : deviation)
-        d = std::abs(d - med);
-      const double limit = std::max(3.0 * 1.4826 * median(deviation), 1e-4);
-      std::vector<int> next;
-      for (std::size_t k = 0; k < gated.size(); ++k)
-        if (std::abs(distance[k]) <= limit)
-          next.push_back(gated[k]);
-      if (next == inliers)
-        break;
-      inliers.swap(next);
-    }
-    if (!fitted || normal.z() < min_normal_z || min_xy_sigma < 0.05 * options.cell_size) {
+    const CellPlane plane = robustCellPlane(cloud, members, options);
+    if (!plane.fitted || plane.normal.z() < min_normal_z || plane.min_xy_sigma < 0.05 * options.cell_size) {
       ++result.cells_skipped;
       continue;
     }
-    std::vector<float> d(gated.size());
+    std::vector<float> d(plane.gated.size());
     double sq = 0;
-    for (std::size_t k = 0; k < gated.size(); ++k) {
-      d[k] = static_cast<float>(distance[k]);
-      sq += distance[k] * distance[k];
+    for (std::size_t k = 0; k < plane.gated.size(); ++k) {
+      d[k] = static_cast<float>(plane.distance[k]);
+      sq += plane.distance[k] * plane.distance[k];
       if (options.keep_samples) {
-        const auto& p = cloud[gated[k]];
+        const auto& p = cloud[plane.gated[k]];
         result.samples.push_back({p.x, p.y, p.z, d[k]});
       }
     }
@@ -252,7 +278,7 @@ measureFloorThickness(const pcl::PointCloud<PointXYZSemantic>& cloud, const Floo
     cell_rms.push_back(std::sqrt(sq / d.size()));
     cell_band.push_back(quantile(d, 0.95) - quantile(d, 0.05));
     ++result.cells;
-    result.points += gated.size();
+    result.points += plane.gated.size();
   }
   if (result.cells == 0) {
     std::ostringstream size;

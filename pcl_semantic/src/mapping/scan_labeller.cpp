@@ -9,6 +9,25 @@
 
 namespace pcl_semantic
 {
+namespace
+{
+/// `reduction` of `labelled` into `reduced`, the sensor pose left at PCL's default (the frame's
+/// origin) as the mapper has always had it: pcl::Filter would copy the input's VIEWPOINT, which
+/// the ICP's back-face check reads (point_to_plane_estimation.h), and the answers would change
+/// for scans with one.
+void
+reduce(LabelPreservingReduction& reduction, const ScanLabeller::LabelledCloud& labelled,
+       ScanLabeller::LabelledCloud& reduced)
+{
+  // Not owned: the filter holds the caller's cloud for this call only.
+  reduction.setInputCloud(ScanLabeller::LabelledCloud::ConstPtr(&labelled, [](const void*) {}));
+  reduction.filter(reduced);
+  reduction.setInputCloud(nullptr);
+  reduced.sensor_origin_ = Eigen::Vector4f::Zero();
+  reduced.sensor_orientation_ = Eigen::Quaternionf::Identity();
+}
+} // namespace
+
 ScanLabeller::ScanLabeller()
 {
   map_reduction_.setVoxelSize(0.0);
@@ -51,7 +70,7 @@ ScanLabeller::label(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
 
   stopwatch.restart();
   LabelledCloud::Ptr reduced(new LabelledCloud);
-  reduction_.reduce(labelled, *reduced);
+  reduce(reduction_, labelled, *reduced);
   counts.reduce_ms = stopwatch.elapsedMs();
   counts.reduced_points = reduced->size();
   return reduced;
@@ -63,7 +82,8 @@ ScanLabeller::mapPoints(const LabelledCloud::Ptr& reduced, const LabelledCloud& 
   if (!median || reduction_.getMedianFilter())
     return reduced;
   LabelledCloud::Ptr filtered(new LabelledCloud); // raw points matched: a filtered map
-  map_reduction_.reduce(labelled, *filtered);
+  LabelPreservingReduction map_reduction = map_reduction_; // a copy: this is const, filter() is not
+  reduce(map_reduction, labelled, *filtered);
   return filtered;
 }
 

@@ -74,6 +74,203 @@ setCone(Candidate& c, const Eigen::Vector3d& center_in_sensor, double radius)
   c.cone_cos_half_angle = std::sqrt(std::max(0.0, 1.0 - sin_half * sin_half)) - 1e-9;
 }
 
+/// Every primitive prepared for the rays of one scan from `sensor_pose`, nearest first: once
+/// the best hit is nearer than a candidate's solid, no later one can win.
+std::vector<Candidate>
+prepareCandidates(const RobotModel& robot, const Scene& scene, const Eigen::Isometry3d& sensor_pose)
+{
+  const Eigen::Matrix3d world_from_sensor = sensor_pose.linear();
+  const Eigen::Vector3d origin = sensor_pose.translation();
+  std::vector<Candidate> candidates;
+  candidates.reserve(scene.getBoxes().size() + scene.getCylinders().size() + robot.parts.size());
+  for (const OrientedBox& part : robot.parts) {  // sensor frame: moves with the sensor
+    Candidate c;
+    c.is_box = true;
+    c.is_robot_part = true;
+    c.min_distance = part.distanceToSolid(Eigen::Vector3d::Zero());
+    setCone(c, part.getCenter(), part.boundingRadius());
+    c.to_local = part.getRotation().transpose();
+    c.local_origin = part.getRotation().transpose() * (-part.getCenter());
+    c.half_extents = part.getHalfExtents();
+    c.local_to_world = world_from_sensor * part.getRotation();
+    c.cylinder = nullptr;
+    candidates.push_back(c);
+  }
+  for (const OrientedBox& box : scene.getBoxes()) {
+    Candidate c;
+    c.is_box = true;
+    c.is_robot_part = false;
+    c.min_distance = box.distanceToSolid(origin);
+    setCone(c, world_from_sensor.transpose() * (box.getCenter() - origin), box.boundingRadius());
+    c.to_local = box.getRotation().transpose() * world_from_sensor;
+    c.local_origin = box.getRotation().transpose() * (origin - box.getCenter());
+    c.half_extents = box.getHalfExtents();
+    c.local_to_world = box.getRotation();
+    c.cylinder = nullptr;
+    candidates.push_back(c);
+  }
+  for (const VerticalCylinder& cylinder : scene.getCylinders()) {
+    Candidate c;
+    c.is_box = false;
+    c.is_robot_part = false;
+    c.min_distance = cylinder.distanceToSolid(origin);
+    setCone(c, world_from_sensor.transpose() * (cylinder.boundingCenter() - origin), cylinder.boundingRadius());
+    c.cylinder = &cylinder;
+    candidates.push_back(c);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.min_distance < b.min_distance; });
+  return candidates;
+}
+
+/// The beams' angles as sines and cosines, once per scan: profile i's azimuth, row j's elevation.
+class BeamDirections
+{
+public:
+  explicit BeamDirections(const ScannerModel& scanner)
+  : cos_az_(scanner.getNumProfiles()), sin_az_(cos_az_.size()), cos_el_(scanner.getPointsPerProfile()),
+    sin_el_(cos_el_.size())
+  {
+    for (int i = 0; i < width(); ++i) {
+      cos_az_[i] = std::cos(scanner.azimuth(i));
+      sin_az_[i] = std::sin(scanner.azimuth(i));
+    }
+    for (int j = 0; j < height(); ++j) {
+      cos_el_[j] = std::cos(scanner.elevation(j));
+      sin_el_[j] = std::sin(scanner.elevation(j));
+    }
+  }
+  int width() const { return static_cast<int>(cos_az_.size()); }
+  int height() const { return static_cast<int>(cos_el_.size()); }
+  /// Unit direction of beam (i, j) in the sensor frame: (cos el cos az, cos el sin az, sin el).
+  Eigen::Vector3d
+  direction(int i, int j) const
+  {
+    return Eigen::Vector3d(cos_el_[j] * cos_az_[i], cos_el_[j] * sin_az_[i], sin_el_[j]);
+  }
+  /// The point at range r along beam (i, j), in float as the cloud stores it.
+  Eigen::Vector3f
+  point(int i, int j, double r) const
+  {
+    return Eigen::Vector3f(static_cast<float>(r * cos_el_[j] * cos_az_[i]),
+                           static_cast<float>(r * cos_el_[j] * sin_az_[i]), static_cast<float>(r * sin_el_[j]));
+  }
+
+private:
+  std::vector<double> cos_az_, sin_az_, cos_el_, sin_el_;
+};
+
+/// The nearest surface one ray meets: its range, primitive (null: none within the max range)
+/// and world-frame normal.
+struct NearestHit
+{
+  double range = 0.0;
+  const Candidate* candidate = nullptr;
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+/// Casts the sensor-frame unit ray `d` from the sensor (rotation `world_from_sensor`, position
+/// `origin`) against `candidates` (nearest first).
+NearestHit
+castRay(const Eigen::Vector3d& d, const std::vector<Candidate>& candidates, const Eigen::Matrix3d& world_from_sensor,
+        const Eigen::Vector3d& origin, double max_range)
+{
+  NearestHit best;
+  best.range = max_range; // returns beyond the max range are missing
+  Eigen::Vector3d world_direction;
+  bool have_world_direction = false;
+  for (const Candidate& c : candidates) {
+    if (c.min_distance >= best.range)
+      break;
+    if (d.dot(c.cone_axis) < c.cone_cos_half_angle)
+      continue;
+    if (c.is_box) {
+      double t;
+      Eigen::Vector3d local_normal;
+      if (OrientedBox::intersectLocal(c.half_extents, c.local_origin, c.to_local * d, t, local_normal) &&
+          t < best.range) {
+        best.range = t;
+        best.candidate = &c;
+        best.normal = c.local_to_world * local_normal;
+      }
+    }
+    else {
+      if (!have_world_direction) {
+        world_direction = world_from_sensor * d;
+        have_world_direction = true;
+      }
+      RayHit hit;
+      if (c.cylinder->intersect(origin, world_direction, hit) && hit.distance < best.range) {
+        best.range = hit.distance;
+        best.candidate = &c;
+        best.normal = hit.normal;
+      }
+    }
+  }
+  return best;
+}
+
+/// The true label of a hit: the robot's parts are artefacts, else the slope of the surface
+/// against τ (paper, Sec. 3: |n_z| ≥ cos τ is horizontal, floor facing up, ceiling down).
+SemanticLabel
+labelOfHit(const NearestHit& hit, double cos_tau)
+{
+  if (hit.candidate->is_robot_part)
+    return SemanticLabel::Artefact;
+  if (hit.normal.z() >= cos_tau)
+    return SemanticLabel::Floor;
+  if (hit.normal.z() <= -cos_tau)
+    return SemanticLabel::Ceiling;
+  return SemanticLabel::Object;
+}
+
+/// The scan as measured: range noise along each ray, one draw per ray in index order
+/// (sequential: repeatable), missing returns as NaN.
+SimulatedScan
+measuredScan(const Eigen::Isometry3d& sensor_pose, const BeamDirections& beams, const std::vector<double>& true_range,
+             const std::vector<SemanticLabel>& label, double sigma, std::uint32_t seed)
+{
+  const int width = beams.width(), height = beams.height();
+  const std::size_t num_rays = static_cast<std::size_t>(width) * height;
+  SimulatedScan scan;
+  scan.groundtruth_pose = sensor_pose;
+  scan.odometry_pose = sensor_pose;
+  scan.cloud.reset(new pcl::PointCloud<pcl::PointXYZ>);
+  scan.labels.reset(new pcl::PointCloud<PointXYZSemantic>);
+  scan.cloud->width = scan.labels->width = static_cast<std::uint32_t>(width);
+  scan.cloud->height = scan.labels->height = static_cast<std::uint32_t>(height);
+  scan.cloud->points.resize(num_rays);
+  scan.labels->points.resize(num_rays);
+
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> range_noise(0.0, sigma > 0.0 ? sigma : 1.0);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  bool all_hit = true;
+  for (int j = 0; j < height; ++j) {
+    for (int i = 0; i < width; ++i) {
+      const std::size_t index = static_cast<std::size_t>(j) * width + i;
+      const double noise = sigma > 0.0 ? range_noise(rng) : 0.0;
+      pcl::PointXYZ& p = scan.cloud->points[index];
+      PointXYZSemantic& q = scan.labels->points[index];
+      if (std::isnan(true_range[index])) {
+        p.x = p.y = p.z = nan;
+        q = PointXYZSemantic(nan, nan, nan);
+        all_hit = false;
+        continue;
+      }
+      // A measured range cannot be negative (only matters for the nearest robot parts).
+      const double r = std::max(0.0, true_range[index] + noise);
+      p.getVector3fMap() = beams.point(i, j, r);
+      q.x = p.x;
+      q.y = p.y;
+      q.z = p.z;
+      setSemanticLabel(q, label[index]);
+    }
+  }
+  scan.cloud->is_dense = scan.labels->is_dense = all_hit;
+  return scan;
+}
+
 /// Position on a polyline route at arc length u (0 <= u <= total), its ground height and the
 /// direction of travel (forward or backward along the route).
 struct RoutePoint
@@ -152,168 +349,30 @@ SimulatedScan
 ScanSimulator::simulate(const Eigen::Isometry3d& sensor_pose, std::uint32_t seed) const
 {
   scanner_.validate();
-  const int width = scanner_.getNumProfiles();
-  const int height = scanner_.getPointsPerProfile();
-  const double max_range = scanner_.getMaxRange();
-  const Eigen::Matrix3d world_from_sensor = sensor_pose.linear();
-  const Eigen::Vector3d origin = sensor_pose.translation();
-
-  // Prepare every primitive for this scan's origin.
-  std::vector<Candidate> candidates;
-  candidates.reserve(scene_.getBoxes().size() + scene_.getCylinders().size() +
-                     robot_.parts.size());
-  for (const OrientedBox& part : robot_.parts) {  // sensor frame: moves with the sensor
-    Candidate c;
-    c.is_box = true;
-    c.is_robot_part = true;
-    c.min_distance = part.distanceToSolid(Eigen::Vector3d::Zero());
-    setCone(c, part.getCenter(), part.boundingRadius());
-    c.to_local = part.getRotation().transpose();
-    c.local_origin = part.getRotation().transpose() * (-part.getCenter());
-    c.half_extents = part.getHalfExtents();
-    c.local_to_world = world_from_sensor * part.getRotation();
-    c.cylinder = nullptr;
-    candidates.push_back(c);
-  }
-  for (const OrientedBox& box : scene_.getBoxes()) {
-    Candidate c;
-    c.is_box = true;
-    c.is_robot_part = false;
-    c.min_distance = box.distanceToSolid(origin);
-    setCone(c, world_from_sensor.transpose() * (box.getCenter() - origin), box.boundingRadius());
-    c.to_local = box.getRotation().transpose() * world_from_sensor;
-    c.local_origin = box.getRotation().transpose() * (origin - box.getCenter());
-    c.half_extents = box.getHalfExtents();
-    c.local_to_world = box.getRotation();
-    c.cylinder = nullptr;
-    candidates.push_back(c);
-  }
-  for (const VerticalCylinder& cylinder : scene_.getCylinders()) {
-    Candidate c;
-    c.is_box = false;
-    c.is_robot_part = false;
-    c.min_distance = cylinder.distanceToSolid(origin);
-    setCone(c, world_from_sensor.transpose() * (cylinder.boundingCenter() - origin),
-            cylinder.boundingRadius());
-    c.cylinder = &cylinder;
-    candidates.push_back(c);
-  }
-  // Nearest first: once the best hit is nearer than a candidate's solid, no later one can win.
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Candidate& a, const Candidate& b) {
-                     return a.min_distance < b.min_distance;
-                   });
-
-  std::vector<double> cos_az(width), sin_az(width), cos_el(height), sin_el(height);
-  for (int i = 0; i < width; ++i) {
-    cos_az[i] = std::cos(scanner_.azimuth(i));
-    sin_az[i] = std::sin(scanner_.azimuth(i));
-  }
-  for (int j = 0; j < height; ++j) {
-    cos_el[j] = std::cos(scanner_.elevation(j));
-    sin_el[j] = std::sin(scanner_.elevation(j));
-  }
-
+  const std::vector<Candidate> candidates = prepareCandidates(robot_, scene_, sensor_pose);
+  const BeamDirections beams(scanner_);
+  const int width = beams.width(), height = beams.height();
   const std::size_t num_rays = static_cast<std::size_t>(width) * height;
   std::vector<double> true_range(num_rays, std::numeric_limits<double>::quiet_NaN());
   std::vector<SemanticLabel> label(num_rays, SemanticLabel::Unknown);
   const double cos_tau = std::cos(tau_);
+  const double max_range = scanner_.getMaxRange();
+  const Eigen::Matrix3d world_from_sensor = sensor_pose.linear();
+  const Eigen::Vector3d origin = sensor_pose.translation();
 
   // Rays are independent: the result does not depend on the thread count.
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < width; ++i) {
     for (int j = 0; j < height; ++j) {
-      const Eigen::Vector3d d(cos_el[j] * cos_az[i], cos_el[j] * sin_az[i], sin_el[j]);
-      double best = max_range;  // returns beyond the max range are missing
-      const Candidate* best_candidate = nullptr;
-      Eigen::Vector3d best_normal = Eigen::Vector3d::UnitZ();
-      Eigen::Vector3d world_direction;
-      bool have_world_direction = false;
-      for (const Candidate& c : candidates) {
-        if (c.min_distance >= best)
-          break;
-        if (d.dot(c.cone_axis) < c.cone_cos_half_angle)
-          continue;
-        if (c.is_box) {
-          double t;
-          Eigen::Vector3d local_normal;
-          if (OrientedBox::intersectLocal(c.half_extents, c.local_origin, c.to_local * d, t,
-                                          local_normal) &&
-              t < best) {
-            best = t;
-            best_candidate = &c;
-            best_normal = c.local_to_world * local_normal;
-          }
-        }
-        else {
-          if (!have_world_direction) {
-            world_direction = world_from_sensor * d;
-            have_world_direction = true;
-          }
-          RayHit hit;
-          if (c.cylinder->intersect(origin, world_direction, hit) && hit.distance < best) {
-            best = hit.distance;
-            best_candidate = &c;
-            best_normal = hit.normal;
-          }
-        }
-      }
-      if (!best_candidate)
+      const NearestHit hit = castRay(beams.direction(i, j), candidates, world_from_sensor, origin, max_range);
+      if (!hit.candidate)
         continue;
       const std::size_t index = static_cast<std::size_t>(j) * width + i;
-      true_range[index] = best;
-      if (best_candidate->is_robot_part)
-        label[index] = SemanticLabel::Artefact;
-      else if (best_normal.z() >= cos_tau)
-        label[index] = SemanticLabel::Floor;
-      else if (best_normal.z() <= -cos_tau)
-        label[index] = SemanticLabel::Ceiling;
-      else
-        label[index] = SemanticLabel::Object;
+      true_range[index] = hit.range;
+      label[index] = labelOfHit(hit, cos_tau);
     }
   }
-
-  SimulatedScan scan;
-  scan.groundtruth_pose = sensor_pose;
-  scan.odometry_pose = sensor_pose;
-  scan.cloud.reset(new pcl::PointCloud<pcl::PointXYZ>);
-  scan.labels.reset(new pcl::PointCloud<PointXYZSemantic>);
-  scan.cloud->width = scan.labels->width = static_cast<std::uint32_t>(width);
-  scan.cloud->height = scan.labels->height = static_cast<std::uint32_t>(height);
-  scan.cloud->points.resize(num_rays);
-  scan.labels->points.resize(num_rays);
-
-  // Range noise along the ray, one draw per ray in index order (sequential: repeatable).
-  std::mt19937 rng(seed);
-  const double sigma = scanner_.getRangeNoiseSigma();
-  std::normal_distribution<double> range_noise(0.0, sigma > 0.0 ? sigma : 1.0);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  bool all_hit = true;
-  for (int j = 0; j < height; ++j) {
-    for (int i = 0; i < width; ++i) {
-      const std::size_t index = static_cast<std::size_t>(j) * width + i;
-      const double noise = sigma > 0.0 ? range_noise(rng) : 0.0;
-      pcl::PointXYZ& p = scan.cloud->points[index];
-      PointXYZSemantic& q = scan.labels->points[index];
-      if (std::isnan(true_range[index])) {
-        p.x = p.y = p.z = nan;
-        q = PointXYZSemantic(nan, nan, nan);
-        all_hit = false;
-        continue;
-      }
-      // A measured range cannot be negative (only matters for the nearest robot parts).
-      const double r = std::max(0.0, true_range[index] + noise);
-      p.x = static_cast<float>(r * cos_el[j] * cos_az[i]);
-      p.y = static_cast<float>(r * cos_el[j] * sin_az[i]);
-      p.z = static_cast<float>(r * sin_el[j]);
-      q.x = p.x;
-      q.y = p.y;
-      q.z = p.z;
-      setSemanticLabel(q, label[index]);
-    }
-  }
-  scan.cloud->is_dense = scan.labels->is_dense = all_hit;
-  return scan;
+  return measuredScan(sensor_pose, beams, true_range, label, scanner_.getRangeNoiseSigma(), seed);
 }
 
 bool

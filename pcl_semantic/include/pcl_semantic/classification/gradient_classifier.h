@@ -7,6 +7,7 @@
 #include <pcl_semantic/classification/local_surface_classifier.h>
 #include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/common/point_types.h>
+#include <pcl_semantic/common/profile_axis.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
@@ -99,7 +100,7 @@ public:
   using ConstPtr = std::shared_ptr<const GradientClassifier<PointIn, PointOut>>;
 
   enum class Mode { Paper, Central };
-  enum class ProfileAxis { Columns, Rows };
+  using ProfileAxis = pcl_semantic::ProfileAxis; ///< common/profile_axis.h, shared with the reduction
   /// The method that labelled the cloud of the last filter() call (see the class comment).
   enum class Method { None, Profiles, RecoveredProfiles, LocalSurface };
 

@@ -130,6 +130,121 @@ struct Patch
   std::uint32_t label;
   PatchSums sums;
 };
+/// Floor and ceiling: horizontal by their label (slope below τ).
+inline bool
+isHorizontalLabel(std::uint32_t label)
+{
+  return label == static_cast<std::uint32_t>(SemanticLabel::Floor) ||
+         label == static_cast<std::uint32_t>(SemanticLabel::Ceiling);
+}
+
+/// The points that get a normal: finite, not artefacts, of a known label.
+template <typename PointT>
+std::vector<char>
+usablePoints(const pcl::PointCloud<PointT>& cloud)
+{
+  std::vector<char> usable(cloud.size(), 0);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const PointT& p = cloud[i];
+    usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+                p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact) && p.label < kNumLabels;
+  }
+  return usable;
+}
+
+/// `number` is the patch of `cell` and `label` the index gave: appends it to `patches` when it
+/// is new; sets `aliased` when another cell already had its key.
+inline void
+notePatch(const std::int64_t cell[3], std::uint32_t label, int number, std::vector<Patch>& patches, bool& aliased)
+{
+  if (number == static_cast<int>(patches.size()))
+    patches.push_back({{cell[0], cell[1], cell[2]}, label, PatchSums()});
+  else if (patches[number].cell[0] != cell[0] || patches[number].cell[1] != cell[1] ||
+           patches[number].cell[2] != cell[2])
+    aliased = true;
+}
+
+/// One level's patches of edge `size` by hashing the usable points (in point order).
+template <typename PointT>
+void
+patchesOfPoints(const pcl::PointCloud<PointT>& cloud, const std::vector<char>& usable, double size, PatchIndex& index,
+                std::vector<Patch>& patches, std::vector<int>& patch_of, bool& aliased)
+{
+  const std::size_t n = cloud.size();
+  patches.clear();
+  index.reset(n / 8 + 16);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i])
+      continue;
+    const Eigen::Vector3f p = cloud[i].getVector3fMap();
+    const std::int64_t cell[3] = {patchCell(p.x(), size), patchCell(p.y(), size), patchCell(p.z(), size)};
+    const std::uint32_t label = cloud[i].label;
+    const int number = index.find(patchKey(cell, label), static_cast<int>(patches.size()));
+    notePatch(cell, label, number, patches, aliased);
+    patch_of[i] = number;
+  }
+}
+
+/// One level's patches as the parents of the `finer` level's (cell c -> c >> 1), each point's
+/// patch_of moved up to its parent. False (patch_of untouched) when two cells alias.
+inline bool
+patchesOfParents(const std::vector<Patch>& finer, const std::vector<char>& usable, PatchIndex& index,
+                 std::vector<Patch>& patches, std::vector<int>& patch_of, bool& aliased)
+{
+  std::vector<int> parent(finer.size());
+  index.reset(finer.size() / 4 + 16);
+  for (std::size_t f = 0; f < finer.size() && !aliased; ++f) {
+    const std::int64_t cell[3] = {finer[f].cell[0] >> 1, finer[f].cell[1] >> 1, finer[f].cell[2] >> 1};
+    const int number = index.find(patchKey(cell, finer[f].label), static_cast<int>(patches.size()));
+    notePatch(cell, finer[f].label, number, patches, aliased);
+    parent[f] = number;
+  }
+  if (aliased)
+    return false; // the finer level's patch_of are still there: patchesOfPoints overwrites them
+  for (std::size_t i = 0; i < usable.size(); ++i)
+    if (usable[i])
+      patch_of[i] = parent[patch_of[i]];
+  return true;
+}
+
+/// The reduction: each patch's Σ 1, Σ d, Σ d dᵀ over its points, in point order, and whether
+/// a point not yet done needs the patch.
+template <typename PointT>
+void
+sumPatches(const pcl::PointCloud<PointT>& cloud, const std::vector<char>& usable, const std::vector<char>& done,
+           const std::vector<int>& patch_of, std::vector<Patch>& patches, std::vector<char>& needed)
+{
+  needed.assign(patches.size(), 0);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!usable[i])
+      continue;
+    PatchSums& s = patches[patch_of[i]].sums;
+    const Eigen::Vector3d d = cloud[i].getVector3fMap().template cast<double>();
+    ++s.count;
+    s.sum += d;
+    s.sum_sq += d * d.transpose();
+    needed[patch_of[i]] |= !done[i];
+  }
+}
+
+/// The per-patch math: the plane of a patch from its sums. Covariance C = Σ d dᵀ / n − μ μᵀ,
+/// eigenvalues λ₀ ≤ λ₁ ≤ λ₂, normal = the eigenvector of λ₀, planarity (λ₁ − λ₀) / λ₁; a plane
+/// if λ₁ ≥ line_ratio · λ₂ (not a line) and planarity ≥ min_planarity.
+inline PatchPlane
+patchPlane(const PatchSums& s, double line_ratio, double min_planarity)
+{
+  PatchPlane plane;
+  const Eigen::Vector3d mean = s.sum / s.count;
+  const Eigen::Matrix3d covariance = s.sum_sq / s.count - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(covariance);
+  const Eigen::Vector3d lambda = eigen.eigenvalues().cwiseMax(0.0); // ascending
+  const double planarity = lambda(1) > 0 ? (lambda(1) - lambda(0)) / lambda(1) : 0.0;
+  plane.is_plane = lambda(1) >= line_ratio * lambda(2) && planarity >= min_planarity;
+  plane.normal = eigen.eigenvectors().col(0).cast<float>().normalized();
+  plane.planarity = static_cast<float>(planarity);
+  return plane;
+}
 } // namespace normals_detail
 
 template <typename PointT>
@@ -151,18 +266,10 @@ LabelAwareNormals<PointT>::compute(const pcl::PointCloud<PointT>& cloud) const
   using namespace normals_detail;
   const std::size_t n = cloud.size();
   std::vector<SurfaceNormal> normals(n);
+  const std::vector<char> usable = usablePoints(cloud);
   std::vector<char> done(n, 0);
-  std::vector<char> usable(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const PointT& p = cloud[i];
-    usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-                p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact) && p.label < kNumLabels;
+  for (std::size_t i = 0; i < n; ++i)
     done[i] = !usable[i];
-  }
-  const auto horizontal = [](std::uint32_t label) {
-    return label == static_cast<std::uint32_t>(SemanticLabel::Floor) ||
-           label == static_cast<std::uint32_t>(SemanticLabel::Ceiling);
-  };
   const float min_up_cos = static_cast<float>(std::cos(options_.max_horizontal_tilt));
 
   // Per level: each usable point's patch number (patch_of), the patches' sums in the order
@@ -182,82 +289,20 @@ LabelAwareNormals<PointT>::compute(const pcl::PointCloud<PointT>& cloud) const
   for (int level = 0; level < options_.levels; ++level, size *= 2.0) {
     finer.swap(patches);
     patches.clear();
-    const auto by_points = [&] {
-      patches.clear();
-      index.reset(n / 8 + 16);
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!usable[i])
-          continue;
-        const Eigen::Vector3f p = cloud[i].getVector3fMap();
-        const std::int64_t cell[3] = {patchCell(p.x(), size), patchCell(p.y(), size), patchCell(p.z(), size)};
-        const std::uint32_t label = cloud[i].label;
-        const int number = index.find(patchKey(cell, label), static_cast<int>(patches.size()));
-        if (number == static_cast<int>(patches.size()))
-          patches.push_back({{cell[0], cell[1], cell[2]}, label, PatchSums()});
-        else if (patches[number].cell[0] != cell[0] || patches[number].cell[1] != cell[1] ||
-                 patches[number].cell[2] != cell[2])
-          aliased = true;
-        patch_of[i] = number;
-      }
-    };
-    if (level == 0 || aliased)
-      by_points();
-    else {
-      // The coarser patch of each finer patch, then of each point.
-      std::vector<int> parent(finer.size());
-      index.reset(finer.size() / 4 + 16);
-      for (std::size_t f = 0; f < finer.size() && !aliased; ++f) {
-        const std::int64_t cell[3] = {finer[f].cell[0] >> 1, finer[f].cell[1] >> 1, finer[f].cell[2] >> 1};
-        const int number = index.find(patchKey(cell, finer[f].label), static_cast<int>(patches.size()));
-        if (number == static_cast<int>(patches.size()))
-          patches.push_back({{cell[0], cell[1], cell[2]}, finer[f].label, PatchSums()});
-        else if (patches[number].cell[0] != cell[0] || patches[number].cell[1] != cell[1] ||
-                 patches[number].cell[2] != cell[2])
-          aliased = true;
-        parent[f] = number;
-      }
-      if (aliased)
-        by_points(); // the patch_of of the finer level are still there: by_points overwrites them
-      else
-        for (std::size_t i = 0; i < n; ++i)
-          if (usable[i])
-            patch_of[i] = parent[patch_of[i]];
-    }
-    // The sums, in point order.
-    needed.assign(patches.size(), 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!usable[i])
-        continue;
-      PatchSums& s = patches[patch_of[i]].sums;
-      const Eigen::Vector3d d = cloud[i].getVector3fMap().template cast<double>();
-      ++s.count;
-      s.sum += d;
-      s.sum_sq += d * d.transpose();
-      needed[patch_of[i]] |= !done[i];
-    }
+    if (level == 0 || aliased || !patchesOfParents(finer, usable, index, patches, patch_of, aliased))
+      patchesOfPoints(cloud, usable, size, index, patches, patch_of, aliased);
+    sumPatches(cloud, usable, done, patch_of, patches, needed);
     planes.assign(patches.size(), PatchPlane());
-    for (std::size_t k = 0; k < patches.size(); ++k) {
-      const PatchSums& s = patches[k].sums;
-      if (!needed[k] || s.count < options_.min_points)
-        continue;
-      PatchPlane& plane = planes[k];
-      const Eigen::Vector3d mean = s.sum / s.count;
-      const Eigen::Matrix3d covariance = s.sum_sq / s.count - mean * mean.transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
-      eigen.computeDirect(covariance);
-      const Eigen::Vector3d lambda = eigen.eigenvalues().cwiseMax(0.0); // ascending
-      const double planarity = lambda(1) > 0 ? (lambda(1) - lambda(0)) / lambda(1) : 0.0;
-      plane.is_plane = lambda(1) >= options_.line_ratio * lambda(2) && planarity >= options_.min_planarity;
-      plane.normal = eigen.eigenvectors().col(0).cast<float>().normalized();
-      plane.planarity = static_cast<float>(planarity);
-    }
+    for (std::size_t k = 0; k < patches.size(); ++k)
+      if (needed[k] && patches[k].sums.count >= options_.min_points)
+        planes[k] = patchPlane(patches[k].sums, options_.line_ratio, options_.min_planarity);
     for (std::size_t i = 0; i < n; ++i) {
       if (done[i])
         continue;
       const PatchPlane& plane = planes[patch_of[i]];
       if (!plane.is_plane)
         continue;
-      if (horizontal(cloud[i].label) && std::abs(plane.normal.z()) < min_up_cos)
+      if (isHorizontalLabel(cloud[i].label) && std::abs(plane.normal.z()) < min_up_cos)
         continue; // a floor patch leaning like a wall is a poor fit (a kerb, a step)
       normals[i].normal = plane.normal;
       normals[i].weight = plane.planarity;
@@ -265,7 +310,7 @@ LabelAwareNormals<PointT>::compute(const pcl::PointCloud<PointT>& cloud) const
     }
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (!done[i] && horizontal(cloud[i].label)) {
+    if (!done[i] && isHorizontalLabel(cloud[i].label)) {
       normals[i].normal = Eigen::Vector3f::UnitZ(); // the label says horizontal
       normals[i].weight = options_.horizontal_fallback_weight;
     }

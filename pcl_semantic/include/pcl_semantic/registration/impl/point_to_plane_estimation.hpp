@@ -60,6 +60,100 @@ skew(const Eigen::Vector3d& v)
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return m;
 }
+/// One pair, linearised about the current estimate (the factor: per-pair math, no sums).
+struct PairTerms
+{
+  Eigen::Vector3d p;      ///< the source point moved by the current estimate, T_c d
+  Eigen::Vector3d e;      ///< residual e = T_c d − m
+  Eigen::Vector3d normal; ///< the partner's n
+  double w;               ///< the partner's plane weight
+  double along_normal;    ///< n·e
+  double isotropic;       ///< 1 − w + ε
+  double g;               ///< robust weight, times the back-face fade
+};
+
+/// The factor of pair (p = T_c d, m) on the partner's `surface`, its back-face fade `face`.
+inline PairTerms
+linearizePair(const Eigen::Vector3d& p, const Eigen::Vector3d& m, const SurfaceNormal& surface, double epsilon,
+              double inv_kappa_sq, double face)
+{
+  PairTerms t;
+  t.p = p;
+  t.e = p - m;
+  t.normal = surface.normal.cast<double>();
+  t.w = surface.weight;
+  t.along_normal = t.normal.dot(t.e);
+  t.isotropic = 1.0 - t.w + epsilon;
+  const double r_sq = t.w * t.along_normal * t.along_normal + t.isotropic * t.e.squaredNorm(); // eᵀ Ω e
+  const double q = 1.0 + r_sq * inv_kappa_sq;
+  t.g = face / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²); back faces fade out
+  return t;
+}
+
+/// The reduction: adds one pair's g Jᵀ Ω J and g Jᵀ Ω e pieces to `sums` (Sums' layout).
+inline void
+addPair(Sums& sums, const PairTerms& t)
+{
+  const Eigen::Vector3d& p = t.p;
+  if (t.w > 0) {
+    const Eigen::Vector3d p_cross_n = p.cross(t.normal);
+    const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), t.normal.x(), t.normal.y(), t.normal.z()};
+    const double gw = t.g * t.w;
+    const double gw_e = gw * t.along_normal;
+    double gw_a[6];
+    for (int k = 0; k < 6; ++k)
+      gw_a[k] = gw * a[k];
+    double* h_col = sums.plane_h;
+    for (int j = 0; j < 6; ++j)
+      for (int k = j; k < 6; ++k)
+        *h_col++ += gw_a[k] * a[j]; // ((g w) a_k) a_j, as in (g w) a aᵀ, a = Jᵀ n = (p × n, n)
+    for (int k = 0; k < 6; ++k)
+      sums.plane_b[k] += gw_e * a[k];
+  }
+  const double c = t.g * t.isotropic; // the isotropic part c JᵀJ, c = g (1 − w + ε)
+  sums.c += c;
+  const double c_p[3] = {c * p.x(), c * p.y(), c * p.z()};
+  for (int k = 0; k < 3; ++k)
+    sums.c_p[k] += c_p[k];
+  sums.c_pp[0] += c_p[0] * p.x();
+  sums.c_pp[1] += c_p[1] * p.x();
+  sums.c_pp[2] += c_p[2] * p.x();
+  sums.c_pp[3] += c_p[1] * p.y();
+  sums.c_pp[4] += c_p[2] * p.y();
+  sums.c_pp[5] += c_p[2] * p.z();
+  const Eigen::Vector3d p_cross_e = p.cross(t.e);
+  for (int k = 0; k < 3; ++k) {
+    sums.c_p_cross_e[k] += c * p_cross_e[k];
+    sums.c_e[k] += c * t.e[k];
+  }
+}
+
+/// H and b from the sums: H = Σ g w a aᵀ + Σ c JᵀJ, JᵀJ = [[|p|² I − p pᵀ, [p]×], [−[p]×, I]];
+/// b likewise. The upper triangles are mirrored from the lower ones.
+inline void
+assembleSystem(const Sums& total, Eigen::Matrix<double, 6, 6>& h, Eigen::Matrix<double, 6, 1>& b)
+{
+  Eigen::Matrix<double, 6, 6> plane_h;
+  for (int j = 0, k = 0; j < 6; ++j)
+    for (int i = j; i < 6; ++i, ++k)
+      plane_h(i, j) = plane_h(j, i) = total.plane_h[k];
+  Eigen::Matrix3d c_pp;
+  c_pp << total.c_pp[0], total.c_pp[1], total.c_pp[2], //
+      total.c_pp[1], total.c_pp[3], total.c_pp[4],     //
+      total.c_pp[2], total.c_pp[4], total.c_pp[5];
+  const Eigen::Vector3d c_p(total.c_p[0], total.c_p[1], total.c_p[2]);
+  h = plane_h;
+  h.topLeftCorner<3, 3>() += c_pp.trace() * Eigen::Matrix3d::Identity() - c_pp;
+  h.topRightCorner<3, 3>() += skew(c_p);
+  h.bottomLeftCorner<3, 3>() -= skew(c_p);
+  h.bottomRightCorner<3, 3>() += total.c * Eigen::Matrix3d::Identity();
+  for (int k = 0; k < 6; ++k)
+    b(k) = total.plane_b[k];
+  for (int k = 0; k < 3; ++k) {
+    b(k) += total.c_p_cross_e[k];
+    b(3 + k) += total.c_e[k];
+  }
+}
 } // namespace point_to_plane_detail
 
 template <typename PointT, typename Scalar>
@@ -118,74 +212,14 @@ PointToPlaneEstimation<PointT, Scalar>::normalEquations(const Cloud& source, con
       }
       const Eigen::Vector3d p =
           rotation * source[pair.index_query].getVector3fMap().template cast<double>() + translation;
-      const Eigen::Vector3d e = p - target[pair.index_match].getVector3fMap().template cast<double>();
-      const SurfaceNormal& surface = normals[pair.index_match];
-      const Eigen::Vector3d normal = surface.normal.template cast<double>();
-      const double w = surface.weight;
-      const double along_normal = normal.dot(e);
-      const double isotropic = 1.0 - w + epsilon;
-      const double r_sq = w * along_normal * along_normal + isotropic * e.squaredNorm(); // eᵀ Ω e
-      const double q = 1.0 + r_sq * inv_kappa_sq;
-      const double g = face / (q * q); // Geman–McClure: ρ(r²) = r² / (1 + r²/κ²); back faces fade out
-      if (w > 0) {
-        const Eigen::Vector3d p_cross_n = p.cross(normal);
-        const double a[6] = {p_cross_n.x(), p_cross_n.y(), p_cross_n.z(), normal.x(), normal.y(), normal.z()};
-        const double gw = g * w;
-        const double gw_e = gw * along_normal;
-        double gw_a[6];
-        for (int k = 0; k < 6; ++k)
-          gw_a[k] = gw * a[k];
-        double* h_col = sums.plane_h;
-        for (int j = 0; j < 6; ++j)
-          for (int k = j; k < 6; ++k)
-            *h_col++ += gw_a[k] * a[j]; // ((g w) a_k) a_j, as in (g w) a aᵀ
-        for (int k = 0; k < 6; ++k)
-          sums.plane_b[k] += gw_e * a[k];
-      }
-      const double c = g * isotropic;
-      sums.c += c;
-      const double c_p[3] = {c * p.x(), c * p.y(), c * p.z()};
-      for (int k = 0; k < 3; ++k)
-        sums.c_p[k] += c_p[k];
-      sums.c_pp[0] += c_p[0] * p.x();
-      sums.c_pp[1] += c_p[1] * p.x();
-      sums.c_pp[2] += c_p[2] * p.x();
-      sums.c_pp[3] += c_p[1] * p.y();
-      sums.c_pp[4] += c_p[2] * p.y();
-      sums.c_pp[5] += c_p[2] * p.z();
-      const Eigen::Vector3d p_cross_e = p.cross(e);
-      for (int k = 0; k < 3; ++k) {
-        sums.c_p_cross_e[k] += c * p_cross_e[k];
-        sums.c_e[k] += c * e[k];
-      }
+      const Eigen::Vector3d m = target[pair.index_match].getVector3fMap().template cast<double>();
+      addPair(sums, linearizePair(p, m, normals[pair.index_match], epsilon, inv_kappa_sq, face));
     });
   };
   Sums total = sum_pairs(options_.reject_back_faces);
   if (options_.reject_back_faces && total.back_faces > options_.max_back_face_share * total.plane_pairs)
     total = sum_pairs(false); // the viewpoints cannot be the sensors: every pair counts
-
-  // H = Σ g w a aᵀ + Σ c JᵀJ, JᵀJ = [[|p|² I − p pᵀ, [p]×], [−[p]×, I]]; b likewise. The
-  // upper triangles are mirrored from the lower ones.
-  Matrix6d plane_h;
-  for (int j = 0, k = 0; j < 6; ++j)
-    for (int i = j; i < 6; ++i, ++k)
-      plane_h(i, j) = plane_h(j, i) = total.plane_h[k];
-  Eigen::Matrix3d c_pp;
-  c_pp << total.c_pp[0], total.c_pp[1], total.c_pp[2], //
-      total.c_pp[1], total.c_pp[3], total.c_pp[4],     //
-      total.c_pp[2], total.c_pp[4], total.c_pp[5];
-  const Eigen::Vector3d c_p(total.c_p[0], total.c_p[1], total.c_p[2]);
-  h = plane_h;
-  h.template topLeftCorner<3, 3>() += c_pp.trace() * Eigen::Matrix3d::Identity() - c_pp;
-  h.template topRightCorner<3, 3>() += skew(c_p);
-  h.template bottomLeftCorner<3, 3>() -= skew(c_p);
-  h.template bottomRightCorner<3, 3>() += total.c * Eigen::Matrix3d::Identity();
-  for (int k = 0; k < 6; ++k)
-    b(k) = total.plane_b[k];
-  for (int k = 0; k < 3; ++k) {
-    b(k) += total.c_p_cross_e[k];
-    b(3 + k) += total.c_e[k];
-  }
+  assembleSystem(total, h, b);
   return true;
 }
 
