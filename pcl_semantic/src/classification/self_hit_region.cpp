@@ -129,6 +129,16 @@ tooFewScansMessage(std::size_t n, int min_scans)
                     "put (" + std::to_string(min_scans) + " needed): nothing learned";
 }
 
+/// Why scans whose far voxels stayed put (`static_fraction` of them, `max_range` .. `far` m
+/// from the sensor, in `required` of `n` scans) learn nothing.
+std::string
+didNotMoveMessage(double static_fraction, double max_range, double far, int required, std::size_t n)
+{
+  return number(100.0 * static_fraction) + " % of the voxels " + number(max_range) + " .. " + number(far) +
+         " m from the sensor are the same in " + std::to_string(required) + " of " + std::to_string(n) +
+         " scans: the scans did not move, nothing learned";
+}
+
 /// How many scans occupy each voxel.
 std::unordered_map<std::int64_t, int>
 scansPerVoxel(const std::vector<std::unordered_set<std::int64_t>>& voxels)
@@ -346,9 +356,7 @@ SelfHitRegion::learn(const std::vector<Cloud::ConstPtr>& scans)
   // Motion check: beyond any robot, the world must change between the scans.
   static_fraction_ = persistent.far_occupied ? double(persistent.far_persistent) / persistent.far_occupied : 0.0;
   if (static_fraction_ > kMaxStaticFraction) {
-    learn_message_ = number(100.0 * static_fraction_) + " % of the voxels " + number(max_range_) + " .. " +
-                     number(far) + " m from the sensor are the same in " + std::to_string(required) + " of " +
-                     std::to_string(n) + " scans: the scans did not move, nothing learned";
+    learn_message_ = didNotMoveMessage(static_fraction_, max_range_, far, required, n);
     floor_level_ = ceiling_level_ = std::nan("");
     return false;
   }

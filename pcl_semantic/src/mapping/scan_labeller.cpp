@@ -82,8 +82,13 @@ ScanLabeller::mapPoints(const LabelledCloud::Ptr& reduced, const LabelledCloud& 
   if (!median || reduction_.getMedianFilter())
     return reduced;
   LabelledCloud::Ptr filtered(new LabelledCloud); // raw points matched: a filtered map
-  LabelPreservingReduction map_reduction = map_reduction_; // a copy: this is const, filter() is not
-  reduce(map_reduction, labelled, *filtered);
+  // A fresh filter with the map's settings: this is const, a filter's input and indices are not.
+  LabelPreservingReduction median_only;
+  median_only.setVoxelSize(map_reduction_.getVoxelSize());
+  median_only.setMedianFilter(map_reduction_.getMedianFilter());
+  median_only.setMedianJump(map_reduction_.getMedianJump());
+  median_only.setProfileAxis(map_reduction_.getProfileAxis());
+  reduce(median_only, labelled, *filtered);
   return filtered;
 }
 
