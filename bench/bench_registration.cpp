@@ -36,13 +36,19 @@
 
 #include <pcl/console/print.h>
 
+#include <csignal>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
+#include <tuple>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 using namespace pcl_semantic;
 using namespace pcl_semantic::bench;
@@ -64,6 +70,9 @@ const char* kUsage =
     "  --quick          8 scans, 1 run\n"
     "  --ours-only      skip the peers\n"
     "  --plane-sweep    only the point-to-plane defaults and each of their values changed alone (1 thread)\n"
+    "  --busy-core      only the defaults with another process spinning on one core (not pinned): 1 thread,\n"
+    "                   2 threads and the default thread count (ThreadBudget), alternating, each --repeat\n"
+    "                   times; and the last two on a quiet machine\n"
     "  --wait-quiet LOAD  first wait (up to 10 min) for the 1-minute load average to fall below LOAD\n"
     "  --json FILE      all numbers, per pair too\n"
     "  --md FILE        the tables as printed\n"
@@ -905,6 +914,84 @@ header(const Sequence& seq, const std::string& scene, int seed, int repeat, doub
   return md.str();
 }
 
+/// Another process keeping one core busy while it lives (a spinning loop, not pinned).
+class Spinner
+{
+public:
+  Spinner() : pid_(fork())
+  {
+    if (pid_ == 0) {
+      volatile unsigned long n = 0;
+      for (;;)
+        n = n + 1;
+    }
+    if (pid_ < 0)
+      throw std::runtime_error("bench_registration: cannot fork the spinning process");
+  }
+  ~Spinner()
+  {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+  Spinner(const Spinner&) = delete;
+  Spinner& operator=(const Spinner&) = delete;
+
+private:
+  pid_t pid_;
+};
+
+/// The defaults with one core kept busy by another process: 1 thread, 2 threads and the
+/// default (ThreadBudget), in alternating runs (spinner started afresh for each), then the 2-
+/// thread and default runs on the quiet machine. Median time per pair over all runs.
+std::string
+busyCoreTable(const Sequence& seq, int repeat)
+{
+  struct Row
+  {
+    std::string name;
+    int threads; ///< setNumberOfThreads
+    bool busy;
+    Method method;
+  };
+  std::vector<Row> rows;
+  for (const auto& [name, threads, busy] : std::vector<std::tuple<std::string, int, bool>>{
+           {"defaults, 1 thread, one core busy", 1, true},
+           {"defaults, 2 threads, one core busy", 2, true},
+           {"defaults (threads: ThreadBudget), one core busy", 0, true},
+           {"defaults, 2 threads, quiet", 2, false},
+           {"defaults (threads: ThreadBudget), quiet", 0, false}}) {
+    const int t = threads;
+    rows.push_back({name, threads, busy, ourMethod(seq.all, name, name, "", [t](Icp& icp) {
+                      if (t > 0)
+                        icp.setNumberOfThreads(t);
+                    })});
+  }
+  std::vector<std::vector<double>> ms(rows.size());
+  for (int r = 0; r < repeat; ++r)
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      std::unique_ptr<Spinner> spinner;
+      if (rows[i].busy) {
+        spinner = std::make_unique<Spinner>();
+        Stopwatch settle; // the spinner running before the first pair, as a user's other job
+        while (settle.elapsedMs() < 200) {
+        }
+      }
+      for (const auto& p : seq.pairs) {
+        const Stopwatch watch;
+        rows[i].method.run(p);
+        ms[i].push_back(watch.elapsedMs());
+      }
+      std::cerr << "  run " << r + 1 << "/" << repeat << "  " << rows[i].name << "\n";
+    }
+  std::ostringstream md;
+  md << "| threads | another process | median ms / pair | × 1 thread (busy) |\n|---|---|---:|---:|\n";
+  const double one = median(ms[0]);
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    md << "| " << rows[i].name << " | " << (rows[i].busy ? "spinning on one core" : "none") << " | "
+       << fmt(median(ms[i]), 1) << " | " << fmt(median(ms[i]) / one, 2) << " |\n";
+  return md.str();
+}
+
 int
 body(const CommandLine& cl)
 {
@@ -918,6 +1005,22 @@ body(const CommandLine& cl)
   pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
 
   const Sequence seq = makeSequence(scene, num_scans, seed);
+  if (cl.has("--busy-core")) {
+    if (cl.has("--wait-quiet"))
+      waitForQuiet(cl.getNumber("--wait-quiet", 1.0, 0.0, 1000.0), 600.0);
+    const std::string load_start = loadAverage();
+    const std::string table = busyCoreTable(seq, repeat);
+    std::ostringstream md;
+    md << "# Registration on a busy machine\n\nCommand: `" << g_command << "`\n\n" << seq.pairs.size()
+       << " consecutive pairs of the simulated " << scene << " (seed " << seed << "), all points, from odometry, "
+       << "our defaults; " << repeat << " alternating runs per row; load average at the start " << load_start
+       << ", at the end " << loadAverage() << ". The spinning process is started afresh for each run, 0.2 s "
+       << "before its first pair.\n\n" << table;
+    std::cout << md.str();
+    if (cl.has("--md"))
+      writeText(cl.get("--md", ""), md.str());
+    return 0;
+  }
   std::vector<Method> methods;
   for (const PointSet* set : {&seq.all, &seq.reduced}) {
     if (cl.has("--plane-sweep")) {
@@ -971,7 +1074,7 @@ main(int argc, char** argv)
   g_command = "bench_registration";
   for (int i = 1; i < argc; ++i)
     g_command += std::string(" ") + argv[i];
-  return runTool("bench_registration", kUsage, body, argc, argv, {"--quick", "--ours-only", "--plane-sweep"},
+  return runTool("bench_registration", kUsage, body, argc, argv, {"--quick", "--ours-only", "--plane-sweep", "--busy-core"},
                  {"--scene", "--scans", "--seed", "--repeat", "--method-budget", "--wait-quiet", "--json", "--md",
                   "--dat"});
 }

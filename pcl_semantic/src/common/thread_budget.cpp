@@ -22,6 +22,12 @@ struct Sample
   bool valid = false;
 };
 
+double
+wallSeconds()
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 Sample
 readSample()
 {
@@ -38,7 +44,7 @@ readSample()
   if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t) != 0)
     return s;
   s.own = t.tv_sec + t.tv_nsec * 1e-9;
-  s.wall = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  s.wall = wallSeconds();
   s.valid = true;
   return s;
 }
@@ -47,6 +53,7 @@ constexpr double kWindow = 0.05; // s: /proc/stat counts in 10 ms ticks
 std::mutex sample_mutex;
 Sample last_sample;                 // the start of the current window
 std::atomic<double> others_busy{0}; // cores, over the last complete window
+bool unreadable = false;            // no /proc/stat (not Linux): OpenMP's count
 } // namespace
 
 int
@@ -67,17 +74,21 @@ threadsToUse(int requested)
   if (available <= 1)
     return available;
   {
+    // /proc/stat is read once per window, not per region (a read costs tens of µs; an ICP
+    // iteration starts two regions).
     std::lock_guard<std::mutex> lock(sample_mutex);
-    const Sample now = readSample();
-    if (!now.valid)
+    if (unreadable)
       return available;
-    if (!last_sample.valid) {
-      last_sample = now;
-    }
-    else if (now.wall - last_sample.wall >= kWindow) {
-      const double wall = now.wall - last_sample.wall;
-      const double others = (now.machine_busy - last_sample.machine_busy) - (now.own - last_sample.own);
-      others_busy = others / wall;
+    if (!last_sample.valid || wallSeconds() - last_sample.wall >= kWindow) {
+      const Sample now = readSample();
+      if (!now.valid) {
+        unreadable = true;
+        return available;
+      }
+      if (last_sample.valid) {
+        const double others = (now.machine_busy - last_sample.machine_busy) - (now.own - last_sample.own);
+        others_busy = others / (now.wall - last_sample.wall);
+      }
       last_sample = now;
     }
   }

@@ -3,6 +3,8 @@
 /// The fixed-block reduction of the estimators (ArunTransformationEstimation,
 /// PointToPlaneEstimation): sums whose value does not depend on the thread count.
 
+#include <pcl_semantic/common/thread_budget.h>
+
 #include <algorithm>
 #include <cstddef>
 #include <vector>
@@ -17,7 +19,8 @@ namespace pcl_semantic
 constexpr std::size_t kSumBlock = 1024;
 
 /// Σ over items [0, n) of add(sums, i), summed in fixed blocks of kSumBlock items (the blocks
-/// in parallel over `threads` OpenMP threads, 0 = OpenMP's default, 1 = no parallel region),
+/// in parallel over `threads` OpenMP threads, 0 = the default (threadsToUse: OpenMP's, less
+/// the cores other processes keep busy), 1 = no parallel region),
 /// then the blocks in order with Sums::add: the same bits for any thread count. `Sums()` is
 /// the zero.
 template <typename Sums, typename AddItem>
@@ -39,7 +42,7 @@ blockSums(std::size_t n, int threads, const AddItem& add)
       add(sums, i);
   };
 #ifdef _OPENMP
-  const int team = threads > 0 ? threads : omp_get_max_threads();
+  const int team = threadsToUse(threads);
   if (team > 1) {
 #pragma omp parallel for schedule(static) num_threads(team)
     for (std::ptrdiff_t b = 0; b < static_cast<std::ptrdiff_t>(blocks); ++b)

@@ -31,7 +31,8 @@ struct PairingQuery
   const pcl::Indices* indices = nullptr;
   /// Pair points labelled artefact (robot, scanner mount) too.
   bool match_artefacts = false;
-  /// OpenMP threads, 0 = OpenMP's default. The result does not depend on it.
+  /// OpenMP threads, 0 = the default (threadsToUse: OpenMP's, less the cores other processes
+  /// keep busy). The result does not depend on it.
   int threads = 0;
 
   /// The per-call search parameters of the trees.

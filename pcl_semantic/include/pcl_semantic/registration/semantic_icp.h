@@ -183,7 +183,8 @@ public:
   const std::vector<SurfaceNormal>& getTargetNormals() const { return target_normals_; }
 
   /// Threads for the pairing and for an ArunTransformationEstimation (the default estimator),
-  /// 0 = OpenMP default.
+  /// 0 = the default: OpenMP's, less the cores other processes keep busy (threadsToUse, see
+  /// thread_budget.h); a count > 0 is used as it is.
   void setNumberOfThreads(int threads) { threads_ = threads; }
 
   /// Mean squared distance from the aligned source points to their same-label nearest target

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_semantic/common/thread_budget.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 
 #include <algorithm>
@@ -29,7 +30,7 @@ inline int
 threadsFor(const PairingQuery& query)
 {
 #ifdef _OPENMP
-  return query.threads > 0 ? query.threads : omp_get_max_threads();
+  return threadsToUse(query.threads); // 0: OpenMP's, less the cores other processes keep busy
 #else
   return 1;
 #endif
