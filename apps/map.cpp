@@ -56,8 +56,8 @@ const char* kUsage =
     "  --no-semantic         one kd-tree of all points instead of the forest\n"
     "  --paper               the paper's method exactly (ScanMapper::Options::paper and the\n"
     "                        paper's gradient rule): approximate forest (or tree, --no-semantic)\n"
-    "                        by plain descent, 0.15 m for 15 iterations then 0.05 m, no\n"
-    "                        acceleration, no early drop, no refinement, SVD, the whole metascan\n"
+    "                        with approximate answers, 0.15 m for 15 iterations then 0.05 m, no\n"
+    "                        acceleration, no early drop, SVD, the whole metascan\n"
     "                        of every point; the settings file's keys still apply, but not\n"
     "                        another search or metric\n"
     "  --no-loop-closing     do not look for revisited places (key loop_closing; default: a scan\n"
@@ -72,10 +72,9 @@ const char* kUsage =
     "  --quiet               no progress bar\n"
     "settings file keys (besides paper, metric, semantic, metascan, reduce, global, robot_box,\n"
     "as the flags above; booleans true|false):\n"
-    "  search = cached|approximate|exact   nearest neighbours (default cached: the paper's\n"
-    "                        approximate answers with the leaf cache; approximate: without it,\n"
-    "                        the same pairs; --paper: approximate)\n"
-    "  refine = true         after approximate convergence, iterate on with exact search\n"
+    "  search = approximate|exact   nearest neighbours (default approximate: the paper's\n"
+    "                        approximate answers, through a cache per point; exact: with\n"
+    "                        backtracking, for comparison)\n"
     "  max_iterations = N    ICP iteration cap (default 50)\n"
     "  schedule = ITER:METRES,...   d_max steps where odometry gives the guess (default the\n"
     "                        metric's: point to plane 0:0.3,5:0.25, point to point and --paper\n"
@@ -178,21 +177,6 @@ struct MapSettings
   std::shared_ptr<const Settings> settings; ///< where each value came from
 };
 
-/// The metric and what follows from it (schedule, back faces, the metascan's median, the
-/// adaptive last d_max): the defaults the other keys may override.
-void
-applyMetric(ScanMapper::Options& options, ErrorMetric metric)
-{
-  options.metric = metric;
-  options.schedule = DistanceSchedule::withGuess(metric).steps();
-  if (metric == ErrorMetric::PointToPoint) { // as Options::paper(): see ScanMapper::Visibility, LocalMap
-    options.visibility.cull_back_faces = false;
-    options.local_map.median = false;
-  }
-  options.adaptive.final_max_distance =
-      metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
-}
-
 /// ScanMapper's options: defaults < the paper preset < the settings file < the flags.
 ScanMapper::Options
 mapperOptions(const Settings& s, bool paper)
@@ -202,21 +186,26 @@ mapperOptions(const Settings& s, bool paper)
   if (s.given("metric")) {
     ErrorMetric metric = ErrorMetric::PointToPlane;
     parseErrorMetric(s.text("metric", ""), metric); // checked when read
-    applyMetric(options, metric);
+    options.setMetric(metric); // and what follows from it: the defaults the other keys may override
   }
-  options.semantic = s.boolean("semantic", options.semantic);
+  options.icp.semantic = s.boolean("semantic", options.icp.semantic);
   options.metascan = s.boolean("metascan", options.metascan);
   options.voxel_size = s.number("reduce", options.voxel_size);
   options.global_relaxation = s.boolean("global", options.global_relaxation);
   options.loop_closure.enabled = s.boolean("loop_closing", options.loop_closure.enabled);
   if (s.given("search"))
-    options.search_mode = searchModeOf(s.text("search", ""));
-  options.exact_refinement = s.boolean("refine", options.exact_refinement);
-  options.max_iterations = s.integer("max_iterations", options.max_iterations);
+    options.icp.search_mode = searchModeOf(s.text("search", ""));
+  options.icp.max_iterations = s.integer("max_iterations", options.icp.max_iterations);
   if (s.given("schedule")) {
-    options.schedule.clear();
+    std::vector<DistanceStep> schedule;
     for (const auto& [iteration, metres] : parseDistanceSchedule(s.where("schedule"), s.text("schedule", "")))
-      options.schedule.push_back({iteration, metres});
+      schedule.push_back({iteration, metres});
+    try {
+      options.icp.schedule = DistanceSchedule(schedule);
+    }
+    catch (const InputError& e) {
+      throw UsageError(s.where("schedule") + ": " + e.what());
+    }
   }
   options.local_map.voxel_size = s.number("metascan_voxel", options.local_map.voxel_size);
   options.local_map.crop = !s.boolean("whole_metascan", !options.local_map.crop);
@@ -248,17 +237,16 @@ parseSettings(const CommandLine& cl)
   const ScanMapper::Options& o = m.options;
   const auto yes = [](bool b) { return std::string(b ? "true" : "false"); };
   m.in_effect = {{"paper", yes(m.paper)},
-                 {"metric", errorMetricName(o.metric)},
-                 {"semantic", yes(o.semantic)},
+                 {"metric", errorMetricName(o.icp.metric)},
+                 {"semantic", yes(o.icp.semantic)},
                  {"robot_box", m.self_hits.robot_box.empty() ? "none" : m.self_hits.robot_box},
                  {"metascan", yes(o.metascan)},
                  {"reduce", settingNumber(o.voxel_size)},
                  {"global", yes(o.global_relaxation)},
                  {"loop_closing", yes(o.loop_closure.enabled)},
-                 {"search", searchModeName(o.search_mode)},
-                 {"refine", yes(o.exact_refinement)},
-                 {"max_iterations", std::to_string(o.max_iterations)},
-                 {"schedule", scheduleText(o.schedule)},
+                 {"search", searchModeName(o.icp.search_mode)},
+                 {"max_iterations", std::to_string(o.icp.max_iterations)},
+                 {"schedule", scheduleText(o.icp.schedule.steps())},
                  {"profile_axis", m.axis},
                  {"artefacts", yes(m.self_hits.artefacts)},
                  {"metascan_voxel", settingNumber(o.local_map.voxel_size)},
@@ -279,7 +267,7 @@ void
 writeScanRecord(JsonWriter& json, const ScanMapper::ScanRecord& r, int index, const std::string& file, bool first,
                 const std::vector<ScanMapper::Loop>& loops)
 {
-  int exact_iterations = 0; // --exact, or the --refine tail
+  int exact_iterations = 0; // search = exact
   for (const auto& it : r.registration.per_iteration)
     exact_iterations += it.exact_search ? 1 : 0;
   json.beginObject(true)
@@ -429,7 +417,7 @@ void
 writeMapperSettings(JsonWriter& json, const ScanMapper& mapper)
 {
   const ScanMapper::Options& o = mapper.getOptions();
-  json.member("metric", errorMetricName(o.metric));
+  json.member("metric", errorMetricName(o.icp.metric));
   json.member("elevation_offset_deg", o.elevation_offset * 180.0 / M_PI); // ElevationOffset: 0 = not corrected
   json.key("metascan").beginObject(true).member("enabled", o.metascan).member("crop", o.local_map.crop)
       .member("margin_m", o.local_map.margin).member("voxel_size_m", o.local_map.voxel_size)

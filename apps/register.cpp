@@ -5,7 +5,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/pcd_header_check.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
-#include <pcl_semantic/registration/paper_preset.h>
+#include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/io/sequence_io.h>
 
@@ -37,9 +37,9 @@ const char* kUsage =
     "                         distances along the target's label-aware normals, robust weights,\n"
     "                         point to point in the coarse d_max steps; point-to-point: the paper's)\n"
     "  --no-semantic          one kd-tree of all points instead of the forest\n"
-    "  --paper                the paper's method exactly (setPaperPreset): approximate forest (or\n"
-    "                         tree, --no-semantic) by plain descent, no acceleration, d_max 0.15 m\n"
-    "                         for all of the first 15 iterations then 0.05 m, no refinement, SVD;\n"
+    "  --paper                the paper's method exactly (IcpSettings::paper): approximate forest\n"
+    "                         (or tree, --no-semantic), no acceleration, d_max 0.15 m for all of\n"
+    "                         the first 15 iterations then 0.05 m, SVD;\n"
     "                         all points; the paper's gradient rule for unlabelled scans; the\n"
     "                         settings file's keys still apply, but not another search or metric\n"
     "  --robot-box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX   unlabelled scans: the robot's box in the\n"
@@ -47,10 +47,9 @@ const char* kUsage =
     "                         scans are too few to learn the robot from)\n"
     "settings file keys (besides paper, metric, semantic, robot_box, as the flags above;\n"
     "booleans true|false):\n"
-    "  search = cached|approximate|exact   nearest neighbours (default cached: the paper's\n"
-    "                         approximate answers with the leaf cache; approximate: without it,\n"
-    "                         the same pairs; --paper: approximate)\n"
-    "  refine = true          after approximate convergence, iterate on with exact search\n"
+    "  search = approximate|exact   nearest neighbours (default approximate: the paper's\n"
+    "                         approximate answers, through a cache per point; exact: with\n"
+    "                         backtracking, for comparison)\n"
     "  all_points = true      pair every source point in every iteration (default with point to\n"
     "                         plane: every 8th until the last d_max settles under 5x the epsilons,\n"
     "                         then all of them)\n"
@@ -172,31 +171,31 @@ readGuess(const std::string& path)
   return m.cast<float>();
 }
 
-/// The ICP as the settings ask: defaults < the paper preset < the settings file < the flags;
-/// without a guess (and no schedule given) the wide schedule.
-void
-configureIcp(Icp& icp, const Settings& s, bool has_guess)
+/// The ICP's settings as the settings ask: defaults < the paper preset < the settings file <
+/// the flags; without a guess (and no schedule given) the wide schedule.
+IcpSettings
+icpSettings(const Settings& s, bool has_guess)
 {
   const bool paper = s.boolean("paper", false);
   ErrorMetric metric = ErrorMetric::PointToPlane;
   parseErrorMetric(s.text("metric", paper ? "point-to-point" : "point-to-plane"), metric); // checked when read
-  icp.setErrorMetric(metric);
+  IcpSettings settings;
+  settings.setMetric(metric);
   const bool semantic = s.boolean("semantic", true);
   if (paper)
-    setPaperPreset(icp, semantic);
-  icp.setSemantic(semantic);
+    settings.setPaperMethod(semantic);
+  settings.semantic = semantic;
   if (s.given("search"))
-    icp.setSearchMode(searchModeOf(s.text("search", "")));
-  icp.setExactRefinement(s.boolean("refine", false) && !paper);
+    settings.search_mode = searchModeOf(s.text("search", ""));
   if (s.boolean("all_points", false))
-    icp.setSourceSubset(SourceSubset{1, 1.0});
-  icp.setMaximumIterations(s.integer("max_iterations", 50));
+    settings.source_subset = SourceSubset{1, 1.0};
+  settings.max_iterations = s.integer("max_iterations", settings.max_iterations);
   if (s.given("schedule")) {
-    std::vector<Icp::DistanceStep> schedule;
+    std::vector<DistanceStep> schedule;
     for (const auto& [iteration, metres] : parseDistanceSchedule(s.where("schedule"), s.text("schedule", "")))
       schedule.push_back({iteration, metres});
     try {
-      icp.setMaxDistanceSchedule(schedule);
+      settings.schedule = DistanceSchedule(schedule);
     }
     catch (const InputError& e) {
       throw UsageError(s.where("schedule") + ": " + e.what());
@@ -204,8 +203,9 @@ configureIcp(Icp& icp, const Settings& s, bool has_guess)
   }
   else if (!paper && !has_guess) {
     // No guess: the identity may be as far off as a car's sweep-to-sweep motion, so start wide.
-    icp.setMaxDistanceSchedule(DistanceSchedule::withoutGuess(icp.getErrorMetric()).steps());
+    settings.schedule = DistanceSchedule::withoutGuess(settings.metric);
   }
+  return settings;
 }
 
 /// Each key's value in effect, as the settings file spells it.
@@ -218,7 +218,6 @@ settingsInEffect(Icp& icp, bool paper, const SelfHitChoice& self_hits, const std
           {"semantic", yes(icp.getSemantic())},
           {"robot_box", self_hits.robot_box.empty() ? "none" : self_hits.robot_box},
           {"search", searchModeName(icp.getSearchMode())},
-          {"refine", yes(icp.getExactRefinement())},
           {"max_iterations", std::to_string(icp.getMaximumIterations())},
           {"schedule", scheduleText(icp.getMaxDistanceSchedule())},
           {"profile_axis", axis},
@@ -254,8 +253,8 @@ run(const CommandLine& cl)
   checkPaperConflicts(s);
   const bool paper = s.boolean("paper", false);
   const std::string axis = s.text("profile_axis", "columns");
-  Icp icp;
-  configureIcp(icp, s, cl.has("--guess"));
+  Icp icp; // its default estimator is the paper's SVD (ArunTransformationEstimation)
+  icp.setSettings(icpSettings(s, cl.has("--guess")));
   const SelfHitChoice self_hit_choice{s.boolean("artefacts", true), s.text("robot_box", ""), false,
                                       s.given("artefacts") ? s.quote("artefacts") : std::string()};
   const Eigen::Matrix4f guess = cl.has("--guess") ? readGuess(cl.get("--guess", "")) : Eigen::Matrix4f::Identity();

@@ -194,9 +194,6 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                               [](Icp& icp) { icp.setAcceleration(false); }));
   methods.push_back(ourMethod(set, "defaults, early drop off", "default-nodrop", "source subset, leaf cache, acceleration, 2 threads",
                               [](Icp& icp) { icp.setAdvanceOnConvergence(false); }));
-  methods.push_back(ourMethod(set, "defaults, plain descent (no leaf cache)", "default-plain",
-                              "source subset, acceleration, early drop, 2 threads",
-                              [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Approximate); }));
   methods.push_back(ourMethod(set, "defaults, exact search", "default-exact", "exact search, source subset, acceleration, early drop, 2 threads",
                               [](Icp& icp) { icp.setSearchMode(Icp::SearchMode::Exact); }));
   methods.push_back(ourMethod(set, "defaults, source subset off (all points in every iteration)", "default-nosubset",
@@ -208,8 +205,6 @@ addOurMethods(const PointSet& set, std::vector<Method>& methods, const PointSet*
                                 icp.setSourceSubset(SourceSubset{1, 1.0});
                                 icp.setNumberOfThreads(1);
                               }));
-  methods.push_back(ourMethod(set, "defaults + exact refinement", "default-refine", all_extras + ", exact refinement",
-                              [](Icp& icp) { icp.setExactRefinement(true); }));
   // The metric and its schedule, each changed alone.
   const std::string point_extras = "leaf cache, acceleration, early drop, 2 threads"; // no subset: SourceSubset
   methods.push_back(ourMethod(set, "defaults, point-to-point metric and the paper's schedule", "default-p2p", point_extras,

@@ -385,7 +385,7 @@ TEST_F(BadInputApps, MapRejectsUnwritableOutputAndBadFlags)
   expectUsageError("map", runTool("map", {seq, "--out", out, "--profile-axis", "rows"}, cwd),
                    "--profile-axis is now the settings file key `profile_axis = columns|rows`");
   const std::string bad_config = dir_ / "bad.conf";
-  writeText(bad_config, "search = cached\nprofile_axis = diagonal\n");
+  writeText(bad_config, "search = exact\nprofile_axis = diagonal\n");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--config", bad_config}, cwd),
                    bad_config + ":2: profile_axis must be columns or rows, got 'diagonal'");
   expectUsageError("map", runTool("map", {seq, "--out", out, "--config", dir_ / "no.conf"}, cwd),

@@ -15,6 +15,16 @@ using Verdict = ConvergenceRule::Verdict;
 
 namespace
 {
+/// A loop under the paper's schedule {0: 0.15, 15: 0.05} and no subset.
+Core
+paperCore()
+{
+  Core core;
+  core.settings.schedule = IcpSettings::paperSchedule();
+  core.settings.source_subset = SourceSubset{1, 1.0};
+  return core;
+}
+
 Eigen::Matrix4f
 pose(float yaw_deg, float x, float y, float z)
 {
@@ -192,8 +202,8 @@ TEST(BeslMcKayAcceleration, JumpsAheadAlongAValley)
 TEST(IcpCore, ConvergesToTheTruthUnderTheSchedule)
 {
   const Problem problem;
-  Core core;
-  core.search_mode = IcpSearchMode::Exact;
+  Core core = paperCore();
+  core.settings.search_mode = IcpSearchMode::Exact;
   Eigen::Matrix4f estimate;
   const RegistrationResult r =
       core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
@@ -211,13 +221,13 @@ TEST(IcpCore, ConvergesToTheTruthUnderTheSchedule)
   EXPECT_GT(r.pairs_per_label[1], 0u);
 }
 
-TEST(IcpCore, StopsAtTheCapOnTooFewPairsAndRefinesWithExactSearch)
+TEST(IcpCore, StopsAtTheCapOrOnTooFewPairs)
 {
   const Problem problem;
   Eigen::Matrix4f estimate;
   const auto acceleration = BeslMcKayAcceleration<float>(2.0);
-  Core capped;
-  capped.max_iterations = 2;
+  Core capped = paperCore();
+  capped.settings.max_iterations = 2;
   RegistrationResult r = capped.align(problem.pairer(), problem.estimator(), acceleration,
                                       Eigen::Matrix4f::Identity(), estimate);
   EXPECT_FALSE(r.converged);
@@ -226,12 +236,12 @@ TEST(IcpCore, StopsAtTheCapOnTooFewPairsAndRefinesWithExactSearch)
   // The cap came at the paper's first step: the reason says the final d_max was never used.
   EXPECT_EQ(r.stop_reason, "iteration cap (2 iterations) before the last d_max: at step 1 of 2 (d_max 0.15 m), "
                            "the final 0.05 m was never used");
-  EXPECT_GT(r.cache_hit_rate, 0.0) << "cached search is the default";
+  EXPECT_GT(r.cache_hit_rate, 0.0) << "the approximate search runs through the cache";
 
   // At the last step: still moving, with the numbers the test saw.
-  Core one_step;
-  one_step.schedule = DistanceSchedule::constant(0.15);
-  one_step.max_iterations = 2;
+  Core one_step = paperCore();
+  one_step.settings.schedule = DistanceSchedule::constant(0.15);
+  one_step.settings.max_iterations = 2;
   r = one_step.align(problem.pairer(), problem.estimator(), acceleration, Eigen::Matrix4f::Identity(), estimate);
   EXPECT_EQ(r.stop, StopReason::IterationCap);
   EXPECT_EQ(r.stop_reason.rfind("iteration cap (2 iterations), still moving: the last step moved ", 0), 0u)
@@ -239,29 +249,19 @@ TEST(IcpCore, StopsAtTheCapOnTooFewPairsAndRefinesWithExactSearch)
   EXPECT_GT(r.last_translation_change + r.last_rotation_change, 0.0);
   EXPECT_GT(r.last_relative_mse_change, 1e-6) << "not settled by the MSE either";
 
-  Core far;
+  Core far = paperCore();
   r = far.align(problem.pairer(), problem.estimator(), acceleration, pose(0.f, 5.f, 0.f, 0.f), estimate);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.iterations, 1);
   EXPECT_EQ(r.stop, StopReason::TooFewPairs);
   EXPECT_EQ(r.stop_reason.rfind("too few pairs: 0 within d_max 0.15 m at iteration 1, at least 3 needed (the guess "
                                 "is further off than d_max", 0), 0u) << r.stop_reason;
-
-  Core refined;
-  refined.search_mode = IcpSearchMode::Approximate;
-  refined.exact_refinement = true;
-  r = refined.align(problem.pairer(), problem.estimator(), acceleration, Eigen::Matrix4f::Identity(), estimate);
-  EXPECT_TRUE(r.converged);
-  EXPECT_EQ(r.stop_reason, "converged (exact refinement)");
-  EXPECT_FALSE(r.per_iteration.front().exact_search);
-  EXPECT_TRUE(r.per_iteration.back().exact_search);
-  EXPECT_EQ(r.cache_hit_rate, 0.0);
 }
 
 TEST(IcpCore, CallbacksSeeEveryIterationAndRejectionIsUsed)
 {
   const Problem problem;
-  Core core;
+  Core core = paperCore();
   int rejections = 0, observations = 0;
   Core::Callbacks callbacks;
   callbacks.reject = [&](const Eigen::Matrix4f&, LabelPairs& pairs) {
@@ -323,10 +323,10 @@ TEST(IcpCore, SourceSubsetFindsTheWayAndAllPointsSetTheAnswer)
   pcl::Indices all(problem.source->size());
   for (std::size_t i = 0; i < all.size(); ++i)
     all[i] = static_cast<pcl::index_t>(i);
-  Core core;
-  core.search_mode = IcpSearchMode::Exact; // the pairs of random points, not the tree's buckets
-  core.pairing.indices = &all;
-  core.source_subset = SourceSubset{8, 5.0}; // 12000 points: stride 2
+  Core core = paperCore();
+  core.settings.search_mode = IcpSearchMode::Exact; // the pairs of random points, not the tree's buckets
+  core.indices = &all;
+  core.settings.source_subset = SourceSubset{8, 5.0}; // 12000 points: stride 2
   Eigen::Matrix4f estimate;
   const RegistrationResult r = core.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
                                           Eigen::Matrix4f::Identity(), estimate);
@@ -346,13 +346,13 @@ TEST(IcpCore, SourceSubsetFindsTheWayAndAllPointsSetTheAnswer)
   EXPECT_FALSE(r.per_iteration.back().subset);
 
   // Without source indices (or with stride 1) every iteration pairs all points.
-  Core plain;
-  plain.source_subset = SourceSubset{8, 5.0};
+  Core plain = paperCore();
+  plain.settings.source_subset = SourceSubset{8, 5.0};
   const RegistrationResult p = plain.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
                                            Eigen::Matrix4f::Identity(), estimate);
   EXPECT_EQ(p.subset_iterations, 0);
-  Core invalid;
-  invalid.source_subset = SourceSubset{0, 5.0};
+  Core invalid = paperCore();
+  invalid.settings.source_subset = SourceSubset{0, 5.0};
   EXPECT_THROW(invalid.align(problem.pairer(), problem.estimator(), BeslMcKayAcceleration<float>(2.0),
                              Eigen::Matrix4f::Identity(), estimate),
                InputError);

@@ -77,7 +77,6 @@ TEST(PaperPreset, SwitchesOffEveryAdditionAndSetsThePapersSchedule)
   EXPECT_TRUE(icp.getSemantic());
   EXPECT_EQ(icp.getSearchMode(), IcpSearchMode::Approximate);
   EXPECT_FALSE(icp.getAcceleration());
-  EXPECT_FALSE(icp.getExactRefinement());
   EXPECT_FALSE(icp.getConvergenceRule().advance_on_convergence);
   const auto schedule = icp.getMaxDistanceSchedule();
   ASSERT_EQ(schedule.size(), 2u);
@@ -154,19 +153,25 @@ TEST(PaperPreset, GivesTheSameResultAsTheSettingsSpelledOut)
 TEST(PaperPreset, ScanMapperOptionsReachTheIcp)
 {
   const ScanMapper::Options paper = ScanMapper::Options::paper();
-  EXPECT_TRUE(paper.semantic);
-  EXPECT_EQ(paper.search_mode, IcpSearchMode::Approximate);
-  EXPECT_FALSE(paper.acceleration);
-  EXPECT_FALSE(paper.advance_on_convergence);
-  EXPECT_FALSE(paper.exact_refinement);
+  EXPECT_TRUE(paper.icp.semantic);
+  EXPECT_EQ(paper.icp.search_mode, IcpSearchMode::Approximate);
+  EXPECT_FALSE(paper.icp.acceleration);
+  EXPECT_FALSE(paper.icp.convergence.advance_on_convergence);
+  EXPECT_EQ(paper.icp.metric, ErrorMetric::PointToPoint);
+  EXPECT_EQ(paper.icp.source_subset.stride, 1);
   EXPECT_FALSE(paper.retry.enabled) << "one registration per scan, as the paper's";
   EXPECT_FALSE(paper.adaptive.enabled);
-  ASSERT_EQ(paper.schedule.size(), 2u);
-  EXPECT_EQ(paper.schedule[1].first_iteration, 15);
-  EXPECT_FALSE(ScanMapper::Options::paper(false).semantic);
+  ASSERT_EQ(paper.icp.schedule.size(), 2u);
+  EXPECT_EQ(paper.icp.schedule.steps()[1].first_iteration, 15);
+  EXPECT_FALSE(ScanMapper::Options::paper(false).icp.semantic);
+  // The paper preset is written once: the mapper's is the ICP's.
+  const IcpSettings icp_paper = IcpSettings::paper();
+  EXPECT_EQ(paper.icp.schedule.steps().size(), icp_paper.schedule.steps().size());
+  EXPECT_EQ(paper.icp.schedule.finalMaxDistance(), icp_paper.schedule.finalMaxDistance());
   const ScanMapper::Options defaults;
-  EXPECT_TRUE(defaults.acceleration);
-  EXPECT_TRUE(defaults.advance_on_convergence);
+  EXPECT_TRUE(defaults.icp.acceleration);
+  EXPECT_TRUE(defaults.icp.convergence.advance_on_convergence);
+  EXPECT_EQ(defaults.icp.source_subset.stride, 1) << "the mapper's default: no source subset";
 
   // The mapper's scan 1 keeps 0.15 m for 15 iterations in paper mode.
   ScanSimulator sim(Scene::byName("corridor"), ScannerModel());
@@ -199,7 +204,7 @@ TEST(PaperFlag, RegisterAndMapRunThePaperAndRefuseFlagsThatContradictIt)
   writeTumPoses(dir / "seq/odometry.txt", odometry);
   const std::string source = dir / "seq/scan001.pcd", target = dir / "seq/scan000.pcd";
 
-  for (const char* other : {"search = exact", "search = cached", "refine = true"}) {
+  for (const char* other : {"search = exact", "metric = point-to-plane"}) {
     std::ofstream(dir / "other.conf") << other << "\n";
     const auto r = test_support::runTool(
         "register", {source, target, "--paper", "--config", dir / "other.conf", "--out", dir / "a.pcd"}, dir.path.string());

@@ -157,9 +157,9 @@ TEST(PairSameLabel, ApproximatePartnersHaveTheLabelAndAreNoCloserThanTheTrueOnes
   }
   EXPECT_GT(exact_answers, approximate.pairs.size() / 3);
 
-  // The leaf cache gives the same pairs, the second pass mostly without descents.
-  std::vector<int> hints;
-  query.leaf_hints = &hints;
+  // The cache gives the same pairs, the second pass without descents.
+  std::vector<KdNearestHint> hints;
+  query.nearest_hints = &hints;
   for (int pass = 0; pass < 2; ++pass) {
     const LabelPairs cached = pairSameLabel(forest, *source, pose, query);
     ASSERT_EQ(cached.pairs.size(), approximate.pairs.size());
@@ -333,7 +333,7 @@ TEST(PairSameLabel, PairsArePinned)
   pose.topLeftCorner<3, 3>() << 0, -1, 0, 1, 0, 0, 0, 0, 1;
   for (const int threads : {1, 2, 3}) {
     std::uint64_t h = 1469598103934665603ull;
-    std::vector<int> hints, fallback_hints, tree_hints;
+    std::vector<KdNearestHint> hints, fallback_hints, tree_hints;
     for (int pass = 0; pass < 4; ++pass) {
       pose(0, 3) = 0.125f + 0.03125f * pass;
       pose(1, 3) = -0.0625f * pass;
@@ -342,13 +342,13 @@ TEST(PairSameLabel, PairsArePinned)
       query.max_distance = pass < 2 ? 0.25 : 0.125;
       query.mode = KdSearchMode::Approximate;
       h = hashPairs(h, pairSameLabel(forest, *source, pose, query));
-      query.leaf_hints = &hints;
+      query.nearest_hints = &hints;
       h = hashPairs(h, pairSameLabel(forest, *source, pose, query));
-      query.leaf_hints = &fallback_hints;
+      query.nearest_hints = &fallback_hints;
       h = hashPairs(h, pairSameLabel(fallback, *source, pose, query));
-      query.leaf_hints = &tree_hints;
+      query.nearest_hints = &tree_hints;
       h = hashPairs(h, pairClosest(tree, *source, pose, query));
-      query.leaf_hints = nullptr;
+      query.nearest_hints = nullptr;
       query.mode = KdSearchMode::Exact;
       const LabelPairs exact = pairSameLabel(forest, *source, pose, query);
       h = hashPairs(h, exact);
@@ -374,17 +374,17 @@ TEST(PairSameLabel, PairsArePinned)
   }
 }
 
-TEST(PairSameLabel, NearestHintsGiveTheLeafCachesPairs)
+TEST(PairSameLabel, NearestHintsGiveThePlainDescentsPairs)
 {
-  // An ICP-like sequence of poses, moving less and less: the ball hints (nearest_hints) give
-  // the same pairs, distances and cache counts as the leaf hints, for any thread count.
+  // An ICP-like sequence of poses, moving less and less: the cache (nearest_hints) gives the
+  // same pairs and distances as the paper's plain descent, for any thread count.
   const auto target = randomCloud(6000, 21);
   const auto source = randomCloud(5000, 22);
   Forest forest;
   buildForest(forest, target);
   for (const int threads : {1, 2}) {
-    std::vector<int> leaf_hints;
     std::vector<KdNearestHint> nearest_hints;
+    std::size_t hits = 0;
     Eigen::Matrix4f pose = smallPose();
     for (int pass = 0; pass < 8; ++pass) {
       const float step = 0.02f / float(1 << pass);
@@ -395,8 +395,7 @@ TEST(PairSameLabel, NearestHintsGiveTheLeafCachesPairs)
       PairingQuery query;
       query.threads = threads;
       query.max_distance = pass < 3 ? 0.3 : 0.2;
-      query.leaf_hints = &leaf_hints;
-      const LabelPairs cached = pairSameLabel(forest, *source, pose, query);
+      const LabelPairs cached = pairSameLabel(forest, *source, pose, query); // plain descent
       query.nearest_hints = &nearest_hints;
       const LabelPairs hinted = pairSameLabel(forest, *source, pose, query);
       ASSERT_EQ(hinted.pairs.size(), cached.pairs.size());
@@ -406,9 +405,11 @@ TEST(PairSameLabel, NearestHintsGiveTheLeafCachesPairs)
         ASSERT_EQ(std::memcmp(&hinted.pairs[i].distance, &cached.pairs[i].distance, sizeof(float)), 0);
       }
       EXPECT_EQ(hinted.per_label, cached.per_label);
-      EXPECT_EQ(hinted.cache_queries, cached.cache_queries);
-      EXPECT_EQ(hinted.cache_hits, cached.cache_hits);
+      EXPECT_EQ(cached.cache_queries, 0u);
+      EXPECT_GT(hinted.cache_queries, 0u);
+      hits += hinted.cache_hits;
     }
+    EXPECT_GT(hits, 0u) << "later passes need no descent";
     EXPECT_EQ(nearest_hints.size(), source->size());
   }
 }

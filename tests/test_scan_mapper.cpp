@@ -180,16 +180,21 @@ TEST(MapApp, MapsASimulatedSequenceEndToEnd)
   EXPECT_NE(text.str().find("\"exact_search_iterations\": 0"), std::string::npos);
   EXPECT_EQ(scansWithExactSearch(text.str()), 0u) << "approximate search only by default";
 
-  // refine = true (settings file): scans whose approximate search converged go on with exact
-  // search (a scan that reaches the iteration cap first has none).
-  std::ofstream((dir / "refine.conf").string()) << "refine = true\n";
-  ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "refined").string() +
-                       " --config " + (dir / "refine.conf").string() + " --quiet"),
+  // search = exact (settings file): the registrations run exact search.
+  std::ofstream((dir / "exact.conf").string()) << "search = exact\n";
+  ASSERT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "exact").string() +
+                       " --config " + (dir / "exact.conf").string() + " --quiet"),
             0);
-  std::ifstream refined_report((dir / "refined" / "report.json").string());
-  std::stringstream refined_text;
-  refined_text << refined_report.rdbuf();
-  EXPECT_GE(scansWithExactSearch(refined_text.str()), 1u) << refined_text.str();
+  std::ifstream exact_report((dir / "exact" / "report.json").string());
+  std::stringstream exact_text;
+  exact_text << exact_report.rdbuf();
+  EXPECT_GE(scansWithExactSearch(exact_text.str()), 1u) << exact_text.str();
+  // refine (removed in 0.5.0) is refused with a message saying so.
+  std::ofstream((dir / "refine.conf").string()) << "refine = true\n";
+  EXPECT_EQ(runCommand(bin + "/pcl_semantic_map " + (dir / "seq").string() + " --out " + (dir / "refined").string() +
+                       " --config " + (dir / "refine.conf").string() + " --quiet"),
+            2);
+  EXPECT_FALSE(fs::exists(dir / "refined" / "poses.txt"));
 
   // Bad input: no partial outputs.
   EXPECT_NE(runCommand(bin + "/pcl_semantic_map " + (dir / "missing").string() + " --out " + (dir / "out2").string()), 0);
@@ -284,7 +289,7 @@ TEST(ScanMapper, PredictsConstantVelocityWithoutOdometryAndTheOdometryIncrementW
   EXPECT_EQ(next.prediction, ScanMapper::Prediction::Odometry);
   EXPECT_TRUE(isNear(next.initial_pose, anchor_pose * (scans[0].odometry_pose.inverse() * scans[1].odometry_pose)));
   EXPECT_EQ(next.predicted_sigma, 0.0);
-  EXPECT_DOUBLE_EQ(next.registration.per_iteration.front().max_distance, ScanMapper::Options().schedule.front().max_distance);
+  EXPECT_DOUBLE_EQ(next.registration.per_iteration.front().max_distance, ScanMapper::Options().icp.schedule.maxDistance(0));
   // A scan without odometry after scans with it: constant velocity from the registered poses.
   const Eigen::Isometry3d odometry_pose1 = next.pose;
   with_odometry.predictPose(nullptr, prediction);
@@ -366,8 +371,8 @@ mapMetascan(const std::string& scene, int n, const ScanMapper::LocalMap& local, 
   options.metascan = true;
   options.voxel_size = voxel;
   options.local_map = local;
-  options.metric = metric;
-  options.schedule = DistanceSchedule::withGuess(metric).steps();
+  options.icp.metric = metric;
+  options.icp.schedule = DistanceSchedule::withGuess(metric);
   options.visibility.cull_back_faces = metric == ErrorMetric::PointToPlane; // as the map tool
   options.local_map.median = metric == ErrorMetric::PointToPlane;
   mapper.setOptions(options);
@@ -817,6 +822,6 @@ TEST(ScanMapper, OdometryThatIsWorseThanItsScheduleWidensDmaxAndTheScansViewpoin
   // Learnt: the later scans start wider than the schedule's 0.3 m.
   EXPECT_EQ(records[1].predicted_sigma, 0.0);
   EXPECT_GT(records.back().predicted_sigma, 0.2);
-  EXPECT_GT(records.back().attempts.front().first_max_distance, ScanMapper::Options().schedule.front().max_distance);
+  EXPECT_GT(records.back().attempts.front().first_max_distance, ScanMapper::Options().icp.schedule.maxDistance(0));
   EXPECT_LT(worstStep(mapper.getPoses(), truth).first, 0.03);
 }

@@ -1,6 +1,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
+#include <pcl_semantic/registration/icp_align.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/mapping/trajectory_error.h>
 
@@ -207,7 +208,7 @@ TEST(SemanticIcp, ExactModeIsAccurateFromASmallInitialError)
   }
 }
 
-TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
+TEST(SemanticIcp, ApproximateSearchThroughTheCacheIsTheDefault)
 {
   const Pair pair = simulatePair("corridor", 4);
   Eigen::Isometry3d small_error = Eigen::Isometry3d::Identity();
@@ -217,7 +218,7 @@ TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
   Cloud aligned;
 
   Icp plain;
-  EXPECT_FALSE(plain.getExactRefinement());
+  EXPECT_EQ(plain.getSearchMode(), IcpSearchMode::Approximate);
   plain.setInputSource(pair.source);
   plain.setInputTarget(pair.target);
   plain.align(aligned, guess);
@@ -225,49 +226,93 @@ TEST(SemanticIcp, ExactRefinementIsOffByDefaultAndEndsWithExactIterations)
   for (const auto& it : plain.getResult().per_iteration)
     EXPECT_FALSE(it.exact_search);
   EXPECT_EQ(plain.getResult().stop_reason, "converged");
-
-  Icp refined;
-  refined.setExactRefinement(true);
-  refined.setInputSource(pair.source);
-  refined.setInputTarget(pair.target);
-  refined.align(aligned, guess);
-  ASSERT_TRUE(refined.hasConverged()) << refined.getResult().stop_reason;
-  const auto& steps = refined.getResult().per_iteration;
-  ASSERT_GT(steps.size(), plain.getResult().per_iteration.size());
-  // The approximate iterations are those of the plain run; exact ones follow, none before.
-  for (std::size_t i = 0; i < steps.size(); ++i)
-    EXPECT_EQ(steps[i].exact_search, i >= plain.getResult().per_iteration.size()) << "iteration " << i;
-  EXPECT_EQ(refined.getResult().stop_reason, "converged (exact refinement)");
+  EXPECT_GT(plain.getResult().cache_hit_rate, 0.5);
   double dt, dr;
-  errors(refined, pair.truth, dt, dr);
+  errors(plain, pair.truth, dt, dr);
   EXPECT_LT(dt, 0.02);
   EXPECT_LT(dr, 0.2);
 }
 
-TEST(SemanticIcp, CachedModeIsTheDefaultAndGivesExactlyTheApproximateResult)
+TEST(SemanticIcp, TheCoreAloneGivesTheAdaptorsAnswer)
 {
-  // The leaf cache only skips descents whose answer it already knows: same pairs, same
-  // iterations, bit-identical transform.
+  // alignToTarget on a PreparedTarget is the whole registration: the pcl::Registration adaptor
+  // only translates settings. Both metrics, bit-identical transforms and iterations.
   const Pair pair = simulatePair("arena", 3);
-  EXPECT_EQ(Icp().getSearchMode(), Icp::SearchMode::Cached);
-  Eigen::Matrix4f result[2];
-  int iterations[2];
-  double hit_rate = 0;
-  for (int cached = 0; cached < 2; ++cached) {
+  for (const ErrorMetric metric : {ErrorMetric::PointToPlane, ErrorMetric::PointToPoint}) {
     Icp icp;
-    icp.setSearchMode(cached ? Icp::SearchMode::Cached : Icp::SearchMode::Approximate);
+    icp.setErrorMetric(metric);
     icp.setInputSource(pair.source);
     icp.setInputTarget(pair.target);
     Cloud aligned;
     icp.align(aligned, perturbedGuess(pair.truth));
-    result[cached] = icp.getFinalTransformation();
-    iterations[cached] = icp.getResult().iterations;
-    if (cached)
-      hit_rate = icp.getResult().cache_hit_rate;
+
+    IcpSettings settings;
+    settings.setMetric(metric);
+    EXPECT_EQ(icp.getSettings().schedule.steps().size(), settings.schedule.steps().size());
+    const PreparedTarget<PointXYZSemantic> target(pair.target, settings);
+    Eigen::Matrix4f transform;
+    const RegistrationResult r = alignToTarget(*pair.source, target, perturbedGuess(pair.truth), settings, transform);
+    EXPECT_EQ(r.iterations, icp.getResult().iterations) << errorMetricName(metric);
+    EXPECT_EQ(r.converged, icp.hasConverged());
+    EXPECT_EQ(r.source_points, icp.getResult().source_points);
+    EXPECT_EQ(r.target_points, icp.getResult().target_points);
+    EXPECT_EQ(transform, icp.getFinalTransformation()) << errorMetricName(metric);
+    // The same prepared target again: the same answer (it is only read).
+    Eigen::Matrix4f again;
+    alignToTarget(*pair.source, target, perturbedGuess(pair.truth), settings, again);
+    EXPECT_EQ(again, transform);
   }
-  EXPECT_GT(hit_rate, 0.5);
-  EXPECT_EQ(iterations[0], iterations[1]);
-  EXPECT_EQ(result[0], result[1]);
+}
+
+TEST(SemanticIcp, PreparedTargetKeepsWhatTakesPartAndSaysWhatItFits)
+{
+  const Pair pair = simulatePair("corridor", 5);
+  Cloud::Ptr target(new Cloud(*pair.target));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  (*target)[0].x = nan;
+  std::size_t expected = 0, artefacts = 0;
+  for (const auto& p : *target) {
+    const bool finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    const bool artefact = p.label == static_cast<std::uint32_t>(SemanticLabel::Artefact);
+    expected += finite && !artefact ? 1 : 0;
+    artefacts += finite && artefact ? 1 : 0;
+  }
+  IcpSettings settings;
+  const PreparedTarget<PointXYZSemantic> prepared(target, settings);
+  EXPECT_EQ(prepared.points(), expected);
+  EXPECT_EQ(prepared.normals().size(), target->size()); // point to plane: one surface per point
+  EXPECT_GT(prepared.memoryBytes(), 0u);
+  EXPECT_EQ(prepared.cloudPtr(), target);
+  EXPECT_TRUE(prepared.fits(settings));
+
+  IcpSettings loop = settings; // the loop's settings need no new target
+  loop.schedule = DistanceSchedule::constant(0.5);
+  loop.max_iterations = 3;
+  loop.acceleration = false;
+  EXPECT_TRUE(prepared.fits(loop));
+  for (auto change : std::vector<std::function<void(IcpSettings&)>>{
+           [](IcpSettings& s) { s.semantic = false; }, [](IcpSettings& s) { s.bucket_size = 4; },
+           [](IcpSettings& s) { s.match_artefacts = true; }, [](IcpSettings& s) { s.normals.voxel_size = 0.5; },
+           [](IcpSettings& s) { s.setMetric(ErrorMetric::PointToPoint); }}) {
+    IcpSettings other = settings;
+    change(other);
+    EXPECT_FALSE(prepared.fits(other));
+    Eigen::Matrix4f transform;
+    EXPECT_THROW(alignToTarget(*pair.source, prepared, Eigen::Matrix4f(Eigen::Matrix4f::Identity()), other, transform),
+                 InputError);
+  }
+  IcpSettings with_artefacts = settings;
+  with_artefacts.match_artefacts = true;
+  EXPECT_EQ(PreparedTarget<PointXYZSemantic>(target, with_artefacts).points(), expected + artefacts);
+  IcpSettings point_to_point = settings;
+  point_to_point.setMetric(ErrorMetric::PointToPoint);
+  EXPECT_TRUE(PreparedTarget<PointXYZSemantic>(target, point_to_point).normals().empty());
+
+  Cloud::Ptr none(new Cloud);
+  EXPECT_THROW(PreparedTarget<PointXYZSemantic>(none, settings), InputError);
+  Cloud::Ptr only_nan(new Cloud);
+  only_nan->push_back((*target)[0]);
+  EXPECT_THROW(PreparedTarget<PointXYZSemantic>(only_nan, settings), InputError);
 }
 
 TEST(SemanticIcp, ParallelRegistrationsOnSharedTargetsEqualSequentialOnes)

@@ -153,7 +153,7 @@ TEST_F(SettingsFile, AGoodFileIsReadAndEchoed)
   EXPECT_EQ(jsonValue(settings, "robot_box"), "\"-0.2,-0.2,-0.5,0.2,0.2,0.1\"") << settings;
   // Defaults for what the file does not set.
   EXPECT_EQ(jsonValue(settings, "metric"), "\"point-to-plane\"") << settings;
-  EXPECT_EQ(jsonValue(settings, "search"), "\"cached\"") << settings;
+  EXPECT_EQ(jsonValue(settings, "search"), "\"approximate\"") << settings;
   EXPECT_EQ(jsonValue(settings, "schedule"), "\"0:0.3,5:0.25\"") << settings;
   EXPECT_EQ(jsonValue(settings, "floor_height"), "1.25") << settings;
   // Where each came from.
@@ -187,8 +187,9 @@ TEST_F(SettingsFile, BadFilesAreRefusedNamingFileAndLine)
       {"max_iterations = 10\n# again\nmax_iterations = 20\n", ":3: key 'max_iterations' given twice (first on line 1)"},
       {"max_iterations = 0\n", ":1: max_iterations must lie in [1, 100000], got 0"},
       {"max_iterations = 2.5\n", ":1: max_iterations expects a whole number"},
-      {"refine = yes\n", ":1: refine expects true or false, got 'yes'"},
-      {"search = fast\n", ":1: search must be cached, approximate or exact, got 'fast'"},
+      {"refine = true\n", ":1: refine: removed in 0.5.0: the exact-search refinement"},
+      {"search = fast\n", ":1: search must be approximate or exact, got 'fast'"},
+      {"search = cached\n", ":1: search = cached: removed in 0.5.0: the approximate search"},
       {"\n\nschedule = 0:0.3,5\n", ":3: schedule: expected ITER:METRES"},
       {"robot_box = 1,2,3\n", ":1: robot_box expects six numbers"},
       {"metric =\n", ":1: metric has no value"},
@@ -267,7 +268,7 @@ TEST_F(SettingsFile, FlagsBeatTheFileWhichBeatsThePaperPreset)
 
 TEST_F(SettingsFile, ThePaperPresetRefusesAnotherSearchOrMetricWhereverGiven)
 {
-  for (const std::string& line : {"search = exact", "search = cached", "refine = true", "metric = point-to-plane"}) {
+  for (const std::string& line : {"search = exact", "metric = point-to-plane"}) {
     SCOPED_TRACE(line);
     const std::string file = config("conflict.conf", line + "\n");
     expectRefused("map", map({"--out", dir_ / "out", "--paper", "--config", file}), file + ":1: " + line,
@@ -280,7 +281,7 @@ TEST_F(SettingsFile, ThePaperPresetRefusesAnotherSearchOrMetricWhereverGiven)
   expectRefused("map", map({"--out", dir_ / "out", "--metric", "point-to-plane", "--config", file}),
                 "--metric point-to-plane", "is point to point");
   // The paper's own values are no conflict.
-  const std::string same = config("same.conf", "search = approximate\nrefine = false\nmetric = point-to-point\n");
+  const std::string same = config("same.conf", "search = approximate\nmetric = point-to-point\n");
   const ToolRun r = registerPair({"--paper", "--config", same, "--out", dir_ / "a.pcd"});
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 3) << describe(r);
 }
@@ -289,9 +290,6 @@ TEST_F(SettingsFile, RemovedFlagsNameTheKeyThatReplacesThem)
 {
   const std::vector<std::pair<std::string, std::string>> shared = {
       {"--exact", "search = exact"},
-      {"--cached", "search = cached"},
-      {"--uncached", "search = approximate"},
-      {"--refine", "refine = true"},
       {"--max-iterations", "max_iterations = N"},
       {"--schedule", "schedule = ITER:METRES,..."},
       {"--profile-axis", "profile_axis = columns|rows"},
@@ -317,6 +315,15 @@ TEST_F(SettingsFile, RemovedFlagsNameTheKeyThatReplacesThem)
     SCOPED_TRACE(flag);
     expectRefused("register", registerPair({flag}), flag + " is now the settings file key `" + key + "`",
                   "--config FILE; see README");
+  }
+}
+
+TEST_F(SettingsFile, FlagsRemovedIn050SayWhy)
+{
+  for (const std::string& flag : {"--cached", "--uncached", "--refine"}) {
+    SCOPED_TRACE(flag);
+    expectRefused("map", map({"--out", dir_ / "out", flag}), flag + ": removed in 0.5.0", "CHANGELOG.md");
+    expectRefused("register", registerPair({flag}), flag + ": removed in 0.5.0", "CHANGELOG.md");
   }
 }
 

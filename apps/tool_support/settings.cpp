@@ -1,7 +1,7 @@
 #include <tool_support/settings.h>
 
 #include <pcl_semantic/io/json_writer.h>
-#include <pcl_semantic/registration/icp_core.h>
+#include <pcl_semantic/registration/icp_search_mode.h>
 
 #include <cmath>
 #include <cstdio>
@@ -117,6 +117,8 @@ readSettingsFile(const std::string& path, const std::vector<SettingKey>& keys)
     for (const auto& k : keys)
       if (k.name == name)
         key = &k;
+    if (const auto gone = removedSettingKeys().find(name); !key && gone != removedSettingKeys().end())
+      throw UsageError(at + gone->second);
     if (!key)
       throw UsageError(at + "unknown key '" + name + "' (this tool's keys: " + keyNames(keys) + ")");
     const auto earlier = entries.find(name);
@@ -307,6 +309,15 @@ checkSchedule(const std::string& subject, const std::string& value)
 }
 
 void
+checkSearch(const std::string& subject, const std::string& value)
+{
+  if (value == "cached")
+    throw UsageError(subject + " = cached: " + kSearchCachedRemoved);
+  if (value != "approximate" && value != "exact")
+    throw UsageError(subject + " must be approximate or exact, got '" + value + "'");
+}
+
+void
 checkRobotBox(const std::string& subject, const std::string& value)
 {
   if (value != "none")
@@ -317,45 +328,51 @@ std::vector<SettingKey>
 sharedSettingKeys()
 {
   using T = SettingKey::Type;
-  std::vector<SettingKey> keys(10);
+  std::vector<SettingKey> keys(9);
   keys[0] = {"paper", T::Boolean, 0, 0, {}, nullptr, "--paper", "true", false};
   keys[1] = {"metric", T::Choice, 0, 0, {"point-to-plane", "point-to-point"}, nullptr, "--metric", "", true};
   keys[2] = {"semantic", T::Boolean, 0, 0, {}, nullptr, "--no-semantic", "false", false};
   keys[3] = {"robot_box", T::Text, 0, 0, {}, checkRobotBox, "--robot-box", "", false};
-  keys[4] = {"search", T::Choice, 0, 0, {"cached", "approximate", "exact"}, nullptr, "", "", true};
-  keys[5] = {"refine", T::Boolean, 0, 0, {}, nullptr, "", "", true};
-  keys[6] = {"max_iterations", T::Integer, 1, 100000, {}, nullptr, "", "", false};
-  keys[7] = {"schedule", T::Text, 0, 0, {}, checkSchedule, "", "", true};
-  keys[8] = {"profile_axis", T::Choice, 0, 0, {"columns", "rows"}, nullptr, "", "", false};
-  keys[9] = {"artefacts", T::Boolean, 0, 0, {}, nullptr, "", "", false};
+  keys[4] = {"search", T::Text, 0, 0, {}, checkSearch, "", "", true};
+  keys[5] = {"max_iterations", T::Integer, 1, 100000, {}, nullptr, "", "", false};
+  keys[6] = {"schedule", T::Text, 0, 0, {}, checkSchedule, "", "", true};
+  keys[7] = {"profile_axis", T::Choice, 0, 0, {"columns", "rows"}, nullptr, "", "", false};
+  keys[8] = {"artefacts", T::Boolean, 0, 0, {}, nullptr, "", "", false};
   return keys;
 }
 
 std::map<std::string, std::string>
 sharedRemovedFlags()
 {
-  return movedToSettingsFile({{"--exact", "search = exact"},
-                              {"--cached", "search = cached"},
-                              {"--uncached", "search = approximate"},
-                              {"--refine", "refine = true"},
-                              {"--max-iterations", "max_iterations = N"},
-                              {"--schedule", "schedule = ITER:METRES,..."},
-                              {"--profile-axis", "profile_axis = columns|rows"},
-                              {"--no-artefacts", "artefacts = false"}});
+  std::map<std::string, std::string> removed =
+      movedToSettingsFile({{"--exact", "search = exact"},
+                           {"--max-iterations", "max_iterations = N"},
+                           {"--schedule", "schedule = ITER:METRES,..."},
+                           {"--profile-axis", "profile_axis = columns|rows"},
+                           {"--no-artefacts", "artefacts = false"}});
+  removed["--cached"] = "--cached: " + std::string(kSearchCachedRemoved);
+  removed["--uncached"] = "--uncached: " + std::string(kSearchCachedRemoved);
+  removed["--refine"] = "--refine: " + std::string(kRefineRemoved);
+  return removed;
+}
+
+const std::map<std::string, std::string>&
+removedSettingKeys()
+{
+  static const std::map<std::string, std::string> removed{{"refine", std::string("refine: ") + kRefineRemoved}};
+  return removed;
 }
 
 const char*
 searchModeName(IcpSearchMode mode)
 {
-  return mode == IcpSearchMode::Exact ? "exact" : mode == IcpSearchMode::Approximate ? "approximate" : "cached";
+  return mode == IcpSearchMode::Exact ? "exact" : "approximate";
 }
 
 IcpSearchMode
 searchModeOf(const std::string& value)
 {
-  return value == "exact" ? IcpSearchMode::Exact
-         : value == "approximate" ? IcpSearchMode::Approximate
-                                  : IcpSearchMode::Cached; // checked when read
+  return value == "exact" ? IcpSearchMode::Exact : IcpSearchMode::Approximate; // checked when read
 }
 
 void
@@ -366,9 +383,7 @@ checkPaperConflicts(const Settings& settings)
   const std::string paper = "the paper preset (" + settings.quote("paper") + ")";
   if (settings.text("metric", "point-to-point") != "point-to-point")
     throw UsageError(settings.quote("metric") + ": " + paper + " is point to point");
-  if (settings.text("search", "approximate") != "approximate" || settings.boolean("refine", false))
-    throw UsageError(settings.quote(settings.given("search") && settings.text("search", "") != "approximate" ? "search"
-                                                                                                            : "refine") +
-                     ": " + paper + " fixes the search (approximate, no refinement)");
+  if (settings.text("search", "approximate") != "approximate")
+    throw UsageError(settings.quote("search") + ": " + paper + " fixes the search (approximate)");
 }
 } // namespace pcl_semantic

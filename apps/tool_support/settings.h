@@ -28,7 +28,7 @@
 namespace pcl_semantic
 {
 class JsonWriter;
-enum class IcpSearchMode; // registration/icp_core.h
+enum class IcpSearchMode; // registration/icp_search_mode.h
 
 /// One setting a tool takes.
 struct SettingKey
@@ -139,18 +139,29 @@ scheduleText(const Steps& steps)
 /// The checks of the Text keys the tools share.
 void checkSchedule(const std::string& subject, const std::string& value);  ///< ITER:METRES,...
 void checkRobotBox(const std::string& subject, const std::string& value);  ///< six numbers, or "none"
+void checkSearch(const std::string& subject, const std::string& value);    ///< approximate | exact
 
 /// The keys pcl_semantic_map and pcl_semantic_register share, in this order: paper (--paper),
 /// metric (--metric), semantic (--no-semantic), robot_box (--robot-box), then the settings file
-/// only: search, refine, max_iterations, schedule, profile_axis, artefacts.
+/// only: search, max_iterations, schedule, profile_axis, artefacts.
 std::vector<SettingKey> sharedSettingKeys();
-/// The flags both tools removed for those keys (--exact, --cached, --uncached, --refine,
-/// --max-iterations, --schedule, --profile-axis, --no-artefacts): flag -> message.
+/// The flags both tools removed (--exact, --max-iterations, --schedule, --profile-axis,
+/// --no-artefacts, moved to the settings file; --cached, --uncached, --refine, gone in 0.5.0):
+/// flag -> message.
 std::map<std::string, std::string> sharedRemovedFlags();
-/// The `search` key's value for a mode and back: "cached", "approximate", "exact".
+/// The settings file keys removed from every tool (refine, 0.5.0): key -> message.
+const std::map<std::string, std::string>& removedSettingKeys();
+/// Why `search = cached` (and --cached, --uncached) and `refine` (and --refine) are gone.
+constexpr const char* kSearchCachedRemoved =
+    "removed in 0.5.0: the approximate search (search = approximate, the default) always runs "
+    "through the cache, which gives the same pairs (CHANGELOG.md)";
+constexpr const char* kRefineRemoved =
+    "removed in 0.5.0: the exact-search refinement after approximate convergence was measured to "
+    "leave the error where it was at 35-63 % more time (CHANGELOG.md)";
+/// The `search` key's value for a mode and back: "approximate", "exact".
 const char* searchModeName(IcpSearchMode mode);
 IcpSearchMode searchModeOf(const std::string& value);
 /// Throws UsageError where the settings contradict the paper preset: a metric other than
-/// point-to-point, a search other than approximate, refine = true.
+/// point-to-point, a search other than approximate.
 void checkPaperConflicts(const Settings& settings);
 } // namespace pcl_semantic

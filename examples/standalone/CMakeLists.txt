@@ -6,7 +6,7 @@ cmake_minimum_required(VERSION 3.16)
 project(pcl_semantic_standalone_example LANGUAGES CXX)
 
 # Brings PCL (common io kdtree search filters registration) and OpenMP along.
-find_package(pcl_semantic 0.4 REQUIRED)
+find_package(pcl_semantic 0.5 REQUIRED)
 
 add_executable(label_scan ${CMAKE_CURRENT_SOURCE_DIR}/../label_scan.cpp)
 target_link_libraries(label_scan PRIVATE pcl_semantic::pcl_semantic)

@@ -1,5 +1,8 @@
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/stopwatch.h>
+#include <pcl_semantic/common/takes_part.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
+#include <pcl_semantic/registration/icp_align.h>
 
 #include <pcl/common/transforms.h>
 
@@ -80,7 +83,7 @@ ScanMapper::addScan(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& scan, const 
   if (options_.metascan)
     addToMetascan(reduced, labelled, record);
   else
-    normals = visibility_.orientedNormals(*reduced, record.sensor_origin, icp_.getNormalOptions());
+    normals = visibility_.orientedNormals(*reduced, record.sensor_origin, options_.icp.normals);
   registered_steps_.push_back(records_.empty() ? Eigen::Isometry3d::Identity()
                                                : records_.back().pose.inverse() * record.pose);
   labelled_.push_back(std::move(labelled));
@@ -117,7 +120,7 @@ ScanMapper::addToMetascan(const LabelledCloud::Ptr& reduced, const LabelledCloud
   pcl::transformPointCloud(*into, in_map, record.pose.matrix().cast<float>());
   const Eigen::Matrix3f rotation = record.pose.rotation().cast<float>();
   std::vector<Eigen::Vector3f> normals_in_map =
-      visibility_.orientedNormals(*into, record.sensor_origin, icp_.getNormalOptions());
+      visibility_.orientedNormals(*into, record.sensor_origin, options_.icp.normals);
   for (auto& n : normals_in_map)
     n = rotation * n;
   metascan_.add(in_map, normals_in_map);
@@ -131,22 +134,25 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   attempt.start = name;
   attempt.first_max_distance = schedule.front().max_distance;
   attempt.max_iterations = max_iterations;
-  icp_.setMaxDistanceSchedule(schedule);
-  icp_.setMaximumIterations(max_iterations);
-  icp_.setInputSource(reduced);
+  IcpSettings settings = icpSettings();
+  settings.schedule = DistanceSchedule(schedule);
+  settings.max_iterations = max_iterations;
   Eigen::Matrix4f guess;
   const LabelledCloud::Ptr target = targetFor(*reduced, record, start, attempt.first_max_distance, guess);
   attempt.target_points = target->size();
-  icp_.setInputTarget(target);
-  LabelledCloud aligned;
+  Eigen::Matrix4f transform;
   try {
-    icp_.align(aligned, guess);
+    const Stopwatch registration_start;
+    double build_ms = 0.0;
+    const PreparedTarget<PointXYZSemantic>& prepared = prepare(target, settings, build_ms);
+    attempt.registration = alignToTarget(*reduced, prepared, guess, settings, transform);
+    attempt.registration.build_ms = build_ms;
+    attempt.registration.time_ms = registration_start.elapsedMs();
   }
   catch (const InputError& e) {
     throw InputError(record.name + ": " + e.what());
   }
-  attempt.registration = icp_.getResult();
-  Eigen::Isometry3d result(icp_.getFinalTransformation().cast<double>());
+  Eigen::Isometry3d result(transform.cast<double>());
   // Re-orthonormalise: float round-off must not accumulate along the sequence.
   result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
   attempt.pose = options_.metascan ? result : records_.back().pose * result;
@@ -157,6 +163,29 @@ ScanMapper::registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& re
   if (!jump.empty())
     attempt.doubts.push_back(jump);
   return attempt;
+}
+
+IcpSettings
+ScanMapper::icpSettings() const
+{
+  IcpSettings settings = options_.icp;
+  // What of its target a scan can see is the mapper's (Visibility): the metascan lies in the
+  // map frame and has no one viewpoint for the ICP's own back-face test.
+  settings.point_to_plane.reject_back_faces = false;
+  return settings;
+}
+
+const PreparedTarget<PointXYZSemantic>&
+ScanMapper::prepare(const LabelledCloud::Ptr& target, const IcpSettings& settings, double& build_ms)
+{
+  build_ms = 0.0;
+  // prepared_ holds its cloud: a new cloud cannot have the kept one's address.
+  if (!prepared_ || prepared_->cloudPtr() != target || !prepared_->fits(settings)) {
+    prepared_.reset(); // not kept beside the new one
+    prepared_ = std::make_shared<const PreparedTarget<PointXYZSemantic>>(target, settings);
+    build_ms = prepared_->buildMs();
+  }
+  return *prepared_;
 }
 
 ScanMapper::LabelledCloud::Ptr
@@ -198,7 +227,7 @@ ScanMapper::retry(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   const double sigma = std::max(record.predicted_sigma, DistanceSchedule::kWithoutGuessFirst / 3);
   const std::vector<DistanceStep> wide =
       schedules_.coarseToFine(sigma, record.median_range, options_.adaptive.final_max_distance);
-  const int cap = options_.max_iterations * options_.retry.iteration_factor;
+  const int cap = options_.icp.max_iterations * options_.retry.iteration_factor;
   for (const Start& start : retryStarts(record)) {
     // Every start, not the first trusted one: a wide d_max can also converge trusted to a wrong
     // turn (a carried lidar's step 7: 36° off from constant velocity, right from the previous pose).
@@ -212,8 +241,8 @@ ScanMapper::retry(const LabelledCloud::Ptr& reduced, ScanRecord& record)
     const Attempt& closest = *std::max_element(all.begin(), all.end(), [](const Attempt& a, const Attempt& b) {
       return a.close_share < b.close_share;
     });
-    const Attempt narrow = registerFrom(reduced, record, closest.pose, options_.schedule, cap,
-                                        options_.schedule.front().max_distance / 3, closest.start + ", narrow");
+    const Attempt narrow = registerFrom(reduced, record, closest.pose, options_.icp.schedule.steps(), cap,
+                                        options_.icp.schedule.maxDistance(0) / 3, closest.start + ", narrow");
     record.attempts.push_back(narrow);
   }
 }
@@ -223,10 +252,11 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
 {
   const std::vector<DistanceStep> schedule =
       schedules_.scheduleFor(record.prediction, record.median_range, record.predicted_sigma);
-  record.attempts.push_back(registerFrom(reduced, record, record.initial_pose, schedule, options_.max_iterations,
+  record.attempts.push_back(registerFrom(reduced, record, record.initial_pose, schedule, options_.icp.max_iterations,
                                          record.predicted_sigma, predictionName(record.prediction)));
   if (options_.retry.enabled && !record.attempts.front().doubts.empty())
     retry(reduced, record);
+  prepared_.reset(); // the next scan has another target
   Attempt& kept = record.attempts[step_check_.kept(record.attempts)];
   kept.kept = true;
   record.pose = kept.pose;
@@ -265,10 +295,10 @@ ScanMapper::finish()
   relax.relaxation_iterations = options_.relaxation_iterations;
   relax.pair_distance = options_.relaxation_pair_distance;
   relax.min_pairs = options_.min_pairs;
-  relax.loop_max_iterations = options_.max_iterations * options_.retry.iteration_factor;
+  relax.loop_max_iterations = options_.icp.max_iterations * options_.retry.iteration_factor;
   relax.final_max_distance = options_.adaptive.final_max_distance;
   std::vector<Eigen::Isometry3d> relaxed;
-  if (!relaxation_.relax(registeredScans(), relax, icp_, schedules_, step_check_, relaxed))
+  if (!relaxation_.relax(registeredScans(), relax, icpSettings(), schedules_, step_check_, relaxed))
     return 0.0;
   return proposePoses(relaxed) ? relaxation_.getRelaxation().moved : 0.0;
 }
@@ -306,7 +336,7 @@ ScanMapper::buildMap() const
     LabelledCloud valid;
     valid.reserve(labelled_[i].size());
     for (const auto& p : labelled_[i])
-      if (std::isfinite(p.x) && p.label != static_cast<std::uint32_t>(SemanticLabel::Artefact))
+      if (takesPart(p, p.label, false))
         valid.push_back(p); // the robot's own body is not part of the map
     LabelledCloud moved;
     pcl::transformPointCloud(valid, moved, records_[i].pose.matrix().cast<float>());

@@ -2,33 +2,43 @@
 /// ScanMapper's settings: the paper's preset, and setOptions handing each part its own.
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
-#include <pcl_semantic/registration/paper_preset.h>
 
 #include <cmath>
 
 namespace pcl_semantic
 {
+IcpSettings
+ScanMapper::Options::defaultIcp()
+{
+  IcpSettings icp;
+  icp.source_subset = SourceSubset{1, 1.0};
+  return icp;
+}
+
+void
+ScanMapper::Options::setMetric(ErrorMetric metric)
+{
+  icp.setMetric(metric);
+  icp.source_subset = SourceSubset{1, 1.0}; // the mapper's: see defaultIcp
+  if (metric == ErrorMetric::PointToPoint) { // see ScanMapper::Visibility, LocalMap
+    visibility.cull_back_faces = false;
+    local_map.median = false;
+  }
+  adaptive.final_max_distance =
+      metric == ErrorMetric::PointToPlane ? DistanceSchedule::kPlaneFinal : DistanceSchedule::kWithoutGuessFinal;
+}
+
 ScanMapper::Options
 ScanMapper::Options::paper(bool forest)
 {
   Options options;
-  options.semantic = forest;
-  options.search_mode = Icp::SearchMode::Approximate;
-  options.exact_refinement = false;
-  options.acceleration = false;
-  options.source_subset = false;
-  options.advance_on_convergence = false;
-  const auto schedule = paperDistanceSchedule();
-  options.schedule.assign(schedule.begin(), schedule.end());
-  options.metric = ErrorMetric::PointToPoint;
+  options.setMetric(ErrorMetric::PointToPoint);
+  options.icp.setPaperMethod(forest);
   options.adaptive.enabled = false; // the paper's schedule for every scan, predicted or not
   options.retry.enabled = false;    // one registration per scan, as the paper's
   options.loop_closure.enabled = false; // the paper's mapping has no loop search
-  options.adaptive.final_max_distance = DistanceSchedule::kWithoutGuessFinal;
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
-  options.local_map.median = false;           // the matching points
-  options.visibility.cull_back_faces = false; // every target point
   return options;
 }
 
@@ -37,8 +47,9 @@ ScanMapper::setOptions(const Options& options)
 {
   if (options.voxel_size < 0 || !std::isfinite(options.voxel_size))
     throw InputError("ScanMapper: the reduction voxel size must be >= 0");
-  if (options.max_iterations < 1)
+  if (options.icp.max_iterations < 1)
     throw InputError("ScanMapper: max_iterations must be >= 1");
+  options.icp.validate();
   if (!(options.local_map.margin >= 0) || !std::isfinite(options.local_map.margin))
     throw InputError("ScanMapper: the local map margin must be >= 0");
   if (!(options.local_map.voxel_size >= 0) || !std::isfinite(options.local_map.voxel_size) ||
@@ -55,26 +66,12 @@ ScanMapper::setOptions(const Options& options)
     throw InputError("ScanMapper: the retry iteration factor must be >= 1, the jump factor > 0 and the margin "
                      ">= 0");
   // Validates the adaptive settings and the schedule; the learnt prediction errors start afresh.
-  schedules_.setOptions(options.adaptive, options.schedule);
+  schedules_.setOptions(options.adaptive, options.icp.schedule.steps());
   options_ = options;
   step_check_ = StepCheck({options.min_pairs, options.max_rms, options.min_overlap, options.retry.jump_factor,
                            options.retry.margin});
   visibility_ = SurfaceVisibility(options.visibility);
   metascan_.setOptions(options.local_map);
-  icp_.setSemantic(options.semantic);
-  icp_.setSearchMode(options.search_mode);
-  icp_.setExactRefinement(options.exact_refinement);
-  icp_.setAcceleration(options.acceleration);
-  icp_.setSourceSubset(options.source_subset ? SourceSubset() : SourceSubset{1, 1.0});
-  icp_.setAdvanceOnConvergence(options.advance_on_convergence);
-  icp_.setMaximumIterations(options.max_iterations);
-  icp_.setErrorMetric(options.metric); // before the schedule, which it may validate
-  // What of its target a scan can see is the mapper's (Visibility): the metascan lies in the
-  // map frame and has no one viewpoint for the ICP's own back-face test.
-  auto plane = icp_.getPointToPlaneOptions();
-  plane.reject_back_faces = false;
-  icp_.setPointToPlaneOptions(plane);
-  icp_.setMaxDistanceSchedule(options.schedule);
   labeller_.setOptions(options.elevation_offset, options.voxel_size, options.median_all_points);
 }
 } // namespace pcl_semantic

@@ -1,12 +1,15 @@
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/takes_part.h>
 #include <pcl_semantic/mapping/global_relaxation.h>
 #include <pcl_semantic/mapping/map_quality.h>
 #include <pcl_semantic/mapping/pose_graph.h>
 #include <pcl_semantic/mapping/sequence_relaxation.h>
+#include <pcl_semantic/registration/icp_align.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <unordered_map>
 
@@ -14,7 +17,8 @@ namespace pcl_semantic
 {
 SequenceRelaxation::Loop
 SequenceRelaxation::registerLoop(const Scans& scans, const LoopClosure::Candidate& candidate, const Options& options,
-                                 Icp& icp, const AdaptiveDistanceSchedule& schedules, const StepCheck& check) const
+                                 const IcpSettings& icp, const PreparedTarget<PointXYZSemantic>& older,
+                                 const AdaptiveDistanceSchedule& schedules, const StepCheck& check) const
 {
   const std::string& older_name = scans.names[candidate.older];
   const std::string& newer_name = scans.names[candidate.newer];
@@ -26,14 +30,13 @@ SequenceRelaxation::registerLoop(const Scans& scans, const LoopClosure::Candidat
   const std::vector<DistanceStep> schedule =
       schedules.coarseToFine(candidate.radius / 3, newer_range, options.final_max_distance);
   loop.first_max_distance = schedule.front().max_distance;
-  icp.setMaxDistanceSchedule(schedule);
-  icp.setMaximumIterations(options.loop_max_iterations);
-  icp.setInputSource((*scans.reduced)[candidate.newer]);
-  icp.setInputTarget((*scans.reduced)[candidate.older]);
-  LabelledCloud aligned;
-  icp.align(aligned, start.matrix().cast<float>());
-  loop.registration = icp.getResult();
-  Eigen::Isometry3d result(icp.getFinalTransformation().cast<double>());
+  IcpSettings settings = icp;
+  settings.schedule = DistanceSchedule(schedule);
+  settings.max_iterations = options.loop_max_iterations;
+  Eigen::Matrix4f transform;
+  loop.registration = alignToTarget(*(*scans.reduced)[candidate.newer], older, Eigen::Matrix4f(start.matrix().cast<float>()),
+                                    settings, transform);
+  Eigen::Isometry3d result(transform.cast<double>());
   result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
   loop.newer_in_older = result;
   loop.correction = AdaptiveThreshold::modelError(start.inverse() * result, newer_range);
@@ -54,7 +57,7 @@ SequenceRelaxation::registerLoop(const Scans& scans, const LoopClosure::Candidat
 }
 
 bool
-SequenceRelaxation::relax(const Scans& scans, const Options& options, Icp& icp,
+SequenceRelaxation::relax(const Scans& scans, const Options& options, const IcpSettings& icp,
                           const AdaptiveDistanceSchedule& schedules, const StepCheck& check,
                           std::vector<Eigen::Isometry3d>& out)
 {
@@ -72,8 +75,13 @@ SequenceRelaxation::relax(const Scans& scans, const Options& options, Icp& icp,
   std::vector<PoseGraph::Edge> graph;
   for (std::size_t i = 1; i < n; ++i)
     graph.push_back({i - 1, i, registered[i - 1].inverse() * registered[i], weight(i - 1, i)});
+  // One PreparedTarget per older scan: the loops to one place share it.
+  std::map<std::size_t, PreparedTarget<PointXYZSemantic>::ConstPtr> targets;
   for (const LoopClosure::Candidate& candidate : LoopClosure::find(registered, options.loop_closure)) {
-    loops_.push_back(registerLoop(scans, candidate, options, icp, schedules, check));
+    PreparedTarget<PointXYZSemantic>::ConstPtr& older = targets[candidate.older];
+    if (!older)
+      older = std::make_shared<const PreparedTarget<PointXYZSemantic>>((*scans.reduced)[candidate.older], icp);
+    loops_.push_back(registerLoop(scans, candidate, options, icp, *older, schedules, check));
     if (loops_.back().closes()) {
       graph.push_back({candidate.older, candidate.newer, loops_.back().newer_in_older,
                        weight(candidate.older, candidate.newer)});
@@ -165,7 +173,7 @@ SequenceRelaxation::measure(const Scans& scans, const std::vector<const std::vec
     auto& forest = forests[pair.older];
     if (!forest) {
       forest.reset(new KdTreeForest<PointXYZSemantic>());
-      forest->setExcludedLabels({static_cast<std::uint32_t>(SemanticLabel::Artefact)});
+      forest->setExcludedLabels(excludedLabels(false));
       forest->setInputCloud(reduced[pair.older]);
     }
     const PairOverlap best =

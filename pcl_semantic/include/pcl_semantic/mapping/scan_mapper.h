@@ -13,8 +13,9 @@
 #include <pcl_semantic/mapping/surface_visibility.h>
 #include <pcl_semantic/mapping/voxel_metascan.h>
 #include <pcl_semantic/registration/error_metric.h>
+#include <pcl_semantic/registration/icp_settings.h>
+#include <pcl_semantic/registration/prepared_target.h>
 #include <pcl_semantic/registration/registration_result.h>
-#include <pcl_semantic/registration/semantic_icp.h>
 
 #include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
@@ -40,11 +41,11 @@ namespace pcl_semantic
 ///
 /// addScan is the pipeline (predict → label → register → add); its parts are
 /// AdaptiveDistanceSchedule, ScanLabeller, VoxelMetascan, SurfaceVisibility and StepCheck, and
-/// finish()'s SequenceRelaxation.
+/// finish()'s SequenceRelaxation. Each registration runs the ICP's core (alignToTarget) on a
+/// PreparedTarget, which a scan's retries share where their target is the same.
 class ScanMapper
 {
 public:
-  using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
   using LabelledCloud = pcl::PointCloud<PointXYZSemantic>;
 
   /// d_max for a scan whose pose is predicted (AdaptiveDistanceSchedule::Options).
@@ -87,16 +88,15 @@ public:
 
   struct Options
   {
-    bool semantic = true;                       ///< forest of trees (false: one tree)
-    Icp::SearchMode search_mode = Icp::SearchMode::Cached; ///< approximate answers, leaf cache
-    bool exact_refinement = false;              ///< exact search after approximate convergence
-    bool acceleration = true;                   ///< Besl–McKay acceleration (not the paper's)
-    /// The ICP's source subset first (SemanticIterativeClosestPoint::setSourceSubset, on by
-    /// default there). Off here: the mapping benches were not re-run with it.
-    bool source_subset = false;
-    /// Drop to the next d_max when a stage converges early (not the paper's, which keeps
-    /// d_max 0.15 m for all of the first 15 iterations).
-    bool advance_on_convergence = true;
+    /// The ICP (IcpSettings): forest or one tree, search, metric, acceleration, convergence,
+    /// the iteration cap (retries and loops may take Retry::iteration_factor times it), and the
+    /// d_max schedule where odometry gives the guess (the metric's, {0: 0.3, 5: 0.25} for point
+    /// to plane; paper() and point to point: the paper's {0: 0.15, 15: 0.05}). IcpSettings'
+    /// defaults without the source subset (defaultIcp: the mapping benches were not re-run
+    /// with it). The ICP's own back-face test is always off here: what of its target a scan can
+    /// see is the mapper's (Visibility), as the metascan lies in the map frame and has no one
+    /// viewpoint.
+    IcpSettings icp = defaultIcp();
     bool metascan = false;                      ///< register against all scans so far
     LocalMap local_map;                         ///< metascan mode: the part registered against
     Visibility visibility;                      ///< both modes: only what the new scan can see
@@ -107,12 +107,6 @@ public:
     /// The reduction's median filter of the ranges along each profile (organized scans) also
     /// with all points (voxel_size 0); with a voxel size it always runs.
     bool median_all_points = false;
-    int max_iterations = 50;
-    /// The ICP's error metric (SemanticIterativeClosestPoint::setErrorMetric).
-    ErrorMetric metric = ErrorMetric::PointToPlane;
-    /// d_max where odometry gives the guess: DistanceSchedule::withGuess(metric), {0: 0.3, 5: 0.25}
-    /// for point to plane; Options::paper() and point to point: the paper's {0: 0.15, 15: 0.05}.
-    std::vector<Icp::DistanceStep> schedule = DistanceSchedule::withGuess(ErrorMetric::PointToPlane).steps();
     /// d_max where the guess is predicted (no odometry): see AdaptiveDistance.
     AdaptiveDistance adaptive;
     /// pcl::registration::LUM after the sequence, also where no loop was found (with an
@@ -128,11 +122,18 @@ public:
     double min_overlap = 0.25;                  ///< pairs / source points taking part
     Retry retry;
 
-    /// The paper's method exactly (as setPaperPreset for the ICP): approximate forest
-    /// (`forest`) or single tree by plain descent, 0.15 m for 15 iterations then 0.05 m, no
-    /// acceleration, no early drop, no refinement. The classifier's paper rule is set apart,
-    /// on classifier().
+    /// The paper's method exactly: the ICP's (IcpSettings::setPaperMethod: approximate forest
+    /// (`forest`) or single tree, 0.15 m for 15 iterations then 0.05 m, no acceleration, no
+    /// early drop, point to point), the whole metascan, one registration per scan, no loops.
+    /// The classifier's paper rule is set apart, on classifier().
     static Options paper(bool forest = true);
+    /// IcpSettings' defaults without the source subset.
+    static IcpSettings defaultIcp();
+    /// The metric and the defaults that follow from it, their one home in the mapper: the
+    /// ICP's (IcpSettings::setMetric, still without the subset) and, for point to point, no
+    /// back-face culling, no metascan median and the paper's final adaptive d_max (0.05 m;
+    /// point to plane 0.25 m), as paper() has them.
+    void setMetric(ErrorMetric metric);
   };
 
   /// Where a scan's initial pose came from (adaptive_distance_schedule.h).
@@ -221,6 +222,12 @@ private:
   /// initial pose, and again from the other starts if that is doubtful; sets the record's
   /// pose, registration result, warnings and attempts.
   void registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record);
+  /// The ICP's settings of every registration: Options::icp with the ICP's own back-face test off.
+  IcpSettings icpSettings() const;
+  /// `target` prepared under `settings`: the kept one if it is that cloud's and fits, else a
+  /// new one, kept (`build_ms` its time, else 0).
+  const PreparedTarget<PointXYZSemantic>& prepare(const LabelledCloud::Ptr& target, const IcpSettings& settings,
+                                                  double& build_ms);
   /// One registration from `start` (map frame) with `schedule` and `max_iterations`.
   Attempt registerFrom(const LabelledCloud::Ptr& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
                        const std::vector<DistanceStep>& schedule, int max_iterations, double sigma,
@@ -251,7 +258,7 @@ private:
   AdaptiveDistanceSchedule schedules_;   ///< d_max per prediction, learnt prediction errors
   StepCheck step_check_;                 ///< Options' doubtful-match thresholds
   ScanLabeller labeller_;                ///< the label stage: labels, matching points
-  Icp icp_;
+  PreparedTarget<PointXYZSemantic>::ConstPtr prepared_; ///< the last target, for a scan's retries
   SurfaceVisibility visibility_;
   VoxelMetascan metascan_;               ///< metascan mode: the registered scans, map frame
   std::vector<ScanRecord> records_;

@@ -8,7 +8,8 @@
 #include <pcl_semantic/mapping/loop_closure.h>
 #include <pcl_semantic/mapping/step_check.h>
 #include <pcl_semantic/registration/registration_result.h>
-#include <pcl_semantic/registration/semantic_icp.h>
+#include <pcl_semantic/registration/icp_settings.h>
+#include <pcl_semantic/registration/prepared_target.h>
 
 #include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
@@ -23,7 +24,6 @@ namespace pcl_semantic
 class SequenceRelaxation
 {
 public:
-  using Icp = SemanticIterativeClosestPoint<PointXYZSemantic>;
   using LabelledCloud = pcl::PointCloud<PointXYZSemantic>;
 
   /// A loop candidate (LoopClosure::find) registered by ICP: scan `newer` against scan `older`
@@ -110,11 +110,12 @@ public:
     double final_max_distance = 0.25;  ///< m, the loop ICP's last d_max
   };
 
-  /// Registers the loop candidates (getLoops) with `icp`, d_max from `schedules`, trusted by
+  /// Registers the loop candidates (getLoops) under `icp` (alignToTarget; the candidates to one
+  /// older scan share its PreparedTarget), d_max from `schedules`, trusted by
   /// `check`; then, if a loop closes or global_relaxation is set, the pose graph over the steps
   /// and closing loops and LUM over the neighbours. Returns false (and leaves `relaxed`) where
   /// nothing ran.
-  bool relax(const Scans& scans, const Options& options, Icp& icp, const AdaptiveDistanceSchedule& schedules,
+  bool relax(const Scans& scans, const Options& options, const IcpSettings& icp, const AdaptiveDistanceSchedule& schedules,
              const StepCheck& check, std::vector<Eigen::Isometry3d>& relaxed);
   /// Whether `poses` may replace the registered ones: Consistency::retained not lower (to
   /// 0.001), or equal with no larger RMS. Fills the share, RMS and kept fields of
@@ -127,7 +128,8 @@ public:
 
 private:
   /// One loop candidate registered (see Loop).
-  Loop registerLoop(const Scans& scans, const LoopClosure::Candidate& candidate, const Options& options, Icp& icp,
+  Loop registerLoop(const Scans& scans, const LoopClosure::Candidate& candidate, const Options& options,
+                    const IcpSettings& icp, const PreparedTarget<PointXYZSemantic>& older,
                     const AdaptiveDistanceSchedule& schedules, const StepCheck& check) const;
   /// consistency() at each of `pose_sets`, in one pass: each target's forest and each pair's
   /// share at its own registration are measured once for all of them.

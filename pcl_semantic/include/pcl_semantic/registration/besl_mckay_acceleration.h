@@ -46,7 +46,7 @@ public:
   void
   start(const Matrix4& guess);
 
-  /// Forget the last update (a new phase of the ICP, e.g. the exact refinement).
+  /// Forget the last update (a new phase of the ICP, e.g. all points after the source subset).
   void
   restart() { previous_dq_.setZero(); }
 

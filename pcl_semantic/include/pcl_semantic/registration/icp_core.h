@@ -7,6 +7,7 @@
 #include <pcl_semantic/registration/besl_mckay_acceleration.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
+#include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/label_pairs.h>
 #include <pcl_semantic/registration/pairing_query.h>
 #include <pcl_semantic/registration/registration_result.h>
@@ -24,20 +25,9 @@
 
 namespace pcl_semantic
 {
-/// How the ICP searches partners: the paper's approximate tree (descend from the root every
-/// time), the same tree with backtracking (exact), or the paper's approximate answers with a
-/// leaf cache per source point (the same pairs, ~40 % less search time, because a point that
-/// stays inside its last leaf's cell needs no descent, and one that stays inside the ball in
-/// which its last scan's answer holds needs no scan: KdNearestHint).
-enum class IcpSearchMode
-{
-  Approximate,
-  Exact,
-  Cached
-};
-
-/// Settings and loop of one registration, as small_gicp's Registration: the policies are
-/// plain members, the target search and the estimator are callables given to align().
+/// The loop of one registration, as small_gicp's Registration: the settings are a plain
+/// member, the target search and the estimator are callables given to align() (alignToTarget
+/// binds them to a PreparedTarget; tests bind them to synthetic problems).
 ///
 /// Each iteration pairs the source, moved by the current estimate, under the d_max of the
 /// schedule's step, and estimates the total transform from the ORIGINAL source points to
@@ -45,8 +35,7 @@ enum class IcpSearchMode
 /// acceleration may extrapolate. The convergence rule then stops the loop, moves on to the
 /// next step, or goes on. With source_subset the loop first pairs a subset of the source
 /// under a looser rule, and settling at the last d_max step moves on to all points, which
-/// must converge again; after convergence with approximate search, exact_refinement goes on
-/// with exact search until it converges again. Fewer than max(3, min_pairs) pairs stop it,
+/// must converge again. Fewer than max(3, min_pairs) pairs stop it,
 /// and so does the iteration cap (not convergence).
 template <typename Scalar = float>
 class IcpCore
@@ -72,19 +61,12 @@ public:
     std::function<void(const Matrix4& estimate, const pcl::Correspondences& pairs)> observe;
   };
 
-  DistanceSchedule schedule;
-  ConvergenceRule convergence;
-  IcpSearchMode search_mode = IcpSearchMode::Cached;
-  /// After converging with approximate search, go on with exact search until it converges.
-  bool exact_refinement = false;
-  /// A subset of pairing.indices until the loop settles at the last d_max, then all of them
-  /// (SourceSubset; without pairing.indices no subset phase). Default: none (stride 1).
-  SourceSubset source_subset{1, 1.0};
-  int max_iterations = 50;
-  std::size_t min_pairs = 3;
-  /// The fixed part of every iteration's query (indices, match_artefacts, threads); the loop
-  /// sets max_distance, mode and nearest_hints.
-  PairingQuery pairing;
+  /// schedule, convergence, search_mode, source_subset, max_iterations, min_pairs,
+  /// match_artefacts and threads are the loop's; the rest is the callables'.
+  IcpSettings settings;
+  /// The source points taking part (all of them: nullptr). source_subset's subset is taken
+  /// from these; without them there is no subset phase.
+  const pcl::Indices* indices = nullptr;
 
   /// Runs the loop from `guess`; `estimate` is the final transform. The result has all fields
   /// but source_points, target_points, build_ms and time_ms (the caller's).
@@ -98,28 +80,52 @@ private:
   {
     std::size_t step = 0;
     double previous_mse = ConvergenceRule::kNoMse;
-    bool refining = false; ///< the exact-search refinement after approximate convergence
     bool subset = false;   ///< pairing source_subset's subset
-    pcl::Indices subset_indices; ///< SourceSubset::subset of pairing.indices
-    std::vector<KdNearestHint> nearest_hints; ///< of the cached search (IcpSearchMode::Cached)
+    pcl::Indices subset_indices; ///< SourceSubset::subset of indices
+    std::vector<KdNearestHint> nearest_hints; ///< the approximate search's cache, per source point
     std::vector<KdNearestHint> subset_hints;  ///< the same for the subset
     std::size_t cache_queries = 0, cache_hits = 0;
+    ConvergenceRule::Change change; ///< of the last iteration that estimated
+    bool have_change = false;
+  };
+  /// What the convergence test makes of an iteration.
+  enum class Next
+  {
+    Iterate,
+    AllPoints, ///< the subset has settled: all points from now on
+    Stop       ///< converged
   };
 
+  /// Moves to schedule step `step` (a new step has no previous MSE).
+  static void
+  enterStep(State& state, std::size_t step);
   PairingQuery
   queryFor(State& state) const;
+  /// The iteration's statistics into `result`; returns its mean squared pair distance (eq. 2).
+  static double
+  record(RegistrationResult& result, State& state, const LabelPairs& pairs, const PairingQuery& query,
+         double search_ms);
+  /// The new estimate from `pairs` (eq. 2), accelerated; returns the increment it made.
+  Matrix4
+  estimateStep(const Estimator& estimate_transform, const LabelPairs& pairs, const PairingQuery& query,
+               BeslMcKayAcceleration<Scalar>& acceleration, Matrix4& estimate, RegistrationResult& result) const;
+  /// The convergence test of the iteration's change; moves the state on as it says.
+  Next
+  decide(State& state, double mse, const ConvergenceRule& subset_rule,
+         BeslMcKayAcceleration<Scalar>& acceleration) const;
   /// stop_reason texts: how many pairs, at which d_max; where the cap came (which step, what
   /// the last iteration still changed).
   static std::string
   tooFewPairsReason(std::size_t pairs, std::size_t needed, double max_distance, int iteration);
   std::string
-  iterationCapReason(const State& state, const ConvergenceRule::Change* change) const;
+  iterationCapReason(const State& state) const;
   /// The iteration's statistics (`subset`: of source_subset's subset); `mse` the mean squared
   /// pair distance (eq. 2 at pairing time).
   static RegistrationIteration
   statistics(const LabelPairs& pairs, const PairingQuery& query, bool subset, double search_ms, double& mse);
-  static void
-  summarise(RegistrationResult& result, int iterations, const State& state);
+  /// The last change, stop reason and totals into `result`.
+  void
+  summarise(RegistrationResult& result, int iterations, const State& state) const;
 };
 
 } // namespace pcl_semantic

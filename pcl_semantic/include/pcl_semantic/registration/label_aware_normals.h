@@ -20,6 +20,22 @@ struct SurfaceNormal
   float weight = 0.f;
 };
 
+/// How LabelAwareNormals finds the surfaces (not a template: IcpSettings holds it for every
+/// point type).
+struct LabelAwareNormalsOptions
+{
+  /// Edge of the finest patch (m). 0.25 m holds ~10–40 points of a 1° scan at 3–8 m and is
+  /// flat on walls and floors; 0.5 m and 1 m catch the sparse far field.
+  double voxel_size = 0.25;
+  int levels = 3;
+  int min_points = 6;
+  double min_planarity = 0.5;
+  double line_ratio = 0.01;
+  double max_horizontal_tilt = 45.0 * M_PI / 180.0; ///< rad
+  float horizontal_fallback_weight = 0.5f;
+};
+
+
 /// Normals for every point of a labelled cloud, in O(N).
 ///
 /// The points of each label are binned into cubic patches (edge voxel_size, then 2× and 4× for
@@ -39,18 +55,7 @@ template <typename PointT>
 class LabelAwareNormals
 {
 public:
-  struct Options
-  {
-    /// Edge of the finest patch (m). 0.25 m holds ~10–40 points of a 1° scan at 3–8 m and is
-    /// flat on walls and floors; 0.5 m and 1 m catch the sparse far field.
-    double voxel_size = 0.25;
-    int levels = 3;
-    int min_points = 6;
-    double min_planarity = 0.5;
-    double line_ratio = 0.01;
-    double max_horizontal_tilt = 45.0 * M_PI / 180.0; ///< rad
-    float horizontal_fallback_weight = 0.5f;
-  };
+  using Options = LabelAwareNormalsOptions;
 
   LabelAwareNormals() = default;
   explicit LabelAwareNormals(const Options& options) : options_(options) {}

@@ -20,12 +20,10 @@ struct PairingQuery
   /// Exact: the true nearest point of the label; Approximate: the paper's (the closest point
   /// of the query's leaf bucket).
   KdSearchMode mode = KdSearchMode::Approximate;
-  /// Approximate search with a leaf cache ("cached kd-tree", same answers): one hint per
-  /// query point (per entry of `indices`), kept by the caller between passes; sized and set
-  /// to -1 on first use. nullptr: no cache.
-  std::vector<int>* leaf_hints = nullptr;
-  /// As leaf_hints with more memory per query point (KdNearestHint: also the ball in which the
-  /// last scan's answer still holds), the same pairs; used instead of leaf_hints when given.
+  /// Approximate search through a cache (KdNearestHint: the leaf of the last descent and the
+  /// ball in which the last answer still holds; the same pairs as without): one entry per
+  /// query point (per entry of `indices`), kept by the caller between passes; sized and reset
+  /// on first use. nullptr: no cache.
   std::vector<KdNearestHint>* nearest_hints = nullptr;
   /// The source points to pair (nullptr: all of them).
   const pcl::Indices* indices = nullptr;

@@ -16,32 +16,22 @@ namespace pcl_semantic
 inline std::vector<DistanceStep>
 paperDistanceSchedule()
 {
-  return {{0, 0.15}, {15, 0.05}};
+  return IcpSettings::paperSchedule().steps();
 }
 
-/// Configures `icp` as the paper's ICP (section 3):
-/// - the forest of approximate kd-trees, one per label (`forest` true), or one approximate
-///   kd-tree of all points (false: Table 1's "kd-tree" rows);
-/// - approximate search by plain descent to the query's bucket, no backtracking and no leaf
-///   cache (IcpSearchMode::Approximate: the cache returns the same pairs, only faster);
-/// - d_max 0.15 m for the first 15 iterations, then 0.05 m, without the early drop to 0.05 m
-///   when the first stage converges (setAdvanceOnConvergence(false));
-/// - no Besl–McKay acceleration, no exact-search refinement, all points in every iteration
-///   (no source subset);
-/// - the point-to-point metric with Arun, Huang and Blostein's SVD estimate
-///   (ArunTransformationEstimation).
+/// Configures `icp` as the paper's ICP (section 3): IcpSettings::setPaperMethod (the forest
+/// of approximate kd-trees, one per label, with `forest`, else one tree of all points; d_max
+/// 0.15 m for 15 iterations, then 0.05 m, without the early drop; no acceleration, no source
+/// subset; point to point) and Arun, Huang and Blostein's SVD estimate
+/// (ArunTransformationEstimation). What the paper does not fix (iteration cap, epsilons,
+/// bucket size, thread count) is left as it is.
 template <typename PointT, typename Scalar>
 void
 setPaperPreset(SemanticIterativeClosestPoint<PointT, Scalar>& icp, bool forest = true)
 {
-  icp.setSemantic(forest);
-  icp.setSearchMode(IcpSearchMode::Approximate);
-  icp.setMaxDistanceSchedule(paperDistanceSchedule());
-  icp.setAdvanceOnConvergence(false);
-  icp.setAcceleration(false);
-  icp.setExactRefinement(false);
-  icp.setSourceSubset(SourceSubset{1, 1.0});
-  icp.setErrorMetric(ErrorMetric::PointToPoint);
+  IcpSettings settings = icp.getSettings();
+  settings.setPaperMethod(forest);
+  icp.setSettings(settings);
   icp.setTransformationEstimation(std::make_shared<ArunTransformationEstimation<PointT, PointT, Scalar>>());
 }
 

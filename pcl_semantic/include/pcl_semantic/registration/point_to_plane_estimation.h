@@ -13,6 +13,20 @@
 
 namespace pcl_semantic
 {
+/// PointToPlaneEstimation's settings (not a template: IcpSettings holds them for every point
+/// type).
+struct PointToPlaneOptions
+{
+  double point_weight = 0.01; ///< ε
+  /// κ / d_max; 0 = no kernel (least squares). d_max/4 = 6 cm at the last d_max 0.25 m
+  /// (README, "How the defaults were chosen").
+  double kernel_ratio = 0.25;
+  bool reject_back_faces = true;
+  double back_face_tolerance = 0.1; ///< m: a sensor this close to a plane still sees it
+  double max_back_face_share = 0.25; ///< above it the viewpoints are taken to be wrong
+};
+
+
 /// The transform that lowers E = Σ ρ(e_iᵀ Ω_i e_i), e_i = R d_i + t − m_i, over the pairs
 /// (d_i source, m_i its partner), one Gauss–Newton step from the current estimate.
 ///
@@ -48,16 +62,7 @@ public:
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-  struct Options
-  {
-    double point_weight = 0.01; ///< ε
-    /// κ / d_max; 0 = no kernel (least squares). d_max/4 = 6 cm at the last d_max 0.25 m
-    /// (README, "How the defaults were chosen").
-    double kernel_ratio = 0.25;
-    bool reject_back_faces = true;
-    double back_face_tolerance = 0.1; ///< m: a sensor this close to a plane still sees it
-    double max_back_face_share = 0.25; ///< above it the viewpoints are taken to be wrong
-  };
+  using Options = PointToPlaneOptions;
 
   PointToPlaneEstimation() = default;
   explicit PointToPlaneEstimation(const Options& options) { setOptions(options); }

@@ -18,14 +18,14 @@ namespace pcl_semantic
 /// or in one tree (any label, the paper's single-tree rows).
 ///
 /// A source point takes part when it is finite, is not an artefact (unless
-/// query.match_artefacts) and its label has a tree (the forest's MissingLabelPolicy decides
-/// for labels without one). Each such point, moved by `pose`, is paired with its nearest
-/// target point within query.max_distance (exact or approximate per query.mode, through a
-/// leaf cache when query.leaf_hints or query.nearest_hints is given). Runs in parallel over the points (OpenMP): each
-/// thread pairs one contiguous range (at least 1024 points per thread, else fewer threads) and
-/// writes its pairs into that range of the result, whose gaps are closed afterwards in order,
-/// so the result is the same whatever the thread count. The target
-/// structures are only read: passes may run concurrently.
+/// query.match_artefacts; takesPart) and its label has a tree (the forest's MissingLabelPolicy
+/// decides for labels without one). Each such point, moved by `pose`, is paired with its
+/// nearest target point within query.max_distance (exact or approximate per query.mode,
+/// through the cache when query.nearest_hints is given). Runs in parallel over the points
+/// (OpenMP): each thread pairs one contiguous range (at least 1024 points per thread, else
+/// fewer threads) and writes its pairs straight into that range of the result, whose gaps are
+/// closed afterwards in order, so the result is the same whatever the thread count and no
+/// buffer is kept beside it. The target structures are only read: passes may run concurrently.
 template <typename PointT>
 class SameLabelPairing
 {

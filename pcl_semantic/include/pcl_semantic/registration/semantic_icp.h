@@ -7,9 +7,11 @@
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/error_metric.h>
 #include <pcl_semantic/registration/icp_core.h>
+#include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 #include <pcl_semantic/registration/lazy_kd_tree.h>
+#include <pcl_semantic/registration/prepared_target.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/registration/source_subset.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
@@ -25,8 +27,10 @@ namespace pcl_semantic
 {
 /// A pcl::Registration for labelled points (PointXYZSemantic, pcl::PointXYZL,
 /// pcl::PointXYZRGBL): setInputSource / setInputTarget / align(output, guess) as for
-/// pcl::IterativeClosestPoint. A thin adaptor: the algorithm is IcpCore, the pairing
-/// pairSameLabel.
+/// pcl::IterativeClosestPoint. A thin adaptor: it translates its settings and PCL's members
+/// into IcpSettings at align() time and runs alignToTarget (icp_align.h) against a
+/// PreparedTarget it keeps between align() calls; a program without pcl::Registration calls
+/// those two directly.
 ///
 /// Each iteration pairs every source point (moved by the current estimate) with the closest
 /// target point of the same label, searched with d_max as the search bound, and estimates a new
@@ -53,16 +57,13 @@ namespace pcl_semantic
 /// (setAdvanceOnConvergence(false) keeps the paper's fixed iteration counts). Reaching the
 /// iteration cap (default 50) is NOT convergence: hasConverged() is false.
 ///
-/// Three additions to the paper, all switchable: Besl–McKay acceleration (on by default, see
-/// BeslMcKayAcceleration), a source subset first (on by default with point to plane, see
+/// Two additions to the paper, both switchable: Besl–McKay acceleration (on by default, see
+/// BeslMcKayAcceleration) and a source subset first (on by default with point to plane, see
 /// SourceSubset: every 8th source point until the last d_max settles under 5× the epsilons,
-/// then all points), and an
-/// exact-search refinement after the approximate search converged (off by default: on the
-/// simulated benchmark it costs 35-63 % more time and leaves the error against ground truth
-/// where it was, see README).
+/// then all points).
 ///
-/// The target's trees are built once per setInputTarget(); repeated align() calls reuse
-/// them. Artefact points (robot, scanner mount) are never paired unless setMatchArtefacts().
+/// The target is prepared (PreparedTarget) once per setInputTarget(); repeated align() calls
+/// reuse it while the target settings stay as they were. Artefact points (robot, scanner mount) are never paired unless setMatchArtefacts().
 /// Pairing runs in parallel over the source points (OpenMP); results are deterministic.
 ///
 /// What the inherited pcl::Registration settings do (PCL's setters are not virtual, so each
@@ -121,70 +122,73 @@ public:
   void setInputTarget(const PointCloudTargetConstPtr& cloud) override;
   void setInputSource(const typename Base::PointCloudSourceConstPtr& cloud) override;
 
+  /// All settings at once (the PCL members they stand for are written too: the iteration
+  /// cap, the minimum pairs, d_max and the three epsilons); the schedule and subset given
+  /// no longer follow the metric.
+  void setSettings(const IcpSettings& settings);
+  /// The settings align() uses: ours with PCL's members, set since, applied.
+  IcpSettings getSettings() const { return settingsInForce(); }
+
   /// Pair only points of equal labels (default) or use one tree of all points (false: the
   /// paper's "kd-trees" rows).
-  void setSemantic(bool semantic);
-  bool getSemantic() const { return semantic_; }
-  void setSearchMode(SearchMode mode) { search_mode_ = mode; }
-  SearchMode getSearchMode() const { return search_mode_; }
+  void setSemantic(bool semantic) { settings_.semantic = semantic; }
+  bool getSemantic() const { return settings_.semantic; }
+  void setSearchMode(SearchMode mode) { settings_.search_mode = mode; }
+  SearchMode getSearchMode() const { return settings_.search_mode; }
   /// Points per leaf bucket of the kd-trees (rebuilds on the next align()).
   void setBucketSize(int bucket_size);
-  int getBucketSize() const { return bucket_size_; }
+  int getBucketSize() const { return settings_.bucket_size; }
   /// Steps must start at iteration 0, have increasing first_iteration and d_max > 0
   /// (InputError). Replaces an earlier setMaxCorrespondenceDistance.
   void setMaxDistanceSchedule(const std::vector<DistanceStep>& schedule);
   /// The schedule align() uses: the last set, or {0, d} after setMaxCorrespondenceDistance(d).
   std::vector<DistanceStep> getMaxDistanceSchedule() const { return scheduleInForce().steps(); }
   /// Source labels without a target tree: skip those points (default) or search all points.
-  void setMissingLabelPolicy(MissingLabelPolicy policy);
-  MissingLabelPolicy getMissingLabelPolicy() const { return missing_label_policy_; }
-  void setMatchArtefacts(bool match);
-  bool getMatchArtefacts() const { return match_artefacts_; }
+  void setMissingLabelPolicy(MissingLabelPolicy policy) { settings_.missing_label_policy = policy; }
+  MissingLabelPolicy getMissingLabelPolicy() const { return settings_.missing_label_policy; }
+  void setMatchArtefacts(bool match) { settings_.match_artefacts = match; }
+  bool getMatchArtefacts() const { return settings_.match_artefacts; }
   /// Translation (m), rotation (rad) and relative MSE epsilons, all >= 0 (InputError).
   void setConvergenceEpsilons(double translation, double rotation, double relative_mse);
   /// The whole rule (also the absolute MSE epsilon and advance_on_convergence).
   void setConvergenceRule(const ConvergenceRule& rule);
   /// The rule align() uses, with the PCL epsilons set since applied.
   ConvergenceRule getConvergenceRule() const { return ruleInForce(); }
-  void setAdvanceOnConvergence(bool advance) { rule_.advance_on_convergence = advance; }
+  void setAdvanceOnConvergence(bool advance) { settings_.convergence.advance_on_convergence = advance; }
   /// Besl–McKay acceleration of the parameter updates (default on).
-  void setAcceleration(bool accelerate) { accelerate_ = accelerate; }
-  bool getAcceleration() const { return accelerate_; }
+  void setAcceleration(bool accelerate) { settings_.acceleration = accelerate; }
+  bool getAcceleration() const { return settings_.acceleration; }
   /// A source subset first (SourceSubset): every stride-th source point under looser epsilons
   /// until the last d_max settles, then all points under the rule's; stride 1: all points
   /// throughout, as setPaperPreset sets. Until it is set it follows the metric: stride 8 and
   /// epsilons ×5 for point to plane, none for point to point (the stride and scale were
   /// measured for point to plane only). Throws InputError for a stride < 1 or a scale < 1.
   void setSourceSubset(const SourceSubset& source_subset);
-  /// The subset align() uses: the last set, or the metric's.
-  SourceSubset getSourceSubset() const;
-  /// After approximate search converged, continue with exact search until it converges
-  /// again (default off; no effect in Exact mode).
-  void setExactRefinement(bool refine) { exact_refinement_ = refine; }
-  bool getExactRefinement() const { return exact_refinement_; }
+  /// The subset align() uses: the last set, or the metric's (IcpSettings::sourceSubsetFor).
+  SourceSubset getSourceSubset() const { return settings_.source_subset; }
   /// What each iteration minimises (default ErrorMetric::PointToPlane; setPaperPreset sets the
   /// paper's PointToPoint). While no schedule was set, the schedule follows the metric
-  /// (DistanceSchedule::withGuess(metric)).
+  /// (IcpSettings::setMetric).
   void setErrorMetric(ErrorMetric metric);
-  ErrorMetric getErrorMetric() const { return error_metric_; }
+  ErrorMetric getErrorMetric() const { return settings_.metric; }
   /// How the point-to-plane metric finds the target's surfaces (recomputed on the next align()).
   void setNormalOptions(const typename LabelAwareNormals<PointT>::Options& options);
-  const typename LabelAwareNormals<PointT>::Options& getNormalOptions() const { return normals_.getOptions(); }
+  const typename LabelAwareNormals<PointT>::Options& getNormalOptions() const { return settings_.normals; }
   /// The point-to-plane estimator's settings (point weight ε, kernel scale).
   void setPointToPlaneOptions(const typename PointToPlaneEstimation<PointT, Scalar>::Options& options);
   const typename PointToPlaneEstimation<PointT, Scalar>::Options&
-  getPointToPlaneOptions() const { return plane_estimation_.getOptions(); }
+  getPointToPlaneOptions() const { return settings_.point_to_plane; }
   /// Point-to-plane metric: the steps whose d_max is not the last step's use point to point
   /// (default true).
-  void setCoarseStepsPointToPoint(bool point_to_point) { coarse_point_to_point_ = point_to_point; }
-  bool getCoarseStepsPointToPoint() const { return coarse_point_to_point_; }
+  void setCoarseStepsPointToPoint(bool point_to_point) { settings_.coarse_steps_point_to_point = point_to_point; }
+  bool getCoarseStepsPointToPoint() const { return settings_.coarse_steps_point_to_point; }
   /// The target's surfaces the point-to-plane metric used in the last align() (empty before, or
   /// with the point-to-point metric).
-  const std::vector<SurfaceNormal>& getTargetNormals() const { return target_normals_; }
+  const std::vector<SurfaceNormal>& getTargetNormals() const;
 
   /// Threads for the pairing and for an ArunTransformationEstimation (the default estimator),
   /// 0 = OpenMP default.
-  void setNumberOfThreads(int threads) { threads_ = threads; }
+  void setNumberOfThreads(int threads) { settings_.threads = threads; }
 
   /// Mean squared distance from the aligned source points to their same-label nearest target
   /// point within max_range (m; exact search), or to the nearest of the one tree with
@@ -226,50 +230,30 @@ protected:
   void computeTransformation(PointCloudSource& output, const Matrix4& guess) override;
 
 private:
-  /// Builds the forest (semantic) or the single tree from target_, if outdated, and the
-  /// target's normals when the point-to-plane metric needs them.
-  void buildTrees();
-  typename IcpCore<Scalar>::Estimator estimator();
+  /// The target prepared under `settings`: the kept one if it fits, else a new one
+  /// (`build_ms` its time, else 0).
+  const PreparedTarget<PointT>& prepare(const IcpSettings& settings, double& build_ms);
   /// Throws InputError for the pcl::Registration settings this class does not honour.
   void checkPclSettings() const;
-  /// The schedule / rule from our setters and PCL's, whichever was set last.
+  /// settings_ with PCL's members applied where they were set since our setters wrote them:
+  /// a PCL member that differs from what settings_ translates to was set through PCL.
+  IcpSettings settingsInForce() const;
   DistanceSchedule scheduleInForce() const;
   ConvergenceRule ruleInForce() const;
-  /// Writes rule_ into PCL's epsilons and remembers what was written.
+  /// Writes settings_'s epsilons into PCL's members.
   void writePclEpsilons();
-  IcpCore<Scalar> makeCore() const;
-  typename IcpCore<Scalar>::Pairer pairer() const;
   typename IcpCore<Scalar>::Callbacks callbacks() const;
   /// The correspondence rejectors on pairs made at `pose` (PCL's ICP order).
   void reject(const Matrix4& pose, LabelPairs& pairs) const;
   /// The visualization callback with the source moved by `estimate`.
   void visualize(const Matrix4& estimate, const pcl::Correspondences& pairs) const;
 
-  bool semantic_ = true;
-  SearchMode search_mode_ = SearchMode::Cached;
-  int bucket_size_ = Tree::kDefaultBucketSize;
-  DistanceSchedule schedule_;
-  double schedule_corr_dist_ = 0.0; ///< corr_dist_threshold_ as setMaxDistanceSchedule wrote it
-  MissingLabelPolicy missing_label_policy_ = MissingLabelPolicy::Skip;
-  bool match_artefacts_ = false;
-  ConvergenceRule rule_;
-  double written_transformation_epsilon_ = 0.0, written_rotation_epsilon_ = 0.0, written_fitness_epsilon_ = 0.0;
-  bool accelerate_ = true;
-  bool exact_refinement_ = false;
-  SourceSubset source_subset_;
-  bool subset_follows_metric_ = true; ///< no subset set yet: the metric's default
-  ErrorMetric error_metric_ = ErrorMetric::PointToPlane;
+  /// Everything but PCL's own members (iteration cap, minimum pairs, d_max, epsilons), which
+  /// stay PCL's and are read at align() time.
+  IcpSettings settings_;
+  bool subset_follows_metric_ = true;   ///< no subset set yet: the metric's default
   bool schedule_follows_metric_ = true; ///< no schedule set yet: the metric's default
-  bool coarse_point_to_point_ = true;
-  LabelAwareNormals<PointT> normals_;
-  PointToPlaneEstimation<PointT, Scalar> plane_estimation_;
-  std::vector<SurfaceNormal> target_normals_;
-  int threads_ = 0;
-
-  bool trees_outdated_ = true;
-  std::size_t target_points_ = 0;
-  Forest forest_;
-  std::shared_ptr<Tree> single_tree_;
+  typename PreparedTarget<PointT>::ConstPtr prepared_; ///< of target_, kept between align() calls
   typename LazyKdTree<PointT>::Ptr fitness_tree_;            ///< tree_, for PCL's getFitnessScore
   typename Base::KdTreeReciprocalPtr own_reciprocal_tree_;    ///< tree_reciprocal_ as constructed
   /// tree_'s point representation as constructed: Registration::align hands it a user's

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl_semantic/common/errors.h>
+#include <pcl_semantic/common/takes_part.h>
 #include <pcl_semantic/registration/same_label_pairing.h>
 #include <pcl_semantic/registration/semantic_correspondence_estimation.h>
 
@@ -22,10 +23,7 @@ SemanticCorrespondenceEstimation<PointT, Scalar>::prepareForest(KdTreeForest<Poi
   if (built_for == cloud && !cloud_updated)
     return;
   forest.setMissingLabelPolicy(policy_);
-  std::vector<std::uint32_t> excluded;
-  if (!match_artefacts_)
-    excluded.push_back(static_cast<std::uint32_t>(SemanticLabel::Artefact));
-  forest.setExcludedLabels(excluded);
+  forest.setExcludedLabels(excludedLabels(match_artefacts_));
   forest.setInputCloud(cloud, indices);
   built_for = cloud;
 }

@@ -2,6 +2,7 @@
 /// \file impl/kd_tree_forest.hpp
 /// Template definitions of KdTreeForest.
 
+#include <pcl_semantic/common/takes_part.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <algorithm>
@@ -105,7 +106,7 @@ KdTreeForest<PointT>::forEachPoint(const Visit& visit) const
     excluded[l] = isExcluded(l);
   auto offer = [&](pcl::index_t i) {
     const PointT& p = cloud[i];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    if (!isFinitePoint(p))
       return;
     const std::uint32_t label = p.label;
     if (label < kNumLabels ? excluded[label] : other_labels_excluded && isExcluded(label))
