@@ -184,13 +184,13 @@ struct CachedResult
 CachedResult
 cachedRun(const Tree& tree, const Cloud& queries, const Cloud& moved, int repeat, long& checksum)
 {
-  // Round 1 fills one leaf hint per query; round 2, on the moved queries, is timed.
-  std::vector<int> round1(queries.size(), -1);
+  // Round 1 fills one hint per query (the ICP's cache); round 2, on the moved queries, is timed.
+  std::vector<KdNearestHint> round1(queries.size());
   float d;
   bool hit;
   for (std::size_t i = 0; i < queries.size(); ++i)
-    checksum += tree.nearestCached(queries[i], kApproximate, round1[i], d, hit);
-  std::vector<int> hints;
+    checksum += tree.nearestHinted(queries[i], kApproximate, round1[i], d, hit);
+  std::vector<KdNearestHint> hints;
   std::size_t hits = 0;
   double best_ms = 1e300;
   for (int r = 0; r < repeat; ++r) {
@@ -199,7 +199,7 @@ cachedRun(const Tree& tree, const Cloud& queries, const Cloud& moved, int repeat
     long sum = 0;
     const Stopwatch watch;
     for (std::size_t i = 0; i < moved.size(); ++i) {
-      sum += tree.nearestCached(moved[i], kApproximate, hints[i], d, hit);
+      sum += tree.nearestHinted(moved[i], kApproximate, hints[i], d, hit);
       hits += hit ? 1 : 0;
     }
     best_ms = std::min(best_ms, watch.elapsedMs());

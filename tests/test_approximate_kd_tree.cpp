@@ -260,12 +260,13 @@ TEST(ApproximateKdTree, EmptyAndAllNanCloudsFindNothing)
       tree.setInputCloud(cloud);
       EXPECT_TRUE(tree.empty());
       EXPECT_EQ(tree.getNumLeaves(), 0);
-      int index = 5, hint = -1;
+      int index = 5;
+      pcl_semantic::KdNearestHint hint;
       float d;
       bool hit = true;
       EXPECT_FALSE(tree.nearest(pcl::PointXYZ(0, 0, 0), params, index, d));
       EXPECT_EQ(index, -1);
-      EXPECT_EQ(tree.nearestCached(pcl::PointXYZ(0, 0, 0), params, hint, d, hit), -1);
+      EXPECT_EQ(tree.nearestHinted(pcl::PointXYZ(0, 0, 0), params, hint, d, hit), -1);
       EXPECT_FALSE(hit);
       EXPECT_EQ(tree.getLeafOf(pcl::PointXYZ(0, 0, 0)), -1);
       pcl::Indices idx{1, 2};
@@ -317,12 +318,13 @@ TEST(ApproximateKdTree, NanPointsAreSkippedAndNanQueriesFindNothing)
       ASSERT_TRUE(tree.nearest(q, params, index, d));
       ASSERT_TRUE(finite((*cloud)[index]));
     }
-    int index, hint = -1;
+    int index;
+    pcl_semantic::KdNearestHint hint;
     float d;
     bool hit;
     EXPECT_FALSE(tree.nearest(pcl::PointXYZ(kNaN, 0, 0), params, index, d));
-    EXPECT_EQ(tree.nearestCached(pcl::PointXYZ(kNaN, 0, 0), params, hint, d, hit), -1);
-    EXPECT_EQ(hint, -1);
+    EXPECT_EQ(tree.nearestHinted(pcl::PointXYZ(kNaN, 0, 0), params, hint, d, hit), -1);
+    EXPECT_EQ(hint.leaf, -1);
     pcl::Indices idx;
     std::vector<float> dists;
     EXPECT_EQ(tree.nearestKSearch(pcl::PointXYZ(0, kInf, 0), 3, params, idx, dists), 0);
@@ -489,18 +491,18 @@ TEST(ApproximateKdTree, ApproximateFindsACloudPointItself)
   }
 }
 
-TEST(ApproximateKdTree, CachedEqualsApproximate)
+TEST(ApproximateKdTree, HintedEqualsApproximate)
 {
   const Cloud::Ptr cloud = randomCloud(5000, 71);
   Tree tree;
   tree.setInputCloud(cloud);
-  // Mode Exact is ignored by nearestCached: always the approximate answer.
+  // Mode Exact is ignored by nearestHinted: always the approximate answer.
   const KdSearchParams approximate{KdSearchMode::Approximate, 2.0f};
   const KdSearchParams exact{KdSearchMode::Exact, 2.0f};
   std::vector<pcl::PointXYZ> queries = randomQueries(3000, 72, 10.0f);
-  std::vector<int> hints(queries.size(), -1);
-  hints[0] = 1 << 30; // out of range: just a miss
-  hints[1] = -7;
+  std::vector<pcl_semantic::KdNearestHint> hints(queries.size());
+  hints[0].leaf = 1 << 30; // of no tree: just a miss
+  hints[1].leaf = -7;
   std::mt19937 rng(73);
   std::normal_distribution<float> step(0.0f, 0.02f);
   std::size_t hits = 0, misses = 0;
@@ -511,11 +513,11 @@ TEST(ApproximateKdTree, CachedEqualsApproximate)
       const bool ok = tree.nearest(queries[i], approximate, index, d);
       bool hit;
       const int cached =
-          tree.nearestCached(queries[i], i % 2 ? approximate : exact, hints[i], cached_d, hit);
+          tree.nearestHinted(queries[i], i % 2 ? approximate : exact, hints[i], cached_d, hit);
       ASSERT_EQ(cached, ok ? index : -1);
       if (ok)
         ASSERT_EQ(cached_d, d);
-      ASSERT_EQ(hints[i], tree.getLeafOf(queries[i]));
+      ASSERT_EQ(hints[i].leaf, tree.getLeafOf(queries[i]));
       if (round == 0)
         ASSERT_FALSE(hit);
       else
@@ -546,7 +548,7 @@ TEST(ApproximateKdTree, PerCallParamsEqualThePclInterfaceDefaults)
       configured.setInputCloud(cloud);
       const KdSearchParams params{mode, max_distance};
       const KdSearchParams approximate{KdSearchMode::Approximate, max_distance};
-      std::vector<int> hints(queries.size(), -1);
+      std::vector<pcl_semantic::KdNearestHint> hints(queries.size());
       for (std::size_t qi = 0; qi < queries.size(); ++qi) {
         const auto& q = queries[qi];
         int index = -2, approx_index;
@@ -558,12 +560,12 @@ TEST(ApproximateKdTree, PerCallParamsEqualThePclInterfaceDefaults)
           ASSERT_EQ(index, ref_idx[0]);
           ASSERT_EQ(sq, ref_d[0]);
         }
-        // The cached search is the approximate one, in any mode.
+        // The hinted search is the approximate one, in any mode.
         bool hit;
         const bool approx_found = shared.nearest(q, approximate, approx_index, approx_sq);
-        ASSERT_EQ(shared.nearestCached(q, params, hints[qi], sq, hit),
+        ASSERT_EQ(shared.nearestHinted(q, params, hints[qi], sq, hit),
                   approx_found ? approx_index : -1);
-        ASSERT_EQ(hints[qi], shared.getLeafOf(q));
+        ASSERT_EQ(hints[qi].leaf, shared.getLeafOf(q));
         for (const int k : {1, 5}) {
           ASSERT_EQ(shared.nearestKSearch(q, k, params, idx, d),
                     configured.nearestKSearch(q, k, ref_idx, ref_d));
@@ -621,9 +623,9 @@ TEST(ApproximateKdTree, ParamsMaxDistanceEdgeCases)
       const KdSearchParams params{mode, bad};
       EXPECT_FALSE(tree.nearest((*cloud)[7], params, index, sq));
       EXPECT_EQ(index, -1);
-      int hint = -1;
+      pcl_semantic::KdNearestHint hint;
       bool hit;
-      EXPECT_EQ(tree.nearestCached((*cloud)[7], params, hint, sq, hit), -1);
+      EXPECT_EQ(tree.nearestHinted((*cloud)[7], params, hint, sq, hit), -1);
       EXPECT_EQ(tree.nearestKSearch((*cloud)[7], 3, params, idx, d), 0);
       EXPECT_EQ(tree.radiusSearch((*cloud)[7], 5.0, params, idx, d), 0);
       EXPECT_EQ(tree.radiusSearch((*cloud)[7], 5.0, params, idx, d, 2), 0);
@@ -855,7 +857,7 @@ dyadicQueries(std::size_t n)
   return q;
 }
 
-/// The approximate answers (nearest, cached, 3-NN, radius 0.5 m) and the buckets of a tree,
+/// The approximate answers (nearest, hinted, 3-NN, radius 0.5 m) and the buckets of a tree,
 /// hashed: what the pins below compare with the answers of the tree before the speed work.
 std::uint64_t
 answersHash(const Tree& tree, const std::vector<pcl::PointXYZ>& queries, float max_distance)
@@ -864,7 +866,7 @@ answersHash(const Tree& tree, const std::vector<pcl::PointXYZ>& queries, float m
   const KdSearchParams approx{KdSearchMode::Approximate, max_distance};
   pcl::Indices k_idx;
   std::vector<float> k_d;
-  std::vector<int> hints(queries.size(), -1);
+  std::vector<pcl_semantic::KdNearestHint> hints(queries.size());
   for (int pass = 0; pass < 3; ++pass)
     for (std::size_t i = 0; i < queries.size(); ++i) {
       pcl::PointXYZ q = queries[i];
@@ -877,7 +879,7 @@ answersHash(const Tree& tree, const std::vector<pcl::PointXYZ>& queries, float m
         f.add(d);
       bool hit = false;
       float cached_d = -1.0f;
-      const int cached = tree.nearestCached(q, approx, hints[i], cached_d, hit);
+      const int cached = tree.nearestHinted(q, approx, hints[i], cached_d, hit);
       EXPECT_EQ(cached, found ? index : -1);
       if (found)
         EXPECT_EQ(cached_d, d);
@@ -960,10 +962,26 @@ TEST(ApproximateKdTree, ApproximateAnswersArePinned)
 
 namespace
 {
-/// nearestHinted against nearestCached on the same moving queries: the same index, the same
-/// squared distance bits, the same cache_hit and leaf hint; returns the ball hits.
+/// The leaf cache's contract from the public interface: the approximate answer, a hit when
+/// the query is still in the leaf of the last call (`leaf_hint`; -1: none), which it updates.
+int
+leafCacheReference(const Tree& tree, const pcl::PointXYZ& q, const KdSearchParams& params, int& leaf_hint,
+                   float& sq_dist, bool& hit)
+{
+  const int leaf = tree.getLeafOf(q);
+  hit = leaf >= 0 && leaf == leaf_hint;
+  if (leaf >= 0)
+    leaf_hint = leaf;
+  int index;
+  if (!tree.nearest(q, {KdSearchMode::Approximate, params.max_distance}, index, sq_dist))
+    return -1;
+  return index;
+}
+
+/// nearestHinted against the leaf cache's contract on the same moving queries: the same index,
+/// the same squared distance bits, the same cache_hit and leaf hint; returns the ball hits.
 std::size_t
-expectHintedEqualsCached(const Tree& tree, std::vector<pcl::PointXYZ> queries, float sigma, int rounds,
+expectHintedKeepsTheContract(const Tree& tree, std::vector<pcl::PointXYZ> queries, float sigma, int rounds,
                          unsigned seed, std::vector<pcl_semantic::KdNearestHint>& hinted, std::vector<int>& hints)
 {
   const KdSearchParams approximate{KdSearchMode::Approximate, 0.5f};
@@ -978,7 +996,7 @@ expectHintedEqualsCached(const Tree& tree, std::vector<pcl::PointXYZ> queries, f
     for (std::size_t i = 0; i < queries.size(); ++i) {
       float d = -1.0f, hinted_d = -1.0f;
       bool hit = false, hinted_hit = false;
-      const int cached = tree.nearestCached(queries[i], approximate, hints[i], d, hit);
+      const int cached = leafCacheReference(tree, queries[i], approximate, hints[i], d, hit);
       const pcl_semantic::KdNearestHint before = hinted[i];
       const int answer = tree.nearestHinted(queries[i], approximate, hinted[i], hinted_d, hinted_hit);
       EXPECT_EQ(answer, cached) << "round " << round << " query " << i;
@@ -999,7 +1017,7 @@ expectHintedEqualsCached(const Tree& tree, std::vector<pcl::PointXYZ> queries, f
 }
 } // namespace
 
-TEST(ApproximateKdTree, HintedEqualsCached)
+TEST(ApproximateKdTree, HintedKeepsTheLeafCachesContract)
 {
   const Cloud::Ptr cloud = randomCloud(5000, 81);
   Tree tree;
@@ -1012,7 +1030,7 @@ TEST(ApproximateKdTree, HintedEqualsCached)
   std::vector<int> hints;
   // ICP-like moves: large first, then small, then tiny.
   for (const float sigma : {0.05f, 0.005f, 0.0005f, 0.0f}) {
-    const std::size_t ball_hits = expectHintedEqualsCached(tree, queries, sigma, 3, 83, hinted, hints);
+    const std::size_t ball_hits = expectHintedKeepsTheContract(tree, queries, sigma, 3, 83, hinted, hints);
     if (sigma < 0.001f)
       EXPECT_GT(ball_hits, queries.size()); // small moves mostly stay in their ball
   }
@@ -1034,19 +1052,19 @@ TEST(ApproximateKdTree, HintedHandlesTiesDuplicatesAndOtherTrees)
       queries.emplace_back(0.03125f * x - 0.1f, 0.03125f * y - 0.1f, 0.0625f * (x % 3));
   std::vector<pcl_semantic::KdNearestHint> hinted;
   std::vector<int> hints;
-  expectHintedEqualsCached(tree, queries, 0.001f, 4, 91, hinted, hints);
+  expectHintedKeepsTheContract(tree, queries, 0.001f, 4, 91, hinted, hints);
   // Hints of another tree (and of this tree before a rebuild) are misses, never answers (the
   // leaf cache starts afresh with them).
   Tree other;
   other.setInputCloud(randomCloud(2000, 92, 2.0f));
   std::vector<int> other_hints;
-  expectHintedEqualsCached(other, queries, 0.001f, 2, 93, hinted, other_hints);
+  expectHintedKeepsTheContract(other, queries, 0.001f, 2, 93, hinted, other_hints);
   tree.setBucketSize(4); // a rebuild
   std::vector<int> rebuilt_hints;
-  expectHintedEqualsCached(tree, queries, 0.001f, 2, 94, hinted, rebuilt_hints);
+  expectHintedKeepsTheContract(tree, queries, 0.001f, 2, 94, hinted, rebuilt_hints);
   // Far-off queries, beyond the max distance: -1, the hint still kept up.
   std::vector<pcl::PointXYZ> far(queries.size(), pcl::PointXYZ(50.0f, 50.0f, 50.0f));
-  expectHintedEqualsCached(tree, far, 0.001f, 3, 95, hinted, rebuilt_hints);
+  expectHintedKeepsTheContract(tree, far, 0.001f, 3, 95, hinted, rebuilt_hints);
   // A non-finite query finds nothing and keeps the hint.
   pcl_semantic::KdNearestHint hint;
   float d;
@@ -1069,7 +1087,7 @@ TEST(ApproximateKdTree, HintedOnOneLeafTree)
   std::vector<pcl::PointXYZ> queries = randomQueries(500, 101, 4.0f);
   std::vector<pcl_semantic::KdNearestHint> hinted;
   std::vector<int> hints;
-  expectHintedEqualsCached(tree, queries, 0.01f, 4, 102, hinted, hints);
+  expectHintedKeepsTheContract(tree, queries, 0.01f, 4, 102, hinted, hints);
 }
 
 TEST(ApproximateKdTree, KeepsAboutTwentySixBytesPerPointAndNoBuildScratch)

@@ -166,13 +166,13 @@ TEST(KdTreeForest, PerCallParamsEqualBruteForcePerLabel)
   }
 }
 
-TEST(KdTreeForest, ApproximateAndCachedQueriesKeepTheLabel)
+TEST(KdTreeForest, ApproximateAndHintedQueriesKeepTheLabel)
 {
   const auto cloud = labelledCloud<PointXYZSemantic>(5000, 3, {1, 2, 3});
   KdTreeForest<PointXYZSemantic> forest;
   forest.setInputCloud(cloud);
   auto queries = queriesWithLabels<PointXYZSemantic>(1000, 4, {1, 2, 3});
-  std::vector<int> hints(queries.size(), -1);
+  std::vector<pcl_semantic::KdNearestHint> hints(queries.size());
   for (int round = 0; round < 2; ++round)
     for (std::size_t i = 0; i < queries.size(); ++i) {
       int index;
@@ -185,7 +185,7 @@ TEST(KdTreeForest, ApproximateAndCachedQueriesKeepTheLabel)
       const auto bucket = tree->getLeafIndices(tree->getLeafOf(queries[i]));
       ASSERT_NE(std::find(bucket.begin(), bucket.end(), index), bucket.end());
       bool hit;
-      ASSERT_EQ(forest.nearestCached(queries[i], kApproximate, hints[i], cached_d, hit), index);
+      ASSERT_EQ(forest.nearestHinted(queries[i], kApproximate, hints[i], cached_d, hit), index);
       ASSERT_EQ(cached_d, d);
       queries[i].x += 0.01f;
     }
@@ -219,9 +219,9 @@ TEST(KdTreeForest, MissingLabelPolicies)
   EXPECT_EQ(forest.nearestKSearch(q, 3, kExact, idx, dists), 0);
   EXPECT_TRUE(idx.empty());
   EXPECT_EQ(forest.radiusSearch(q, 10.0, kExact, idx, dists), 0);
-  int hint = -1;
+  pcl_semantic::KdNearestHint hint;
   bool hit = true;
-  EXPECT_EQ(forest.nearestCached(q, kApproximate, hint, d, hit), -1);
+  EXPECT_EQ(forest.nearestHinted(q, kApproximate, hint, d, hit), -1);
   EXPECT_FALSE(hit);
   // Valid-label queries never return invalid-label points.
   for (const auto& p : queriesWithLabels<PointXYZSemantic>(300, 6, {0, 1, 2, 4})) {
@@ -413,13 +413,14 @@ TEST(KdTreeForest, OneConstForestServesThreadsWithDifferentParams)
       pcl::Indices idx;
       std::vector<float> d;
       for (std::size_t i = 0; i < n; ++i) {
-        int index, hint = -1;
+        int index;
+        pcl_semantic::KdNearestHint hint;
         float sq;
         bool hit;
         forest.nearest(queries[i], params[t], index, sq);
         nearest[t].push_back(index);
         knn[t].push_back(forest.nearestKSearch(queries[i], 1, params[t], idx, d) ? idx[0] : -1);
-        cached[t].push_back(forest.nearestCached(queries[i], params[t], hint, sq, hit));
+        cached[t].push_back(forest.nearestHinted(queries[i], params[t], hint, sq, hit));
       }
     });
   for (auto& th : threads)

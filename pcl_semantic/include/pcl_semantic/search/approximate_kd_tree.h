@@ -145,7 +145,7 @@ public:
 
   /// The single nearest neighbour in params.mode within params.max_distance, without
   /// allocating.  Returns false (index = -1, sq_dist untouched) when nothing is found.
-  /// (Defined here, like nearestCached: the ICP's per-query path, inlined into callers.)
+  /// (Defined here, like nearestHinted: the ICP's per-query path, inlined into callers.)
   bool
   nearest(const PointT& query, const KdSearchParams& params, int& index, float& sq_dist) const
   {
@@ -167,53 +167,18 @@ public:
     return true;
   }
 
-  /// The paper's approximate nearest neighbour with a per-query leaf cache for ICP ("cached
-  /// kd-tree"): the caller keeps one `leaf_hint` per query point between iterations (start
-  /// with -1).  If the moved query still lies in the hint leaf's cell that bucket is scanned
-  /// directly (cache_hit = true), else the tree is descended from the root and the hint
-  /// updated.  Always the same answer as nearest() in Approximate mode: params.mode is ignored
-  /// (the cache exists only for the approximate answer; ask nearest() for exact ones),
-  /// params.max_distance applies.  An out-of-range or stale hint is just a miss.  Returns the
-  /// index into the cloud, or -1 (nothing within the max distance, empty tree or non-finite
-  /// query; the hint is still updated when the query is finite).
-  int
-  nearestCached(const PointT& query, const KdSearchParams& params, int& leaf_hint,
-                float& sq_dist, bool& cache_hit) const
-  {
-    float q[3];
-    cache_hit = false;
-    if (nodes_.empty() || !kd_detail::loadFinite(query, q))
-      return -1;
-    std::uint32_t leaf;
-    if (static_cast<unsigned>(leaf_hint) < leaves_.size()) {
-      const Box& c = leaves_[leaf_hint].cell;
-      // One branch: all six sides at once.
-      cache_hit = (q[0] >= c.min[0]) & (q[0] < c.max[0]) & (q[1] >= c.min[1]) & (q[1] < c.max[1]) &
-                  (q[2] >= c.min[2]) & (q[2] < c.max[2]);
-    }
-    if (cache_hit)
-      leaf = static_cast<std::uint32_t>(leaf_hint);
-    else {
-      leaf = descend(q);
-      leaf_hint = static_cast<int>(leaf);
-    }
-    float d;
-    std::uint32_t slot;
-    nearestInLeaf(leaves_[leaf], q, d, slot);
-    if (!(d <= kd_detail::squaredBound(params.max_distance)))
-      return -1;
-    sq_dist = d;
-    return point_index_[slot];
-  }
-
-  /// nearestCached with more memory per query point (KdNearestHint): besides the leaf of the
-  /// last descent, a ball about the position where the bucket was last scanned, inside which
-  /// the query stays in that leaf's cell and the scanned closest point stays the closest (its
-  /// radius is half the gap between the closest and the second closest point's distance, and
-  /// at most the distance to the cell's sides, less a margin for float rounding). A query in
-  /// the ball only computes its distance to that point. Always the same answer, squared
-  /// distance and cache_hit as nearestCached with hint.leaf as the leaf hint; a hint made by
-  /// another tree (or a rebuild of this one) is a miss. Returns the index into the cloud or -1.
+  /// The paper's approximate nearest neighbour through a per-query cache for ICP: the caller
+  /// keeps one KdNearestHint per query point between iterations (start with a default one).
+  /// If the moved query still lies in the leaf of its last descent, that bucket is scanned
+  /// without a descent (cache_hit = true); if it also lies inside the ball about the position
+  /// where the bucket was last scanned, inside which the scanned closest point stays the
+  /// closest (radius: half the gap between the closest and the second closest point's
+  /// distance, at most the distance to the cell's sides, less a margin for float rounding),
+  /// only its distance to that point is computed. Always the same answer and squared distance
+  /// as nearest() in Approximate mode: params.mode is ignored (ask nearest() for exact
+  /// answers), params.max_distance applies. A hint made by another tree (or a rebuild of this
+  /// one) is a miss. Returns the index into the cloud, or -1 (nothing within the max distance,
+  /// empty tree or non-finite query; the hint is still updated when the query is finite).
   int
   nearestHinted(const PointT& query, const KdSearchParams& params, KdNearestHint& hint, float& sq_dist,
                 bool& cache_hit) const

@@ -32,7 +32,7 @@ struct KdSearchParams
 };
 
 /// What the ICP's cached search (ApproximateKdTree::nearestHinted) remembers of one query point
-/// between passes: the leaf of its last descent (as nearestCached's leaf hint) and a ball about
+/// between passes: the leaf of its last descent and a ball about
 /// the point where its last bucket scan ran, inside which the query lies in the same leaf and
 /// has the same closest point of the bucket, so that the scan need not run again. Start with a
 /// default-constructed hint; a hint of another tree is a miss.

@@ -133,18 +133,18 @@ public:
   nearest(std::uint32_t label, const PointT& query, const KdSearchParams& params, int& index,
           float& sq_dist) const;
 
-  /// ApproximateKdTree::nearestCached on the label's tree (params.mode is ignored: always the
+  /// ApproximateKdTree::nearestHinted on the label's tree (params.mode is ignored: always the
   /// approximate answer); the hint belongs to that tree (a query's label does not change
   /// between ICP iterations).  -1 and cache_hit = false when the label has no tree.
   int
-  nearestCached(const PointT& query, const KdSearchParams& params, int& leaf_hint,
-                float& sq_dist, bool& cache_hit) const
+  nearestHinted(const PointT& query, const KdSearchParams& params, KdNearestHint& hint, float& sq_dist,
+                bool& cache_hit) const
   {
-    return nearestCached(query.label, query, params, leaf_hint, sq_dist, cache_hit);
+    return nearestHinted(query.label, query, params, hint, sq_dist, cache_hit);
   }
   int
-  nearestCached(std::uint32_t label, const PointT& query, const KdSearchParams& params,
-                int& leaf_hint, float& sq_dist, bool& cache_hit) const;
+  nearestHinted(std::uint32_t label, const PointT& query, const KdSearchParams& params, KdNearestHint& hint,
+                float& sq_dist, bool& cache_hit) const;
 
   int
   nearestKSearch(const PointT& query, int k, const KdSearchParams& params,

@@ -239,16 +239,15 @@ KdTreeForest<PointT>::nearest(std::uint32_t label, const PointT& query,
 
 template <typename PointT>
 int
-KdTreeForest<PointT>::nearestCached(std::uint32_t label, const PointT& query,
-                                    const KdSearchParams& params, int& leaf_hint,
-                                    float& sq_dist, bool& cache_hit) const
+KdTreeForest<PointT>::nearestHinted(std::uint32_t label, const PointT& query, const KdSearchParams& params,
+                                    KdNearestHint& hint, float& sq_dist, bool& cache_hit) const
 {
   const Tree* tree = getTree(label);
   if (!tree) {
     cache_hit = false;
     return -1;
   }
-  return tree->nearestCached(query, params, leaf_hint, sq_dist, cache_hit);
+  return tree->nearestHinted(query, params, hint, sq_dist, cache_hit);
 }
 
 template <typename PointT>
