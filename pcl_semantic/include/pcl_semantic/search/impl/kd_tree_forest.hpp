@@ -2,6 +2,7 @@
 /// \file impl/kd_tree_forest.hpp
 /// Template definitions of KdTreeForest.
 
+#include <pcl_semantic/common/takes_part.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <algorithm>
@@ -105,7 +106,7 @@ KdTreeForest<PointT>::forEachPoint(const Visit& visit) const
     excluded[l] = isExcluded(l);
   auto offer = [&](pcl::index_t i) {
     const PointT& p = cloud[i];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    if (!isFinitePoint(p))
       return;
     const std::uint32_t label = p.label;
     if (label < kNumLabels ? excluded[label] : other_labels_excluded && isExcluded(label))
@@ -238,16 +239,15 @@ KdTreeForest<PointT>::nearest(std::uint32_t label, const PointT& query,
 
 template <typename PointT>
 int
-KdTreeForest<PointT>::nearestCached(std::uint32_t label, const PointT& query,
-                                    const KdSearchParams& params, int& leaf_hint,
-                                    float& sq_dist, bool& cache_hit) const
+KdTreeForest<PointT>::nearestHinted(std::uint32_t label, const PointT& query, const KdSearchParams& params,
+                                    KdNearestHint& hint, float& sq_dist, bool& cache_hit) const
 {
   const Tree* tree = getTree(label);
   if (!tree) {
     cache_hit = false;
     return -1;
   }
-  return tree->nearestCached(query, params, leaf_hint, sq_dist, cache_hit);
+  return tree->nearestHinted(query, params, hint, sq_dist, cache_hit);
 }
 
 template <typename PointT>
