@@ -3,19 +3,24 @@
 // mode, sigma 0/30/50 mm, both scenes. Table 2: unorganized copies of the same scans (shuffled
 // with NaNs dropped; voxel-filtered at 5 and 10 cm with the ground truth of the nearest
 // original point), each with the method GradientClassifier picks and with the local-surface
-// method given the sensor or not. Usage: bench_classifier [--scans N] [--unorganized-only]
+// method given the sensor or not. --real-scans DIR: instead, the labelling speed (points/s) on
+// the first N scanNNN.pcd files of DIR, unorganized real scans, with the defaults.
+// Usage: bench_classifier [--scans N] [--unorganized-only] [--real-scans DIR]
 #include <tool_support/command_line.h>
+#include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/classification/self_hit_region.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 
 #include <pcl/filters/voxel_grid.h>
+#include <pcl/io/pcd_io.h>
 #include <pcl/kdtree/kdtree_flann.h>
 
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <numeric>
 #include <random>
@@ -26,6 +31,8 @@ using Classifier = GradientClassifier<pcl::PointXYZ, PointXYZSemantic>;
 namespace
 {
 const char* kUsage = "usage: bench_classifier [--scans N] [--unorganized-only] [--robot kurt3d|wheeled|compact|none]\n"
+                     "                        [--real-scans DIR]\n"
+                     "  --real-scans: labelling speed on DIR/scan000.pcd ... (N scans, best of 3 runs each)\n"
                      "  --robot: the simulated robot (default kurt3d); with --robot, organized scans are also\n"
                      "  labelled with the self-hit region learned from the sequence (SelfHitRegion, >= 6 scans)\n";
 
@@ -221,11 +228,55 @@ unorganizedTable(int scans)
     }
 }
 
+/// Labelling speed on real scans with the defaults: best of 3 runs a scan (the machine may be
+/// shared), in points per second, with the method picked and the label shares.
+void
+realScansTable(const std::string& folder, int scans)
+{
+  std::printf("| scan | points | method | floor | object | ceiling | ms (best of 3) | M points/s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  double total_ms = 0.0;
+  std::size_t total_points = 0;
+  for (int k = 0; k < scans; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "scan%03d.pcd", k);
+    const std::string path = folder + "/" + name;
+    if (!std::filesystem::exists(path))
+      break;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr scan(new pcl::PointCloud<pcl::PointXYZ>);
+    if (pcl::io::loadPCDFile(path, *scan) != 0)
+      throw InputError("cannot read " + path);
+    double best = 1e300;
+    Classifier classifier;
+    pcl::PointCloud<PointXYZSemantic> labelled;
+    for (int run = 0; run < 3; ++run) {
+      classifier.setInputCloud(scan);
+      Stopwatch stopwatch;
+      classifier.filter(labelled);
+      best = std::min(best, stopwatch.elapsedMs());
+    }
+    const auto& counts = classifier.getLabelCounts();
+    const double n = static_cast<double>(scan->size());
+    std::printf("| %s | %zu | %s | %.1f %% | %.1f %% | %.1f %% | %.1f | %.2f |\n", name, scan->size(),
+                Classifier::methodName(classifier.getMethod()), 100.0 * counts[1] / n, 100.0 * counts[2] / n,
+                100.0 * counts[3] / n, best, n / best / 1000.0);
+    total_ms += best;
+    total_points += scan->size();
+  }
+  if (total_ms > 0)
+    std::printf("\nAll: %zu points in %.1f ms, %.2f M points/s\n", total_points, total_ms,
+                total_points / total_ms / 1000.0);
+}
+
 int
 run(const CommandLine& cl)
 {
   cl.requirePositional(0, 0);
   const int scans = cl.getInteger("--scans", 4, 1, 64);
+  if (cl.has("--real-scans")) {
+    realScansTable(cl.get("--real-scans", ""), scans);
+    return 0;
+  }
   if (!cl.has("--unorganized-only")) {
     std::printf("Organized scans:\n\n");
     organizedTable(cl, scans);
@@ -242,5 +293,5 @@ int
 main(int argc, char** argv)
 {
   return runTool("bench_classifier", kUsage, run, argc, argv, {"--unorganized-only"},
-                 {"--scans", "--smoothing", "--central-dmin", "--robot"});
+                 {"--scans", "--smoothing", "--central-dmin", "--robot", "--real-scans"});
 }

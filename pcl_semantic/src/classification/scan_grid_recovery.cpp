@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 namespace pcl_semantic
 {
@@ -26,18 +27,24 @@ clusterAngles(const std::vector<double>& angle, const std::vector<int>& members,
 {
   AngleClusters c;
   c.of_point.assign(angle.size(), -1);
-  std::vector<int> order(members);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return angle[a] < angle[b]; });
+  // (angle, point) pairs sorted in place, not indices compared through `angle`: the sort is
+  // most of a failed recovery's time (every unorganized lidar_walk scan fails here), and equal
+  // angles fall into one cluster in either order.
+  std::vector<std::pair<double, int>> order;
+  order.reserve(members.size());
+  for (const int i : members)
+    order.emplace_back(angle[i], i);
+  std::sort(order.begin(), order.end());
   for (std::size_t k = 0; k < order.size(); ++k) {
-    const double a = angle[order[k]];
-    if (k == 0 || a - angle[order[k - 1]] > tolerance) {
+    const double a = order[k].first;
+    if (k == 0 || a - order[k - 1].first > tolerance) {
       c.lo.push_back(a);
       c.hi.push_back(a);
       c.count.push_back(0);
     }
     c.hi.back() = a;
     ++c.count.back();
-    c.of_point[order[k]] = static_cast<int>(c.lo.size()) - 1;
+    c.of_point[order[k].second] = static_cast<int>(c.lo.size()) - 1;
   }
   // Round the circle: the last cluster continues the first across ±π.
   const int n = static_cast<int>(c.lo.size());

@@ -11,6 +11,7 @@
 #include <pcl/point_cloud.h>
 
 #include <Eigen/Core>
+#include <Eigen/StdVector>
 
 #include <array>
 #include <cmath>
@@ -173,17 +174,17 @@ private:
   /// Floor and ceiling levels of the height rule from the horizontal points.
   void findLevels(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<Eigen::Vector3f>& normals);
   bool isPlausibleOrigin(const Eigen::Vector3f& origin) const;
+  /// A neighbourhood's points, gathered once per point in double (the plane fit, its
+  /// check and the robust trials all read them, in the search's order).
+  using Neighbourhood = std::vector<Eigen::Vector3d, Eigen::aligned_allocator<Eigen::Vector3d>>;
   /// PCA plane of the points nn: normal (smallest eigenvalue) and centroid.
-  static void fitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& nn, Eigen::Vector3d& normal,
-                       Eigen::Vector3d& centroid);
+  static void fitPlane(const Neighbourhood& nn, Eigen::Vector3d& normal, Eigen::Vector3d& centroid);
   /// Points of nn within d_min of the plane (normal, point).
-  std::size_t countNear(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& nn,
-                        const Eigen::Vector3d& normal, const Eigen::Vector3d& point) const;
+  std::size_t countNear(const Neighbourhood& nn, const Eigen::Vector3d& normal, const Eigen::Vector3d& point) const;
   /// Normal of the plane through p that holds the most of nn, if more than the fitted plane
-  /// (normal `fitted`, holding `held`); see computeNormals.
-  Eigen::Vector3d robustPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& nn,
-                              const Eigen::Vector3d& p, std::uint32_t seed, const Eigen::Vector3d& fitted,
-                              std::size_t held) const;
+  /// (normal `fitted`, holding `held`); see computeNormals. `inliers`: scratch space.
+  Eigen::Vector3d robustPlane(const Neighbourhood& nn, const Eigen::Vector3d& p, std::uint32_t seed,
+                              const Eigen::Vector3d& fitted, std::size_t held, Neighbourhood& inliers) const;
 
   double tau_ = 20.0 * M_PI / 180.0;
   double min_distance_ = 0.06;

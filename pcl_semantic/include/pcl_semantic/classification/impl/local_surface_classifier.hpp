@@ -3,7 +3,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/local_surface_classifier.h>
 
-#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl_semantic/classification/surface_neighbour_tree.h>
 
 #include <Eigen/Eigenvalues>
 
@@ -181,35 +181,39 @@ LocalSurfaceClassifier<PointIn, PointOut>::computeNormals(const pcl::PointCloud<
   const auto support = detail::cellCentroids(cloud, 0.5 * min_distance_);
   if (support->size() < 3)
     return;
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(support);
+  SurfaceNeighbourTree tree;
+  tree.build(*support);
   const int k = std::min<int>(k_, static_cast<int>(support->size()));
   const double r_min = 2.0 * min_distance_; // the central mode's half-baseline 2·d_min
+  // As pcl::KdTreeFLANN was given them: float squared radii.
+  const float r_min_sq = static_cast<float>(r_min * r_min);
+  const float radius_sq = static_cast<float>(radius_ * radius_);
 #pragma omp parallel
   {
-    pcl::Indices nn;
-    std::vector<float> dist_sq;
+    // Per thread, reused: no allocation per point once they have grown.
+    std::vector<SurfaceNeighbourTree::Neighbour> found;
+    Neighbourhood nn, inliers;
 #pragma omp for schedule(dynamic, 256)
     for (int i = 0; i < static_cast<int>(cloud.size()); ++i) {
+      // R = max(r_k, 2·d_min): the k nearest, widened to the minimum radius where dense.
       if (radius_ > 0.0)
-        tree.radiusSearch(cloud[i], radius_, nn, dist_sq);
-      else {
-        tree.nearestKSearch(cloud[i], k, nn, dist_sq);
-        // R = max(r_k, 2·d_min): widen to the minimum radius where the cloud is dense.
-        if (!dist_sq.empty() && dist_sq.back() < r_min * r_min)
-          tree.radiusSearch(cloud[i], r_min, nn, dist_sq);
-      }
-      if (nn.size() < 3)
+        tree.radius(cloud[i], radius_sq, found);
+      else
+        tree.neighbours(cloud[i], k, r_min_sq, found);
+      if (found.size() < 3)
         continue; // no plane through fewer than 3 points: unknown
+      nn.clear();
+      for (const auto& f : found)
+        nn.push_back((*support)[f.second].getVector3fMap().template cast<double>());
       Eigen::Vector3d normal, centroid;
-      fitPlane(*support, nn, normal, centroid);
+      fitPlane(nn, normal, centroid);
       // Within ±d_min (2σ) of a plane lie 95 % of its noisy points. Where the fitted plane
       // holds fewer than 90 % of the neighbours, they lie on more than one surface (an edge,
       // a corner): the point's plane is then the one through it that holds the most.
-      const std::size_t held = countNear(*support, nn, normal, centroid);
+      const std::size_t held = countNear(nn, normal, centroid);
       if (held < 0.9 * nn.size())
-        normal = robustPlane(*support, nn, cloud[i].getVector3fMap().template cast<double>(),
-                             static_cast<std::uint32_t>(i), normal, held);
+        normal = robustPlane(nn, cloud[i].getVector3fMap().template cast<double>(), static_cast<std::uint32_t>(i),
+                             normal, held, inliers);
       normals[i] = normal.template cast<float>();
     }
   }
@@ -217,18 +221,17 @@ LocalSurfaceClassifier<PointIn, PointOut>::computeNormals(const pcl::PointCloud<
 
 template <typename PointIn, typename PointOut>
 void
-LocalSurfaceClassifier<PointIn, PointOut>::fitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                    const pcl::Indices& nn, Eigen::Vector3d& normal,
+LocalSurfaceClassifier<PointIn, PointOut>::fitPlane(const Neighbourhood& nn, Eigen::Vector3d& normal,
                                                     Eigen::Vector3d& centroid)
 {
   // Two passes in double about the centroid: exact for clouds far from their origin.
   centroid.setZero();
-  for (const auto j : nn)
-    centroid += cloud[j].getVector3fMap().template cast<double>();
+  for (const auto& q : nn)
+    centroid += q;
   centroid /= static_cast<double>(nn.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto j : nn) {
-    const Eigen::Vector3d d = cloud[j].getVector3fMap().template cast<double>() - centroid;
+  for (const auto& q : nn) {
+    const Eigen::Vector3d d = q - centroid;
     cov.noalias() += d * d.transpose();
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
@@ -238,22 +241,20 @@ LocalSurfaceClassifier<PointIn, PointOut>::fitPlane(const pcl::PointCloud<pcl::P
 
 template <typename PointIn, typename PointOut>
 std::size_t
-LocalSurfaceClassifier<PointIn, PointOut>::countNear(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                     const pcl::Indices& nn, const Eigen::Vector3d& normal,
+LocalSurfaceClassifier<PointIn, PointOut>::countNear(const Neighbourhood& nn, const Eigen::Vector3d& normal,
                                                      const Eigen::Vector3d& point) const
 {
   std::size_t count = 0;
-  for (const auto j : nn)
-    count += std::abs(normal.dot(cloud[j].getVector3fMap().template cast<double>() - point)) <= min_distance_;
+  for (const auto& q : nn)
+    count += std::abs(normal.dot(q - point)) <= min_distance_;
   return count;
 }
 
 template <typename PointIn, typename PointOut>
 Eigen::Vector3d
-LocalSurfaceClassifier<PointIn, PointOut>::robustPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                       const pcl::Indices& nn, const Eigen::Vector3d& p,
+LocalSurfaceClassifier<PointIn, PointOut>::robustPlane(const Neighbourhood& nn, const Eigen::Vector3d& p,
                                                        std::uint32_t seed, const Eigen::Vector3d& fitted,
-                                                       std::size_t held) const
+                                                       std::size_t held, Neighbourhood& inliers) const
 {
   // Planes through three neighbours (a fixed pseudo-random sequence per point, so results do
   // not depend on threads), kept if the point itself lies within d_min of them; the one
@@ -265,9 +266,9 @@ LocalSurfaceClassifier<PointIn, PointOut>::robustPlane(const pcl::PointCloud<pcl
   Eigen::Vector3d best_normal = fitted, best_point = p;
   bool found = false;
   for (int trial = 0; trial < kRobustTrials; ++trial) {
-    const Eigen::Vector3d a = cloud[nn[pick(rng)]].getVector3fMap().template cast<double>();
-    const Eigen::Vector3d b = cloud[nn[pick(rng)]].getVector3fMap().template cast<double>();
-    const Eigen::Vector3d c = cloud[nn[pick(rng)]].getVector3fMap().template cast<double>();
+    const Eigen::Vector3d a = nn[pick(rng)];
+    const Eigen::Vector3d b = nn[pick(rng)];
+    const Eigen::Vector3d c = nn[pick(rng)];
     Eigen::Vector3d n = (b - a).cross(c - a);
     const double area = n.norm();
     if (!(area > 1e-3 * (b - a).squaredNorm() + 1e-12)) // (nearly) collinear
@@ -275,7 +276,7 @@ LocalSurfaceClassifier<PointIn, PointOut>::robustPlane(const pcl::PointCloud<pcl
     n /= area;
     if (std::abs(n.dot(p - a)) > min_distance_)
       continue;
-    const std::size_t count = countNear(cloud, nn, n, a);
+    const std::size_t count = countNear(nn, n, a);
     if (count > best_count) {
       best_count = count;
       best_normal = n;
@@ -285,12 +286,12 @@ LocalSurfaceClassifier<PointIn, PointOut>::robustPlane(const pcl::PointCloud<pcl
   }
   if (!found)
     return fitted;
-  pcl::Indices inliers;
-  for (const auto j : nn)
-    if (std::abs(best_normal.dot(cloud[j].getVector3fMap().template cast<double>() - best_point)) <= min_distance_)
-      inliers.push_back(j);
+  inliers.clear();
+  for (const auto& q : nn)
+    if (std::abs(best_normal.dot(q - best_point)) <= min_distance_)
+      inliers.push_back(q);
   Eigen::Vector3d normal, centroid;
-  fitPlane(cloud, inliers, normal, centroid);
+  fitPlane(inliers, normal, centroid);
   return normal;
 }
 
