@@ -5,8 +5,8 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/filters/elevation_offset.h>
-#include <pcl_semantic/io/atomic_file.h>
-#include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
+#include <pcl_semantic/io/detail/json_writer.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <tool_support/classify_scan.h>
 #include <pcl_semantic/registration/paper_preset.h>

@@ -4,7 +4,7 @@
 #include <tool_support/command_line.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>

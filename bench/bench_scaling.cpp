@@ -9,7 +9,7 @@
 // mark is reset before each method (/proc/self/clear_refs), so "peak during registration" is
 // that method's working memory on top of the scans already in memory.
 #include <pcl_semantic/search/approximate_kd_tree.h>
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include "bench_support.h"
 #include "heap_meter.h"
 #include <tool_support/command_line.h>

@@ -1,6 +1,6 @@
 #include "bench_support.h"
 
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 
 #include <pcl/pcl_config.h>
 

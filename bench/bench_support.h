@@ -9,7 +9,7 @@
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/common/point_types.h>
 #include <pcl_semantic/common/stopwatch.h>
-#include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/io/detail/json_writer.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

@@ -6,7 +6,7 @@
 #include "test_support.h"
 
 #include <pcl_semantic/classification/gradient_classifier.h>
-#include <pcl_semantic/classification/surface_neighbour_tree.h>
+#include <pcl_semantic/classification/detail/surface_neighbour_tree.h>
 #include <pcl_semantic/simulation/scan_simulator.h>
 
 #include <pcl/io/pcd_io.h>

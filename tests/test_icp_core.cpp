@@ -1,7 +1,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/registration/arun_transformation_estimation.h>
 #include <pcl_semantic/registration/icp_core.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 
 #include <pcl/common/transforms.h>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // The JSON writer of the tools' reports: escaping per RFC 8259, null for non-finite numbers,
 // layout, and misuse. Output is parsed back with Python's json module, in strict mode (no raw
 // control characters in strings, no NaN / Infinity constants, valid UTF-8 only).
-#include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/io/detail/json_writer.h>
 
 #include "test_support.h"
 

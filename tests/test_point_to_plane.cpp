@@ -6,7 +6,7 @@
 #include <pcl_semantic/mapping/trajectory_error.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/paper_preset.h>
-#include <pcl_semantic/registration/back_face.h>
+#include <pcl_semantic/registration/detail/back_face.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 #include <pcl_semantic/registration/semantic_icp.h>
 #include <pcl_semantic/simulation/scan_simulator.h>

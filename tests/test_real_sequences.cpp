@@ -85,10 +85,10 @@ TEST(RealSequences, ALidarWalkStepThatOscillatesConvergesOnTheNarrowRetry)
   EXPECT_LT(e.step_max_m, 0.02) << "step " << e.step_max_index;
 }
 
-// --metascan: each prediction registered against the metascan itself kept the lidar walk's
+// --metascan: each prediction registered against the metascan alone kept the lidar walk's
 // scans 4 and 6-8 10-108 cm and up to 13° off (the metascan overlaps well at wrong poses too);
-// refining the pairwise steps on it (LocalMap::refine_pairwise) keeps every step within 2 cm.
-TEST(RealSequences, TheMetascanRefinesALidarWalksPairwiseStepsWithoutWreckingThem)
+// anchored on the pairwise steps (LocalMap::pairwise_anchor) every step stays within 2 cm.
+TEST(RealSequences, ThePairwiseStepsAnchorALidarWalksMetascanSteps)
 {
   const std::string folder = kData + "/lidar_walk_060_119";
   REQUIRE_SAMPLE_DATA(folder + "/reference_balm.txt");
@@ -103,7 +103,9 @@ TEST(RealSequences, TheMetascanRefinesALidarWalksPairwiseStepsWithoutWreckingThe
       test_support::runTool("map", {dir / "seq", "--out", dir / "map", "--quiet", "--metascan"}, ".", "", 900);
   ASSERT_EQ(map.exit_code, 0) << map.err;
   const std::string report = test_support::slurp(dir / "map/report.json");
-  EXPECT_NE(report.find("\"start\": \"metascan\""), std::string::npos) << "no metascan refinement in the report";
+  EXPECT_NE(report.find("\"start\": \"metascan from the prediction\""), std::string::npos) << "no metascan attempt";
+  EXPECT_NE(report.find("\"start\": \"metascan from the pairwise pose\""), std::string::npos)
+      << "no metascan pose was refused: the anchor did nothing on these scans";
   std::vector<Eigen::Isometry3d> reference = posesOf(folder + "/reference_balm.txt");
   reference.resize(n);
   const SequenceError e = evaluateSequence(posesOf(dir / "map/poses.txt"), reference);

@@ -1,5 +1,5 @@
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/common/run_both.h>
+#include <pcl_semantic/common/detail/run_both.h>
 
 #include <gtest/gtest.h>
 

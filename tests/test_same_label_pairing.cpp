@@ -1,5 +1,5 @@
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 
 #include <gtest/gtest.h>
 

@@ -310,8 +310,12 @@ TEST(ScanMapper, ASequenceWithoutOdometryMapsWithinTheBounds)
   options.metascan = true;
   mapper.setOptions(options);
   std::size_t warnings = 0;
-  for (const auto& file : seq.scan_files)
-    warnings += mapper.addScan(loadScan(file), fs::path(file).filename().string()).warnings.size();
+  for (const auto& file : seq.scan_files) {
+    const auto& record = mapper.addScan(loadScan(file), fs::path(file).filename().string());
+    warnings += record.warnings.size();
+    for (const auto& w : record.warnings)
+      ADD_FAILURE() << w;
+  }
   const TrajectoryError e = compareTrajectories(mapper.getPoses(), seq.groundtruth);
   RecordProperty("ate_cm", std::to_string(e.translation_rmse * 100));
   RecordProperty("rotation_deg", std::to_string(e.rotation_rmse_deg));
@@ -425,15 +429,15 @@ TEST(ScanMapper, TheCroppedMetascanStaysBoundedAsTheMapGrows)
 TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
 {
   // The demo's corridor (9 scans, seed 1) with all points, point to point, each prediction
-  // registered against the metascan (refine_pairwise off, as the paper): every point of the
+  // registered against the metascan (pairwise_anchor off, as the paper): every point of the
   // metascan kept (the paper's) ends 2.25 cm off, scan 4 at the iteration cap; the voxel map
   // measured 1.19 cm / 0.08 deg, no warning. (The point-to-plane default is checked below.)
   ScanMapper::LocalMap paper;
   paper.crop = false;
   paper.voxel_size = 0.0;
-  paper.refine_pairwise = false;
+  paper.pairwise_anchor = false;
   ScanMapper::LocalMap from_prediction;
-  from_prediction.refine_pairwise = false;
+  from_prediction.pairwise_anchor = false;
   std::vector<Eigen::Isometry3d> truth;
   const auto old = mapMetascan("corridor", 9, paper, 0.0, &truth, ErrorMetric::PointToPoint);
   std::vector<Eigen::Isometry3d> truth2;
@@ -453,13 +457,14 @@ TEST(ScanMapper, TheVoxelMapMetascanOfAllPointsDoesNotDrift)
             old->getRecords()[0].reduced_points + old->getRecords()[1].reduced_points);
   EXPECT_LT(voxel->getRecords()[2].target_points, old->getRecords()[2].target_points);
 
-  // The default metascan refines the pairwise steps: point to point, whose pairwise steps
-  // creep along this corridor (4.4 cm alone), measured 2.18 cm.
+  // The default metascan, anchored on the pairwise steps (which creep along this corridor
+  // with point to point: 4.4 cm alone): each metascan pose within 0.15 m of its pairwise pose
+  // is kept, so the same 1.19 cm.
   std::vector<Eigen::Isometry3d> truth4;
   const auto refined = mapMetascan("corridor", 9, ScanMapper::LocalMap(), 0.0, &truth4, ErrorMetric::PointToPoint);
   const TrajectoryError er = compareTrajectories(refined->getPoses(), truth4);
   RecordProperty("refined_point_to_point_ate_cm", std::to_string(er.translation_rmse * 100));
-  EXPECT_LT(er.translation_rmse, 0.025);
+  EXPECT_NEAR(er.translation_rmse, e.translation_rmse, 1e-9);
 
   // The defaults (point to plane, voxel map): issue 15's 1 cm / 0.2 deg, without a warning.
   std::vector<Eigen::Isometry3d> truth3;

@@ -1,6 +1,6 @@
 // Sequence directories, TUM pose files and atomic output: the cases a user's file system
 // produces.
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/sequence_io.h>
 #include <pcl_semantic/io/tum_pose_file.h>

@@ -1,4 +1,4 @@
-#include <pcl_semantic/common/thread_budget.h>
+#include <pcl_semantic/common/detail/thread_budget.h>
 
 #include <gtest/gtest.h>
 

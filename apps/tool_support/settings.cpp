@@ -1,6 +1,6 @@
 #include <tool_support/settings.h>
 
-#include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/io/detail/json_writer.h>
 #include <pcl_semantic/registration/icp_search_mode.h>
 
 #include <cmath>

@@ -1,6 +1,6 @@
 // Explicit instantiations so users of the listed point types never compile the template.
 #include <pcl_semantic/classification/impl/local_surface_classifier.hpp>
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 
 #include <pcl/impl/instantiate.hpp>
 

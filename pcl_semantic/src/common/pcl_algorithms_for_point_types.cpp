@@ -2,7 +2,7 @@
 // PointXYZSemantic: our classes derive from some of them, and a PCL user's own pipeline on
 // PointXYZSemantic (NaN removal, voxel grid, pass-through, index extraction, FLANN search)
 // links against these without PCL_NO_PRECOMPILE (examples/pcl_pipeline_on_semantic_points.cpp).
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 
 #include <pcl/impl/instantiate.hpp>
 #include <pcl/impl/pcl_base.hpp>

@@ -1,4 +1,4 @@
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include <pcl_semantic/common/errors.h>
 
 #include <algorithm>

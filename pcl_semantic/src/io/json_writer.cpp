@@ -1,4 +1,4 @@
-#include <pcl_semantic/io/json_writer.h>
+#include <pcl_semantic/io/detail/json_writer.h>
 
 #include <cmath>
 #include <cstdio>

@@ -1,5 +1,5 @@
 #include <pcl_semantic/io/sequence_io.h>
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/io/pcd_field_reader.h>
 #include <pcl_semantic/io/pcd_header_check.h>

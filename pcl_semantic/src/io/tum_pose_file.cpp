@@ -1,5 +1,5 @@
 #include <pcl_semantic/io/tum_pose_file.h>
-#include <pcl_semantic/io/atomic_file.h>
+#include <pcl_semantic/io/detail/atomic_file.h>
 #include <pcl_semantic/common/errors.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/mapping/adaptive_distance_schedule.h>
+#include <pcl_semantic/mapping/detail/adaptive_distance_schedule.h>
 
 #include <algorithm>
 #include <cmath>

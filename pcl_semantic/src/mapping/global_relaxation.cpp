@@ -1,6 +1,6 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/mapping/global_relaxation.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <pcl/common/transforms.h>

@@ -1,7 +1,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/mapping/map_quality.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 
 #include <Eigen/Eigenvalues>
 

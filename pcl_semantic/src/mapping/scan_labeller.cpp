@@ -2,7 +2,7 @@
 #include <pcl_semantic/common/median.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/filters/elevation_offset.h>
-#include <pcl_semantic/mapping/scan_labeller.h>
+#include <pcl_semantic/mapping/detail/scan_labeller.h>
 
 #include <cmath>
 #include <utility>

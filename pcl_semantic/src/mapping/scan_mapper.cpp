@@ -1,6 +1,6 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/stopwatch.h>
-#include <pcl_semantic/common/takes_part.h>
+#include <pcl_semantic/common/detail/takes_part.h>
 #include <pcl_semantic/mapping/scan_mapper.h>
 #include <pcl_semantic/registration/icp_align.h>
 
@@ -262,7 +262,7 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   std::size_t kept = registered;
   std::vector<std::string> notes;
   if (options_.metascan && firstTarget() == Target::PreviousScan)
-    kept = refineOnMetascan(reduced, record, registered, notes);
+    kept = registerOnMetascan(reduced, record, schedule, registered, notes);
   prepared_.reset(); // the next scan has another target
   const Attempt& final = record.attempts[kept];
   record.attempts[kept].kept = true;
@@ -270,7 +270,7 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
   record.registration = final.registration;
   record.target_points = final.target_points;
   record.warnings = final.doubts;
-  if (tries > 1)
+  if (tries > 1 && kept == registered) // a metascan pose kept is trusted on its own
     record.warnings.push_back(record.name + ": doubtful from its prediction; retried " + std::to_string(tries - 1) +
                               " time(s), kept '" + record.attempts[registered].start + "'");
   record.warnings.insert(record.warnings.end(), notes.begin(), notes.end());
@@ -283,32 +283,42 @@ ScanMapper::registerScan(const LabelledCloud::Ptr& reduced, ScanRecord& record)
 ScanMapper::Target
 ScanMapper::firstTarget() const
 {
-  return options_.metascan && !options_.local_map.refine_pairwise ? Target::Metascan : Target::PreviousScan;
+  return options_.metascan && !options_.local_map.pairwise_anchor ? Target::Metascan : Target::PreviousScan;
 }
 
 std::size_t
-ScanMapper::refineOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record, std::size_t pairwise,
-                             std::vector<std::string>& notes)
+ScanMapper::registerOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record,
+                               const std::vector<DistanceStep>& schedule, std::size_t pairwise,
+                               std::vector<std::string>& notes)
 {
-  // From the pairwise pose with the schedule a good start gets, and a retry's cap (point to
-  // point creeps along a corridor); kept only if trusted and within that schedule's first
-  // d_max of where it started (LocalMap::refine_pairwise).
-  const Eigen::Isometry3d from = record.attempts[pairwise].pose;
+  // The pairwise pose is the anchor: a metascan result is kept only if trusted and within the
+  // guess schedule's first d_max of it (at the scan's median range), see LocalMap::pairwise_anchor.
+  const Eigen::Isometry3d anchor = record.attempts[pairwise].pose;
   const double reach = options_.icp.schedule.maxDistance(0);
-  Attempt refined = registerFrom(reduced, record, from, options_.icp.schedule.steps(),
+  auto check = [&](Attempt& attempt, const std::string& what) {
+    const double moved = AdaptiveThreshold::modelError(anchor.inverse() * attempt.pose, record.median_range);
+    if (attempt.doubts.empty() && moved > reach)
+      attempt.doubts.push_back(record.name + ": " + what + " is " + StepCheck::fixed(moved, 2) +
+                               " m (at its median range) from the pairwise pose, beyond " +
+                               StepCheck::fixed(reach, 2) + " m");
+    record.attempts.push_back(attempt);
+    return attempt.doubts.empty();
+  };
+  // First as the paper's metascan: the prediction registered against it.
+  Attempt direct = registerFrom(reduced, record, record.initial_pose, schedule, options_.icp.max_iterations,
+                                record.predicted_sigma, "metascan from the prediction", Target::Metascan);
+  if (check(direct, "the metascan's pose"))
+    return record.attempts.size() - 1;
+  // Else refined from the pairwise pose, with the guess schedule and a retry's cap (point to
+  // point creeps along a corridor).
+  Attempt refined = registerFrom(reduced, record, anchor, options_.icp.schedule.steps(),
                                  options_.icp.max_iterations * options_.retry.iteration_factor, reach / 3,
-                                 "metascan", Target::Metascan);
-  const double moved = AdaptiveThreshold::modelError(from.inverse() * refined.pose, record.median_range);
-  if (refined.doubts.empty() && moved > reach)
-    refined.doubts.push_back(record.name + ": the metascan moved the pairwise pose " + StepCheck::fixed(moved, 2) +
-                             " m (at its median range), beyond the " + StepCheck::fixed(reach, 2) +
-                             " m it refines within");
-  const bool keep = refined.doubts.empty();
-  if (!keep)
-    notes.push_back(record.name + ": metascan refinement not kept, the pairwise pose stays (" +
-                    refined.doubts.front() + ")");
-  record.attempts.push_back(std::move(refined));
-  return keep ? record.attempts.size() - 1 : pairwise;
+                                 "metascan from the pairwise pose", Target::Metascan);
+  if (check(refined, "the refined pose"))
+    return record.attempts.size() - 1;
+  notes.push_back(record.name + ": the metascan's poses not kept, the pairwise pose stays (" +
+                  direct.doubts.front() + "; " + record.attempts.back().doubts.front() + ")");
+  return pairwise;
 }
 
 SequenceRelaxation::Scans

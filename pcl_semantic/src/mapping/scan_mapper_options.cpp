@@ -39,7 +39,7 @@ ScanMapper::Options::paper(bool forest)
   options.loop_closure.enabled = false; // the paper's mapping has no loop search
   options.local_map.crop = false;     // the paper's metascan: all of it, every point
   options.local_map.voxel_size = 0.0;
-  options.local_map.refine_pairwise = false; // the prediction against the metascan
+  options.local_map.pairwise_anchor = false; // the prediction against the metascan
   return options;
 }
 

@@ -1,9 +1,9 @@
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/common/takes_part.h>
+#include <pcl_semantic/common/detail/takes_part.h>
 #include <pcl_semantic/mapping/global_relaxation.h>
 #include <pcl_semantic/mapping/map_quality.h>
 #include <pcl_semantic/mapping/pose_graph.h>
-#include <pcl_semantic/mapping/sequence_relaxation.h>
+#include <pcl_semantic/mapping/detail/sequence_relaxation.h>
 #include <pcl_semantic/registration/icp_align.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 

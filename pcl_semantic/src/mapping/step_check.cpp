@@ -1,5 +1,5 @@
 #include <pcl_semantic/mapping/adaptive_threshold.h>
-#include <pcl_semantic/mapping/step_check.h>
+#include <pcl_semantic/mapping/detail/step_check.h>
 
 #include <algorithm>
 #include <sstream>

@@ -1,5 +1,5 @@
-#include <pcl_semantic/mapping/surface_visibility.h>
-#include <pcl_semantic/registration/back_face.h>
+#include <pcl_semantic/mapping/detail/surface_visibility.h>
+#include <pcl_semantic/registration/detail/back_face.h>
 
 namespace pcl_semantic
 {

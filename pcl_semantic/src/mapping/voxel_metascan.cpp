@@ -1,4 +1,4 @@
-#include <pcl_semantic/mapping/voxel_metascan.h>
+#include <pcl_semantic/mapping/detail/voxel_metascan.h>
 
 #include <cmath>
 

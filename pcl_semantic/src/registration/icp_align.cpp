@@ -2,7 +2,7 @@
 #include <pcl/registration/transformation_estimation_svd.h>
 #include <pcl/registration/impl/transformation_estimation_svd.hpp>
 #include <pcl_semantic/registration/impl/icp_align.hpp>
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 
 #define PCL_INSTANTIATE_AlignToTarget(T)                                                                              \
   template pcl_semantic::RegistrationResult pcl_semantic::alignToTarget<T, float>(                                     \

@@ -7,7 +7,7 @@
 // not for PointXYZSemantic: our base class needs them.
 #include <pcl/kdtree/impl/kdtree_flann.hpp>
 #include <pcl/search/impl/kdtree.hpp>
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 
 PCL_INSTANTIATE(KdTreeFLANN, PCL_SEMANTIC_OWN_POINT_TYPES)
 PCL_INSTANTIATE(KdTree, PCL_SEMANTIC_OWN_POINT_TYPES)

@@ -228,7 +228,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/classification/impl/gradient_classifier.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternGradientClassifier(In, Out)                                          \
   extern template class pcl_semantic::GradientClassifier<In, Out>;
 PCL_INSTANTIATE_PRODUCT(ExternGradientClassifier,

@@ -208,7 +208,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/classification/impl/local_surface_classifier.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternLocalSurfaceClassifier(In, Out)                                      \
   extern template class pcl_semantic::LocalSurfaceClassifier<In, Out>;
 PCL_INSTANTIATE_PRODUCT(ExternLocalSurfaceClassifier,

@@ -5,13 +5,13 @@
 
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/filters/label_preserving_reduction.h>
-#include <pcl_semantic/mapping/adaptive_distance_schedule.h>
+#include <pcl_semantic/mapping/detail/adaptive_distance_schedule.h>
 #include <pcl_semantic/mapping/loop_closure.h>
-#include <pcl_semantic/mapping/scan_labeller.h>
-#include <pcl_semantic/mapping/sequence_relaxation.h>
-#include <pcl_semantic/mapping/step_check.h>
-#include <pcl_semantic/mapping/surface_visibility.h>
-#include <pcl_semantic/mapping/voxel_metascan.h>
+#include <pcl_semantic/mapping/detail/scan_labeller.h>
+#include <pcl_semantic/mapping/detail/sequence_relaxation.h>
+#include <pcl_semantic/mapping/detail/step_check.h>
+#include <pcl_semantic/mapping/detail/surface_visibility.h>
+#include <pcl_semantic/mapping/detail/voxel_metascan.h>
 #include <pcl_semantic/registration/error_metric.h>
 #include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/prepared_target.h>
@@ -229,7 +229,8 @@ private:
     Metascan      ///< the metascan's part within its reach
   };
   /// What a step is registered against first: the metascan only with
-  /// LocalMap::refine_pairwise off; otherwise the metascan refines it (refineOnMetascan).
+  /// LocalMap::pairwise_anchor off; otherwise the previous scan, the metascan after it
+  /// (registerOnMetascan).
   Target firstTarget() const;
   /// The ICP's settings of every registration: Options::icp with the ICP's own back-face test off.
   IcpSettings icpSettings() const;
@@ -245,11 +246,14 @@ private:
   /// frame; `guess` the start there) or the metascan's (map frame).
   LabelledCloud::Ptr targetFor(const LabelledCloud& reduced, const ScanRecord& record, const Eigen::Isometry3d& start,
                                double first_max_distance, Target against, Eigen::Matrix4f& guess) const;
-  /// Metascan mode (LocalMap::refine_pairwise): attempt `pairwise`'s pose registered against
-  /// the metascan, an attempt ("metascan"); returns the attempt to keep: the refinement if it
-  /// is trusted and within the guess schedule's first d_max, else `pairwise` (with a note).
-  std::size_t refineOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record, std::size_t pairwise,
-                               std::vector<std::string>& notes);
+  /// Metascan mode (LocalMap::pairwise_anchor): the prediction registered against the
+  /// metascan with `schedule` ("metascan from the prediction"), else attempt `pairwise`'s pose
+  /// refined on it ("metascan from the pairwise pose"); returns the attempt to keep: the first
+  /// of them that is trusted and within the guess schedule's first d_max of attempt
+  /// `pairwise`'s pose, else `pairwise` (with a note).
+  std::size_t registerOnMetascan(const LabelledCloud::Ptr& reduced, ScanRecord& record,
+                                 const std::vector<DistanceStep>& schedule, std::size_t pairwise,
+                                 std::vector<std::string>& notes);
   /// Where a doubtful step is registered again from (map frame).
   struct Start
   {

@@ -3,7 +3,7 @@
 /// Arun, Huang & Blostein's SVD transform estimate (paper section 3.1) for point pairs, in one
 /// pass over the pairs.
 
-#include <pcl_semantic/registration/block_sums.h>
+#include <pcl_semantic/registration/detail/block_sums.h>
 
 #include <pcl/registration/transformation_estimation_svd.h>
 

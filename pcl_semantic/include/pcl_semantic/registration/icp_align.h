@@ -3,7 +3,7 @@
 /// The semantic ICP as one function, free of pcl::Registration (paper, section 3): a source
 /// cloud against a PreparedTarget under IcpSettings.
 
-#include <pcl_semantic/registration/icp_hooks.h>
+#include <pcl_semantic/registration/detail/icp_hooks.h>
 #include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/prepared_target.h>
 #include <pcl_semantic/registration/registration_result.h>
@@ -39,7 +39,7 @@ alignToTarget(const pcl::PointCloud<PointT>& source, const PreparedTarget<PointT
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/icp_align.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternAlignToTarget(T)                                                                        \
   extern template pcl_semantic::RegistrationResult pcl_semantic::alignToTarget<T, float>(                              \
       const pcl::PointCloud<T>&, const pcl_semantic::PreparedTarget<T>&, const Eigen::Matrix<float, 4, 4>&,             \

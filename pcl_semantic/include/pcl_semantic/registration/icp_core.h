@@ -4,14 +4,14 @@
 /// accelerate, test convergence, under a d_max schedule.
 
 #include <pcl_semantic/common/stopwatch.h>
-#include <pcl_semantic/registration/besl_mckay_acceleration.h>
+#include <pcl_semantic/registration/detail/besl_mckay_acceleration.h>
 #include <pcl_semantic/registration/convergence_rule.h>
 #include <pcl_semantic/registration/distance_schedule.h>
 #include <pcl_semantic/registration/icp_settings.h>
-#include <pcl_semantic/registration/label_pairs.h>
-#include <pcl_semantic/registration/pairing_query.h>
+#include <pcl_semantic/registration/detail/label_pairs.h>
+#include <pcl_semantic/registration/detail/pairing_query.h>
 #include <pcl_semantic/registration/registration_result.h>
-#include <pcl_semantic/registration/source_subset.h>
+#include <pcl_semantic/registration/detail/source_subset.h>
 
 #include <pcl/correspondence.h>
 

@@ -9,7 +9,7 @@
 #include <pcl_semantic/registration/icp_search_mode.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
-#include <pcl_semantic/registration/source_subset.h>
+#include <pcl_semantic/registration/detail/source_subset.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <cstddef>

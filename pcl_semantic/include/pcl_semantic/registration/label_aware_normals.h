@@ -76,7 +76,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/label_aware_normals.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternLabelAwareNormals(T) extern template class pcl_semantic::LabelAwareNormals<T>;
 PCL_INSTANTIATE(ExternLabelAwareNormals, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

@@ -98,7 +98,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/point_to_plane_estimation.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternPointToPlaneEstimation(T) extern template class pcl_semantic::PointToPlaneEstimation<T, float>;
 PCL_INSTANTIATE(ExternPointToPlaneEstimation, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

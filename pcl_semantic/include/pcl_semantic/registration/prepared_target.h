@@ -5,8 +5,8 @@
 
 #include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
-#include <pcl_semantic/registration/label_pairs.h>
-#include <pcl_semantic/registration/pairing_query.h>
+#include <pcl_semantic/registration/detail/label_pairs.h>
+#include <pcl_semantic/registration/detail/pairing_query.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
@@ -79,7 +79,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/prepared_target.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternPreparedTarget(T) extern template class pcl_semantic::PreparedTarget<T>;
 PCL_INSTANTIATE(ExternPreparedTarget, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

@@ -4,7 +4,7 @@
 /// user's own pcl::IterativeClosestPoint (or any PCL registration) pairs points by label.
 
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/registration/pairing_query.h>
+#include <pcl_semantic/registration/detail/pairing_query.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <pcl/registration/correspondence_estimation.h>
@@ -103,7 +103,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/semantic_correspondence_estimation.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternSemanticCorrespondenceEstimation(T) extern template class pcl_semantic::SemanticCorrespondenceEstimation<T, float>;
 PCL_INSTANTIATE(ExternSemanticCorrespondenceEstimation, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

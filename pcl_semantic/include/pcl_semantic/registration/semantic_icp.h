@@ -10,10 +10,10 @@
 #include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/label_aware_normals.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
-#include <pcl_semantic/registration/lazy_kd_tree.h>
+#include <pcl_semantic/registration/detail/lazy_kd_tree.h>
 #include <pcl_semantic/registration/prepared_target.h>
 #include <pcl_semantic/registration/registration_result.h>
-#include <pcl_semantic/registration/source_subset.h>
+#include <pcl_semantic/registration/detail/source_subset.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
@@ -268,7 +268,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/semantic_icp.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternSemanticIterativeClosestPoint(T) extern template class pcl_semantic::SemanticIterativeClosestPoint<T, float>;
 PCL_INSTANTIATE(ExternSemanticIterativeClosestPoint, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

@@ -565,7 +565,7 @@ ApproximateKdTree<PointT>::setBall(KdNearestHint& hint, const Box& cell, const f
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/search/impl/approximate_kd_tree.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternApproximateKdTree(T) extern template class pcl_semantic::ApproximateKdTree<T>;
 PCL_INSTANTIATE(ExternApproximateKdTree, PCL_SEMANTIC_XYZ_POINT_TYPES)
 #endif

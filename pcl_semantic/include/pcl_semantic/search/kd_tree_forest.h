@@ -200,7 +200,7 @@ private:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/search/impl/kd_tree_forest.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternKdTreeForest(T) extern template class pcl_semantic::KdTreeForest<T>;
 PCL_INSTANTIATE(ExternKdTreeForest, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

@@ -3,7 +3,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/local_surface_classifier.h>
 
-#include <pcl_semantic/classification/surface_neighbour_tree.h>
+#include <pcl_semantic/classification/detail/surface_neighbour_tree.h>
 
 #include <Eigen/Eigenvalues>
 

@@ -1,6 +1,6 @@
 #pragma once
 
-#include <pcl_semantic/registration/besl_mckay_acceleration.h>
+#include <pcl_semantic/registration/detail/besl_mckay_acceleration.h>
 
 namespace pcl_semantic
 {

@@ -3,7 +3,7 @@
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/common/stopwatch.h>
 #include <pcl_semantic/registration/arun_transformation_estimation.h>
-#include <pcl_semantic/registration/besl_mckay_acceleration.h>
+#include <pcl_semantic/registration/detail/besl_mckay_acceleration.h>
 #include <pcl_semantic/registration/icp_align.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 

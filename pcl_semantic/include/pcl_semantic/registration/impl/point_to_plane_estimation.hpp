@@ -1,8 +1,8 @@
 #pragma once
 
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/registration/back_face.h>
-#include <pcl_semantic/registration/block_sums.h>
+#include <pcl_semantic/registration/detail/back_face.h>
+#include <pcl_semantic/registration/detail/block_sums.h>
 #include <pcl_semantic/registration/point_to_plane_estimation.h>
 
 #include <Eigen/Cholesky>

@@ -1,11 +1,11 @@
 #pragma once
 
 #include <pcl_semantic/common/errors.h>
-#include <pcl_semantic/common/run_both.h>
+#include <pcl_semantic/common/detail/run_both.h>
 #include <pcl_semantic/common/stopwatch.h>
-#include <pcl_semantic/common/takes_part.h>
+#include <pcl_semantic/common/detail/takes_part.h>
 #include <pcl_semantic/registration/prepared_target.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 
 #include <tuple>
 

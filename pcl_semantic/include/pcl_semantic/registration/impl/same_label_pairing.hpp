@@ -1,8 +1,8 @@
 #pragma once
 
-#include <pcl_semantic/common/thread_budget.h>
-#include <pcl_semantic/common/takes_part.h>
-#include <pcl_semantic/registration/same_label_pairing.h>
+#include <pcl_semantic/common/detail/thread_budget.h>
+#include <pcl_semantic/common/detail/takes_part.h>
+#include <pcl_semantic/registration/detail/same_label_pairing.h>
 
 #include <algorithm>
 #include <array>

@@ -2,7 +2,7 @@
 /// \file impl/kd_tree_forest.hpp
 /// Template definitions of KdTreeForest.
 
-#include <pcl_semantic/common/takes_part.h>
+#include <pcl_semantic/common/detail/takes_part.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
 #include <algorithm>

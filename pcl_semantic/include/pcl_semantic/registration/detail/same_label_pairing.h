@@ -3,8 +3,8 @@
 /// pairSameLabel: the one place where pcl_semantic pairs points (the semantic ICP, the
 /// SemanticCorrespondenceEstimation for PCL's registrations and the mapper's global relaxation).
 
-#include <pcl_semantic/registration/label_pairs.h>
-#include <pcl_semantic/registration/pairing_query.h>
+#include <pcl_semantic/registration/detail/label_pairs.h>
+#include <pcl_semantic/registration/detail/pairing_query.h>
 #include <pcl_semantic/search/approximate_kd_tree.h>
 #include <pcl_semantic/search/kd_tree_forest.h>
 
@@ -84,7 +84,7 @@ pairClosest(const ApproximateKdTree<PointT>& tree, const pcl::PointCloud<PointT>
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_semantic/registration/impl/same_label_pairing.hpp>
 #else
-#include <pcl_semantic/common/point_type_lists.h>
+#include <pcl_semantic/common/detail/point_type_lists.h>
 #define PCL_INSTANTIATE_ExternSameLabelPairing(T) extern template class pcl_semantic::SameLabelPairing<T>;
 PCL_INSTANTIATE(ExternSameLabelPairing, PCL_SEMANTIC_LABELLED_POINT_TYPES)
 #endif

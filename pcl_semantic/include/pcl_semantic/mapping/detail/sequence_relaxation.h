@@ -4,9 +4,9 @@
 /// relaxation): loop candidates registered by ICP, the pose graph (Ceres) and LUM, kept only
 /// if the scans are not less consistent for it.
 
-#include <pcl_semantic/mapping/adaptive_distance_schedule.h>
+#include <pcl_semantic/mapping/detail/adaptive_distance_schedule.h>
 #include <pcl_semantic/mapping/loop_closure.h>
-#include <pcl_semantic/mapping/step_check.h>
+#include <pcl_semantic/mapping/detail/step_check.h>
 #include <pcl_semantic/registration/registration_result.h>
 #include <pcl_semantic/registration/icp_settings.h>
 #include <pcl_semantic/registration/prepared_target.h>

@@ -4,7 +4,7 @@
 /// new scan is registered against. Model: KISS-ICP's VoxelHashMap (Vizzo et al., RA-L 2023).
 
 #include <pcl_semantic/common/point_types.h>
-#include <pcl_semantic/mapping/surface_visibility.h>
+#include <pcl_semantic/mapping/detail/surface_visibility.h>
 
 #include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
@@ -46,14 +46,15 @@ public:
     /// the map tool's --metric point-to-point too: the 9-scan corridor's metascan measured
     /// 1.19 -> 1.62 cm with it, one iteration cap).
     bool median = true;
-    /// The metascan refines each step registered pairwise (with its checks and retries),
-    /// starting there with the guess schedule (ScanMapper::Options::schedule), and the
-    /// refinement is kept only if it is trusted and moves the scan less than that schedule's
-    /// first d_max. Registered against the metascan from the prediction itself, a scan
+    /// The pairwise chain anchors the metascan: each step is also registered against the
+    /// previous scan (with its checks and retries), and the metascan's result (the prediction
+    /// registered against it) is kept only if trusted and within the guess schedule's first
+    /// d_max of that pairwise pose; else the pairwise pose refined on the metascan, under the
+    /// same test; else the pairwise pose. Registered against the metascan alone, a scan
     /// overlaps older scans well at wrong poses too: Hannover1's scans 37-38 were kept 1.9 and
     /// 3.8 m off, the lidar walk's scans 6, 15 and 18 up to 1.9 m and 13 deg off (ATE 33.5 m
-    /// and 3.1 m). false: the prediction registered against the metascan (the paper's).
-    bool refine_pairwise = true;
+    /// and 3.1 m). false: the metascan alone (the paper's).
+    bool pairwise_anchor = true;
   };
 
   /// The voxel size must not change once points were added (the mapper checks).

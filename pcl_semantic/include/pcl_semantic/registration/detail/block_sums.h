@@ -3,7 +3,7 @@
 /// The fixed-block reduction of the estimators (ArunTransformationEstimation,
 /// PointToPlaneEstimation): sums whose value does not depend on the thread count.
 
-#include <pcl_semantic/common/thread_budget.h>
+#include <pcl_semantic/common/detail/thread_budget.h>
 
 #include <algorithm>
 #include <cstddef>
