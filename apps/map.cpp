@@ -85,6 +85,10 @@ const char* kUsage =
     "  whole_metascan = true register against the whole metascan (default: only its part within\n"
     "                        the new scan's reach: the scan's box at its predicted pose grown by\n"
     "                        the first d_max + 0.5 m; --paper: whole)\n"
+    "  metascan_anchor = false   keep the metascan's pose as it is (default: only if within the\n"
+    "                        guess schedule's first d_max of the step registered pairwise, else\n"
+    "                        that step refined on the metascan, else the pairwise step; --paper:\n"
+    "                        false)\n"
     "  raw_metascan = true   with all points, the metascan takes the matched points as they are\n"
     "                        (default: their ranges median-filtered along each profile; --paper\n"
     "                        and point-to-point: as they are)\n"
@@ -133,6 +137,7 @@ mapSettingKeys()
   keys.insert(keys.end(), shared.begin() + 4, shared.end()); // search ... artefacts
   keys.push_back({"metascan_voxel", T::Number, 0, 10, {}, nullptr, "", "", true});
   keys.push_back({"whole_metascan", T::Boolean, 0, 0, {}, nullptr, "", "", true});
+  keys.push_back({"metascan_anchor", T::Boolean, 0, 0, {}, nullptr, "", "", true});
   keys.push_back({"raw_metascan", T::Boolean, 0, 0, {}, nullptr, "", "", true});
   keys.push_back({"back_face_culling", T::Boolean, 0, 0, {}, nullptr, "", "", true});
   keys.push_back({"median", T::Boolean, 0, 0, {}, nullptr, "", "", false});
@@ -209,6 +214,7 @@ mapperOptions(const Settings& s, bool paper)
   }
   options.local_map.voxel_size = s.number("metascan_voxel", options.local_map.voxel_size);
   options.local_map.crop = !s.boolean("whole_metascan", !options.local_map.crop);
+  options.local_map.pairwise_anchor = s.boolean("metascan_anchor", options.local_map.pairwise_anchor);
   options.local_map.median = !s.boolean("raw_metascan", !options.local_map.median);
   options.visibility.cull_back_faces = s.boolean("back_face_culling", options.visibility.cull_back_faces);
   options.median_all_points = s.boolean("median", options.median_all_points);
@@ -251,6 +257,7 @@ parseSettings(const CommandLine& cl)
                  {"artefacts", yes(m.self_hits.artefacts)},
                  {"metascan_voxel", settingNumber(o.local_map.voxel_size)},
                  {"whole_metascan", yes(!o.local_map.crop)},
+                 {"metascan_anchor", yes(o.local_map.pairwise_anchor)},
                  {"raw_metascan", yes(!o.local_map.median)},
                  {"back_face_culling", yes(o.visibility.cull_back_faces)},
                  {"median", yes(o.median_all_points)},

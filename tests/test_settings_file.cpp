@@ -150,6 +150,7 @@ TEST_F(SettingsFile, AGoodFileIsReadAndEchoed)
   EXPECT_EQ(jsonValue(settings, "metascan_voxel"), "0.1") << settings;
   EXPECT_EQ(jsonValue(settings, "whole_metascan"), "true") << settings;
   EXPECT_EQ(jsonValue(settings, "metascan"), "true") << settings;
+  EXPECT_EQ(jsonValue(settings, "metascan_anchor"), "true") << settings; // the default
   EXPECT_EQ(jsonValue(settings, "robot_box"), "\"-0.2,-0.2,-0.5,0.2,0.2,0.1\"") << settings;
   // Defaults for what the file does not set.
   EXPECT_EQ(jsonValue(settings, "metric"), "\"point-to-plane\"") << settings;
@@ -236,6 +237,8 @@ TEST_F(SettingsFile, FlagsBeatTheFileWhichBeatsThePaperPreset)
   EXPECT_EQ(jsonValue(from, "metric"), "\"paper\"") << from;
   EXPECT_EQ(jsonValue(settings, "whole_metascan"), "true") << settings;
   EXPECT_EQ(jsonValue(from, "whole_metascan"), "\"paper\"") << from;
+  EXPECT_EQ(jsonValue(settings, "metascan_anchor"), "false") << settings; // the paper's metascan alone
+  EXPECT_EQ(jsonValue(from, "metascan_anchor"), "\"paper\"") << from;
   EXPECT_EQ(jsonValue(settings, "back_face_culling"), "false") << settings;
   EXPECT_EQ(jsonValue(settings, "search"), "\"approximate\"") << settings;
   EXPECT_EQ(jsonValue(settings, "floor_height"), "1.25") << settings;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_semantic/common/detail/thread_budget.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/gradient_classifier.h>
 #include <pcl_semantic/classification/scan_grid_recovery.h>
@@ -176,7 +177,7 @@ GradientClassifier<PointIn, PointOut>::classifyOrganized(const std::vector<char>
   const bool by_columns = profile_axis_ == ProfileAxis::Columns;
   const int num_profiles = static_cast<int>(by_columns ? input_->width : input_->height);
   const Eigen::Vector3d origin = profileOrigin();
-#pragma omp parallel
+#pragma omp parallel num_threads(threadsToUse(0))
   {
     Profile work;
 #pragma omp for schedule(static)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_semantic/common/detail/thread_budget.h>
 #include <pcl_semantic/common/errors.h>
 #include <pcl_semantic/classification/local_surface_classifier.h>
 
@@ -188,7 +189,7 @@ LocalSurfaceClassifier<PointIn, PointOut>::computeNormals(const pcl::PointCloud<
   // As pcl::KdTreeFLANN was given them: float squared radii.
   const float r_min_sq = static_cast<float>(r_min * r_min);
   const float radius_sq = static_cast<float>(radius_ * radius_);
-#pragma omp parallel
+#pragma omp parallel num_threads(threadsToUse(0))
   {
     // Per thread, reused: no allocation per point once they have grown.
     std::vector<SurfaceNeighbourTree::Neighbour> found;
@@ -403,7 +404,7 @@ LocalSurfaceClassifier<PointIn, PointOut>::filter(PointCloudOut& output)
   // Height rule: nearer to the floor level than to the ceiling level → floor.
   const double split = std::isnan(ceiling_level_) ? std::numeric_limits<double>::infinity()
                                                   : 0.5 * (floor_level_ + ceiling_level_);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threadsToUse(0))
   for (int i = 0; i < static_cast<int>(cloud.size()); ++i) {
     const Eigen::Vector3f& n = normals[i];
     if (!n.allFinite())

@@ -2,6 +2,8 @@
 /// \file run_both.h
 /// Two independent jobs on two threads when there are two, with their exceptions kept.
 
+#include <pcl_semantic/common/detail/thread_budget.h>
+
 #include <exception>
 
 #ifdef _OPENMP
@@ -10,7 +12,7 @@
 
 namespace pcl_semantic
 {
-/// Runs `first` and `second`, concurrently when `threads` (0 = OpenMP's default) allows two,
+/// Runs `first` and `second`, concurrently when `threads` (0 = the default, threadsToUse) allows two,
 /// else one after the other. Both always run: an exception of either is rethrown after both
 /// have finished (the first's if both threw), since an exception must not leave an OpenMP
 /// region.
@@ -28,7 +30,7 @@ runBoth(int threads, const First& first, const Second& second)
     }
   };
 #ifdef _OPENMP
-  const int team = threads > 0 ? threads : omp_get_max_threads();
+  const int team = threadsToUse(threads);
   if (team >= 2) {
 #pragma omp parallel sections num_threads(2)
     {
