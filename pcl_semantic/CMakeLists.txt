@@ -3,7 +3,7 @@
 #   pcl_semantic_simulation     simulation (scenes, scanner and robot models, ground truth)
 #   pcl_semantic_visualization  visualization (label pictures)
 # The core never includes simulation/ or visualization/. Templates are explicitly instantiated
-# in src/ for the point types of common/point_type_lists.h, so users of those types never
+# in src/ for the point types of common/detail/point_type_lists.h, so users of those types never
 # compile the heavy PCL registration templates.
 set(PCL_SEMANTIC_CORE_MODULES common io classification filters search registration mapping)
 set(PCL_SEMANTIC_SOURCES)
